@@ -1,0 +1,181 @@
+//! Every diagnostic code torpl can emit, declared once, with its documentation.
+//!
+//! The book's diagnostics index (`book/src/diagnostics.md`) is generated from this
+//! table by `tests/book.rs`; the doc lines of each entry are its explanation there.
+//! Codes are stable: a code is never reused for another meaning.
+//!
+//! Families (TORPL.md section 4): E00xx lexing and files, E01xx syntax, E02xx
+//! limits, E08xx the cell file, E1xxx names and types, E2xxx effector and
+//! location, E3xxx device-state safety, E4xxx geometry, E5xxx dynamics, Wxxxx
+//! warnings.
+
+use super::Severity;
+
+macro_rules! codes {
+    ($( $(#[doc = $doc:literal])* $code:ident $name:literal $sev:ident $summary:literal; )*) => {
+        /// A stable diagnostic code.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum Code { $($code),* }
+
+        impl Code {
+            /// Every code, in declaration order.
+            pub const ALL: &'static [Code] = &[$(Code::$code),*];
+
+            /// The code as written in output, e.g. `E0101`.
+            pub fn as_str(self) -> &'static str {
+                match self { $(Code::$code => stringify!($code)),* }
+            }
+
+            /// A short kebab-case name, e.g. `unexpected-token`.
+            pub fn name(self) -> &'static str {
+                match self { $(Code::$code => $name),* }
+            }
+
+            /// The severity a diagnostic of this code has.
+            pub fn severity(self) -> Severity {
+                match self { $(Code::$code => Severity::$sev),* }
+            }
+
+            /// One line saying what the code means.
+            pub fn summary(self) -> &'static str {
+                match self { $(Code::$code => $summary),* }
+            }
+
+            /// The longer explanation (Markdown), from the doc lines above the entry.
+            pub fn explanation(self) -> &'static str {
+                match self { $(Code::$code => concat!($($doc, "\n"),*)),* }
+            }
+        }
+    };
+}
+
+codes! {
+    // ---- E00xx: files and lexing -------------------------------------------------
+
+    /// The file could not be read (it does not exist, or is not readable). The
+    /// command exits with code 2.
+    E0001 "unreadable-file" Error "the file cannot be read";
+
+    /// TORPL source text must be UTF-8. The diagnostic names the byte offset of
+    /// the first invalid sequence; nothing else of the file is checked.
+    E0002 "invalid-utf8" Error "the file is not valid UTF-8";
+
+    /// A NUL byte (U+0000) cannot appear in a TORPL file; it usually means a
+    /// binary file was passed by mistake.
+    E0003 "nul-byte" Error "NUL byte in source";
+
+    /// A character that starts no TORPL token, such as `$` or `{`.
+    E0004 "invalid-character" Error "invalid character";
+
+    /// A quoted name or string runs to the end of the line without its closing
+    /// `"`. Quoted names cannot span lines.
+    E0005 "unterminated-string" Error "unterminated string";
+
+    /// An integer literal does not fit in 64 bits, or a number is malformed.
+    E0006 "invalid-number" Error "invalid number literal";
+
+    // ---- E01xx: syntax ----------------------------------------------------------
+
+    /// The parser found a token where the grammar allows none of that kind. The
+    /// message lists what was expected. Parsing recovers at the next statement,
+    /// so every syntax error of a file is reported in one run.
+    E0101 "unexpected-token" Error "unexpected token";
+
+    /// A block (`IF`, `LOOP`, `FOR`, `SELECT`, `MACRO`) is not closed by its
+    /// `END` before the file ends, or is closed by the `END` of another kind of
+    /// block.
+    E0102 "unclosed-block" Error "block is not closed";
+
+    /// A device state must be `FREE`, `READY`, `WORKING`, or one of the paper's
+    /// quoted names `"not work-free"`, `"not work-not free"`, `"work-not free"`.
+    E0103 "unknown-state" Error "unknown device state";
+
+    /// `PROGRAM`, `CELL` and `END PROGRAM` may each appear once, `PROGRAM` and
+    /// `CELL` before every statement, `END PROGRAM` last; and a `MACRO` is
+    /// defined only at the top level of a program.
+    E0104 "misplaced-item" Error "item out of place";
+
+    // ---- E02xx: limits ----------------------------------------------------------
+
+    /// torpl reads files of at most 16 MiB; a larger one is refused before it is
+    /// lexed, so that no input can exhaust memory.
+    E0201 "file-too-large" Error "file too large";
+
+    /// Blocks and parentheses nest at most 200 deep. Deeper nesting is reported
+    /// once, at the first token past the limit, and that part of the file is
+    /// skipped, so that no input can overflow the parser's stack.
+    E0202 "nesting-too-deep" Error "nesting too deep";
+
+    // ---- E08xx: the cell file ---------------------------------------------------
+
+    /// The cell file is not valid TOML.
+    E0801 "cell-not-toml" Error "the cell file is not valid TOML";
+
+    /// A key that the cell-file format does not define. The message lists the
+    /// keys allowed there.
+    E0802 "cell-unknown-key" Error "unknown key in the cell file";
+
+    /// A value of the wrong type (a string where a number belongs, say) or out
+    /// of its range (a negative time, a joint limit with `min > max`).
+    E0803 "cell-bad-value" Error "invalid value in the cell file";
+
+    /// A key that must be given is missing.
+    E0804 "cell-missing-key" Error "missing key in the cell file";
+
+    /// Two devices, positions, obstacles or parts share one name.
+    E0805 "cell-duplicate-name" Error "duplicate name in the cell file";
+
+    /// The devices of a line are, in order: one `feeder`, any number of
+    /// `machine`s, one `output`.
+    E0806 "cell-line-order" Error "devices out of line order";
+
+    /// A name in the cell file (an override's `from`/`to`, the robot's
+    /// `parking`) that names no device or position.
+    E0807 "cell-unknown-name" Error "unknown name in the cell file";
+
+    /// The robot's joints and links do not fit together: an arm of n joints has
+    /// n-1 links, and at least two joints.
+    E0808 "cell-robot-shape" Error "inconsistent robot description";
+
+    // ---- E1xxx: names and types -------------------------------------------------
+
+    /// A device name that the cell does not define.
+    E1001 "unknown-device" Error "unknown device";
+
+    /// A position name that is neither a device nor an extra position of the cell.
+    E1002 "unknown-position" Error "unknown position";
+
+    /// A part name that is not one of the cell's part types.
+    E1003 "unknown-part" Error "unknown part";
+
+    /// A call of a macro that the program does not define.
+    E1004 "unknown-macro" Error "unknown macro";
+
+    /// A macro call with a different number of arguments than the macro has
+    /// parameters.
+    E1005 "wrong-arity" Error "wrong number of arguments";
+
+    /// `M[expr]` where `expr` can take a value outside `0..=F` (the feeder is
+    /// `M[0]`, the output `M[F]`, with `F = N + 1`). Checked for constant
+    /// expressions and expressions over `FOR` and `SELECT` variables with
+    /// constant bounds, for every value the variables take.
+    E1006 "index-out-of-line" Error "device index outside the line";
+
+    /// A name in an expression that is no `FOR`, `SELECT` or macro variable and
+    /// not `N` or `F`.
+    E1007 "unknown-variable" Error "unknown variable";
+
+    /// Two macros share one name.
+    E1008 "duplicate-macro" Error "macro defined twice";
+
+    /// A macro lists one parameter name twice.
+    E1009 "duplicate-parameter" Error "parameter listed twice";
+
+    /// A macro calls itself, directly or through other macros. Macros are
+    /// expanded in place, so a recursive macro would never finish expanding.
+    E1010 "recursive-macro" Error "recursive macro";
+
+    /// A name used where a device is needed (a condition `d EQ state`,
+    /// `START d`) names a position that is not a device.
+    E1011 "not-a-device" Error "not a device";
+}

@@ -1,0 +1,17 @@
+//! torpl: a toolchain for TORPL, the task-oriented robot programming language of
+//! Jacak and Rozenblit, "Automatic simulation of a robot program for a sequential
+//! manufacturing process" (Robotica, 1992).
+//!
+//! Layers depend one way (see `book/src/architecture.md`):
+//! [`diag`] and [`syntax`] know nothing of cells or simulation; [`cell`] loads the
+//! line description; [`check`] resolves and verifies programs against a cell;
+//! [`devs`] is a generic DEVS kernel that knows nothing of robots; [`line`] models
+//! the paper's devices on it; [`cli`] is the command line on top.
+
+pub mod cell;
+pub mod check;
+pub mod cli;
+pub mod devs;
+pub mod diag;
+pub mod line;
+pub mod syntax;
