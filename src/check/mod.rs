@@ -1,1 +1,22 @@
-//! Semantic checks of a parsed program: name resolution against the cell, arity, index bounds.
+//! Semantic checks of a parsed program: name resolution against the cell,
+//! arity, index bounds ([`names`]).
+
+pub mod names;
+
+use crate::diag::{Diagnostic, FileId};
+use crate::syntax::Program;
+
+/// What the name checks need of a cell: its names, devices in line order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LineNames {
+    /// `M[0]` (feeder) .. `M[F]` (output).
+    pub devices: Vec<String>,
+    /// Extra named positions such as `parking`.
+    pub positions: Vec<String>,
+    pub parts: Vec<String>,
+}
+
+/// Every check that needs no simulation; `names` comes from the program's cell.
+pub fn check(file: FileId, program: &Program, names: Option<&LineNames>) -> Vec<Diagnostic> {
+    names::check_names(file, program, names)
+}

@@ -106,6 +106,11 @@ codes! {
     /// skipped, so that no input can overflow the parser's stack.
     E0202 "nesting-too-deep" Error "nesting too deep";
 
+    /// One line holds at most 1,000 operators (`AND`, `OR`, `NOT`, `+`, `-`,
+    /// `*`). A longer expression is reported and the rest of its line skipped,
+    /// so that no input builds a tree too deep to walk.
+    E0203 "expression-too-long" Error "expression too long";
+
     // ---- E08xx: the cell file ---------------------------------------------------
 
     /// The cell file is not valid TOML.

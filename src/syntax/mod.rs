@@ -1,1 +1,79 @@
-//! TORPL syntax: lexer, parser, AST and formatter. Knows nothing of cells or simulation.
+//! TORPL syntax: lexer, parser, AST and formatter. Knows nothing of cells or
+//! simulation.
+//!
+//! [`parse`] always returns a [`Program`], with every diagnostic found; the
+//! pipeline is [`source_text`] (size and encoding), [`lexer::lex`],
+//! [`balance::balance`] (nesting limits, unclosed blocks), [`parser`].
+
+pub mod ast;
+pub mod balance;
+pub mod fmt;
+pub mod lexer;
+pub mod parser;
+
+use crate::diag::{Code, Diagnostic, FileId, Span};
+pub use ast::Program;
+use lexer::Token;
+
+/// The largest file torpl reads (E0201).
+pub const MAX_FILE_BYTES: usize = 16 * 1024 * 1024;
+
+/// A `#` comment: its span and text (with the `#`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Comment {
+    pub span: Span,
+    pub text: String,
+}
+
+/// The result of parsing one file.
+#[derive(Clone, Debug)]
+pub struct Parse {
+    pub program: Program,
+    pub comments: Vec<Comment>,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Parse {
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics.iter().any(Diagnostic::is_error)
+    }
+}
+
+/// Checks a file's bytes before lexing: its size (E0201) and encoding (E0002).
+/// On success the text is the bytes as UTF-8.
+pub fn source_text(file: FileId, bytes: &[u8]) -> Result<&str, Diagnostic> {
+    if bytes.len() > MAX_FILE_BYTES {
+        return Err(Diagnostic::new(
+            Code::E0201,
+            file,
+            Span::default(),
+            format!("the file has {} bytes; torpl reads at most {} (16 MiB)", bytes.len(), MAX_FILE_BYTES),
+        ));
+    }
+    std::str::from_utf8(bytes).map_err(|e| {
+        let at = e.valid_up_to();
+        Diagnostic::new(Code::E0002, file, Span::new(at, at), format!("invalid UTF-8 at byte offset {at}"))
+    })
+}
+
+/// Parses a whole file. Never fails: what did not parse is an error node and a diagnostic.
+pub fn parse(file: FileId, text: &str) -> Parse {
+    let mut diagnostics = Vec::new();
+    if text.len() > MAX_FILE_BYTES {
+        diagnostics.extend(source_text(file, text.as_bytes()).err());
+        return Parse { program: Program::default(), comments: Vec::new(), diagnostics };
+    }
+    let tokens = lexer::lex(file, text, &mut diagnostics);
+    let mut comments = Vec::new();
+    let mut code_tokens = Vec::with_capacity(tokens.len());
+    for (token, span) in tokens {
+        match token {
+            Token::Comment(text) => comments.push(Comment { span, text: text.to_string() }),
+            _ => code_tokens.push((token, span)),
+        }
+    }
+    let balanced = balance::balance(file, code_tokens, &mut diagnostics);
+    let program = parser::parse_tokens(file, &balanced, text.len(), &mut diagnostics);
+    diagnostics.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
+    Parse { program, comments, diagnostics }
+}

@@ -1,0 +1,438 @@
+//! Name resolution and index bounds (E1xxx): every device, position, part,
+//! macro and variable a program names must exist, every call must match its
+//! macro's arity, and every `M[expr]` must stay inside the line.
+//!
+//! Index bounds are exact, never a guess: the checker enumerates the values that
+//! the `FOR`, `SELECT` and macro variables in scope take together (up to
+//! [`MAX_ASSIGNMENTS`] combinations, past which it stays silent), so `M[j-i]`
+//! inside `FOR j = i TO N` is judged by the values `j - i` really takes.
+
+use super::LineNames;
+use crate::diag::{Code, Diagnostic, FileId, Span, did_you_mean};
+use crate::syntax::ast::*;
+use std::collections::{HashMap, HashSet};
+
+/// How many joint values of the variables in scope are enumerated.
+pub const MAX_ASSIGNMENTS: usize = 10_000;
+/// How many macro expansions the bounds check follows in one program.
+pub const MAX_EXPANSIONS: usize = 10_000;
+
+/// The variables in scope and the values they can take together.
+#[derive(Clone, Debug)]
+struct Scope {
+    vars: Vec<String>,
+    /// Each row gives one value per variable; `None` when unknown or too many.
+    rows: Option<Vec<Vec<i64>>>,
+}
+
+impl Scope {
+    fn empty() -> Scope {
+        Scope { vars: Vec::new(), rows: Some(vec![Vec::new()]) }
+    }
+
+    fn has(&self, name: &str) -> bool {
+        self.vars.iter().any(|v| v == name)
+    }
+}
+
+struct Checker<'a> {
+    file: FileId,
+    names: Option<&'a LineNames>,
+    macros: HashMap<&'a str, &'a Macro>,
+    recursive: HashSet<&'a str>,
+    diags: Vec<Diagnostic>,
+    reported: HashSet<(Code, Span)>,
+    expansions: usize,
+}
+
+/// Checks names, arity and index bounds of `program`; `names` is the cell's line,
+/// without which device, position and part names and the upper bounds of
+/// indices cannot be checked.
+pub fn check_names(file: FileId, program: &Program, names: Option<&LineNames>) -> Vec<Diagnostic> {
+    let mut c = Checker {
+        file,
+        names,
+        macros: HashMap::new(),
+        recursive: HashSet::new(),
+        diags: Vec::new(),
+        reported: HashSet::new(),
+        expansions: 0,
+    };
+    for m in &program.macros {
+        if let Some(first) = c.macros.get(m.name.text.as_str()) {
+            let first_span = first.name.span;
+            c.push(
+                Diagnostic::new(Code::E1008, file, m.name.span, format!("macro `{}` is defined twice", m.name.text))
+                    .label(first_span, "first defined here"),
+            );
+            continue;
+        }
+        c.macros.insert(&m.name.text, m);
+        let mut seen: HashMap<&str, Span> = HashMap::new();
+        for p in &m.params {
+            if let Some(&first) = seen.get(p.text.as_str()) {
+                c.push(
+                    Diagnostic::new(Code::E1009, file, p.span, format!("parameter `{}` is listed twice", p.text))
+                        .label(first, "first listed here"),
+                );
+            }
+            seen.insert(&p.text, p.span);
+        }
+    }
+    c.find_recursion(program);
+    for m in &program.macros {
+        let scope = Scope { vars: m.params.iter().map(|p| p.text.clone()).collect(), rows: None };
+        c.block(&m.body, &scope, true, None);
+    }
+    c.block(&program.body, &Scope::empty(), true, None);
+    c.diags
+}
+
+impl<'a> Checker<'a> {
+    fn push(&mut self, d: Diagnostic) {
+        if self.reported.insert((d.code, d.loc.span)) {
+            self.diags.push(d);
+        }
+    }
+
+    fn constant(&self, name: &str) -> Option<Option<i64>> {
+        let n = self.names.map(|l| l.devices.len() as i64 - 2);
+        match name {
+            "N" => Some(n),
+            "F" => Some(n.map(|n| n + 1)),
+            _ => None,
+        }
+    }
+
+    /// Marks every macro that can reach itself through calls (E1010).
+    fn find_recursion(&mut self, program: &'a Program) {
+        fn calls<'b>(body: &'b [Stmt], out: &mut Vec<&'b Name>) {
+            for s in body {
+                match &s.kind {
+                    StmtKind::Call { name, .. } => out.push(name),
+                    StmtKind::If { arms, otherwise } => {
+                        arms.iter().for_each(|(_, b)| calls(b, out));
+                        otherwise.iter().for_each(|b| calls(b, out));
+                    }
+                    StmtKind::Loop { body } | StmtKind::For { body, .. } => calls(body, out),
+                    StmtKind::Select { body, otherwise, .. } => {
+                        calls(body, out);
+                        otherwise.iter().for_each(|b| calls(b, out));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        let graph: HashMap<&str, Vec<&Name>> = program
+            .macros
+            .iter()
+            .map(|m| {
+                let mut out = Vec::new();
+                calls(&m.body, &mut out);
+                (m.name.text.as_str(), out)
+            })
+            .collect();
+        for m in &program.macros {
+            // Depth-first search from m's callees, looking for m.
+            let start = m.name.text.as_str();
+            let mut stack: Vec<&str> = graph.get(start).map(|v| v.iter().map(|n| n.text.as_str()).collect()).unwrap_or_default();
+            let mut seen = HashSet::new();
+            while let Some(next) = stack.pop() {
+                if next == start {
+                    self.recursive.insert(start);
+                    let span = m.name.span;
+                    self.push(
+                        Diagnostic::new(Code::E1010, self.file, span, format!("macro `{start}` calls itself"))
+                            .note("macros are expanded in place, so this one would never finish expanding"),
+                    );
+                    break;
+                }
+                if seen.insert(next) {
+                    stack.extend(graph.get(next).into_iter().flatten().map(|n| n.text.as_str()));
+                }
+            }
+        }
+    }
+
+    /// `report` says whether names are reported (false while re-walking a macro
+    /// body at a call, for bounds only); `call` is the call being expanded.
+    fn block(&mut self, body: &'a [Stmt], scope: &Scope, report: bool, call: Option<Span>) {
+        for s in body {
+            self.stmt(s, scope, report, call);
+        }
+    }
+
+    fn stmt(&mut self, s: &'a Stmt, scope: &Scope, report: bool, call: Option<Span>) {
+        match &s.kind {
+            StmtKind::Move { holding, from, to, via, .. } => {
+                if let Some(part) = holding {
+                    self.part(part, report);
+                }
+                for p in from.iter().chain(std::iter::once(to)).chain(via) {
+                    self.place(p, scope, report, call, false);
+                }
+            }
+            StmtKind::Pickup { part, at: p } | StmtKind::Place { part, on: p } => {
+                self.part(part, report);
+                self.place(p, scope, report, call, false);
+            }
+            StmtKind::PickAndPlace { part, from, to } => {
+                self.part(part, report);
+                self.place(from, scope, report, call, false);
+                self.place(to, scope, report, call, false);
+            }
+            StmtKind::Wait { cond, .. } => self.cond(cond, scope, report, call),
+            StmtKind::Start { device } => self.place(device, scope, report, call, true),
+            StmtKind::If { arms, otherwise } => {
+                for (cond, body) in arms {
+                    self.cond(cond, scope, report, call);
+                    self.block(body, scope, report, call);
+                }
+                if let Some(body) = otherwise {
+                    self.block(body, scope, report, call);
+                }
+            }
+            StmtKind::Loop { body } => self.block(body, scope, report, call),
+            StmtKind::For { var, from, to, body } => {
+                self.expr(from, scope, report);
+                self.expr(to, scope, report);
+                let inner = self.bind(scope, var, from, to);
+                self.block(body, &inner, report, call);
+            }
+            StmtKind::Select { var, from, to, cond, body, otherwise } => {
+                self.expr(from, scope, report);
+                self.expr(to, scope, report);
+                let inner = self.bind(scope, var, from, to);
+                self.cond(cond, &inner, report, call);
+                self.block(body, &inner, report, call);
+                if let Some(body) = otherwise {
+                    self.block(body, scope, report, call);
+                }
+            }
+            StmtKind::Call { name, args } => self.call(s.span, name, args, scope, report),
+            StmtKind::Halt | StmtKind::Error => {}
+        }
+    }
+
+    /// The scope inside `FOR var = from TO to` (or a SELECT over `from..to`).
+    fn bind(&self, scope: &Scope, var: &Name, from: &Expr, to: &Expr) -> Scope {
+        let mut vars = scope.vars.clone();
+        vars.push(var.text.clone());
+        let rows = scope.rows.as_ref().and_then(|rows| {
+            let mut out = Vec::new();
+            for row in rows {
+                let (a, b) = (self.eval(from, &scope.vars, row)?, self.eval(to, &scope.vars, row)?);
+                let count = if b >= a { (b - a).checked_add(1)? as usize } else { 0 };
+                if out.len() + count > MAX_ASSIGNMENTS {
+                    return None;
+                }
+                for v in a..=b {
+                    let mut r = row.clone();
+                    r.push(v);
+                    out.push(r);
+                }
+            }
+            Some(out)
+        });
+        Scope { vars, rows }
+    }
+
+    fn eval(&self, e: &Expr, vars: &[String], row: &[i64]) -> Option<i64> {
+        match &e.kind {
+            ExprKind::Int(v) => Some(*v),
+            ExprKind::Var(name) => match vars.iter().rposition(|v| v == name) {
+                Some(i) => row.get(i).copied(),
+                None => self.constant(name).flatten(),
+            },
+            ExprKind::Neg(a) => self.eval(a, vars, row)?.checked_neg(),
+            ExprKind::Paren(a) => self.eval(a, vars, row),
+            ExprKind::Binary(op, a, b) => {
+                let (a, b) = (self.eval(a, vars, row)?, self.eval(b, vars, row)?);
+                match op {
+                    BinOp::Add => a.checked_add(b),
+                    BinOp::Sub => a.checked_sub(b),
+                    BinOp::Mul => a.checked_mul(b),
+                }
+            }
+            ExprKind::Error => None,
+        }
+    }
+
+    /// Reports unknown variables in `e`.
+    fn expr(&mut self, e: &Expr, scope: &Scope, report: bool) {
+        if !report {
+            return;
+        }
+        match &e.kind {
+            ExprKind::Var(name) => {
+                if !scope.has(name) && self.constant(name).is_none() {
+                    let mut d = Diagnostic::new(Code::E1007, self.file, e.span, format!("unknown variable `{name}`"));
+                    let candidates: Vec<&str> = scope.vars.iter().map(String::as_str).chain(["N", "F"]).collect();
+                    if let Some(s) = did_you_mean(name, candidates) {
+                        d = d.help(format!("did you mean `{s}`?"));
+                    }
+                    self.push(d.note("expressions use FOR, SELECT and macro variables, N (the number of machines) and F (= N+1)"));
+                }
+            }
+            ExprKind::Neg(a) | ExprKind::Paren(a) => self.expr(a, scope, report),
+            ExprKind::Binary(_, a, b) => {
+                self.expr(a, scope, report);
+                self.expr(b, scope, report);
+            }
+            ExprKind::Int(_) | ExprKind::Error => {}
+        }
+    }
+
+    fn part(&mut self, part: &Name, report: bool) {
+        let Some(names) = self.names.filter(|_| report) else { return };
+        if names.parts.iter().any(|p| *p == part.text) {
+            return;
+        }
+        let mut d = Diagnostic::new(Code::E1003, self.file, part.span, format!("unknown part `{}`", part.text));
+        if let Some(s) = did_you_mean(&part.text, names.parts.iter().map(String::as_str)) {
+            d = d.help(format!("did you mean `{s}`?"));
+        }
+        self.push(d.note(format!("the cell's parts: {}", names.parts.join(", "))));
+    }
+
+    /// A position (or, with `device`, a device) reference.
+    fn place(&mut self, place: &Place, scope: &Scope, report: bool, call: Option<Span>, device: bool) {
+        match place {
+            Place::Indexed { index, span } => {
+                self.expr(index, scope, report);
+                self.bounds(index, *span, scope, call);
+            }
+            // A variable in scope names the device of that index (`MOVE EMPTY TO k` is `M[k]`).
+            Place::Named(n) if !n.quoted && scope.has(&n.text) => {
+                let index = Expr { kind: ExprKind::Var(n.text.clone()), span: n.span };
+                self.bounds(&index, n.span, scope, call);
+            }
+            Place::Named(n) => {
+                let Some(names) = self.names.filter(|_| report) else { return };
+                let is_device = names.devices.iter().any(|d| *d == n.text);
+                let is_position = names.positions.iter().any(|p| *p == n.text);
+                if is_device || (is_position && !device) {
+                    return;
+                }
+                let d = if is_position {
+                    Diagnostic::new(Code::E1011, self.file, n.span, format!("`{}` is a position, not a device", n.text))
+                        .note("only devices have a state and a start signal")
+                } else if device {
+                    let mut d = Diagnostic::new(Code::E1001, self.file, n.span, format!("unknown device `{}`", n.text));
+                    if let Some(s) = did_you_mean(&n.text, names.devices.iter().map(String::as_str)) {
+                        d = d.help(format!("did you mean `{s}`?"));
+                    }
+                    d.note(format!("the line's devices: {}", names.devices.join(", ")))
+                } else {
+                    let all = names.devices.iter().chain(&names.positions).map(String::as_str);
+                    let mut d = Diagnostic::new(Code::E1002, self.file, n.span, format!("unknown position `{}`", n.text));
+                    if let Some(s) = did_you_mean(&n.text, all) {
+                        d = d.help(format!("did you mean `{s}`?"));
+                    }
+                    let all: Vec<&str> = names.devices.iter().chain(&names.positions).map(String::as_str).collect();
+                    d.note(format!("the cell's positions: {}", all.join(", ")))
+                };
+                self.push(d);
+            }
+        }
+    }
+
+    /// E1006 when `index` can leave `0..=F` for some value of the variables.
+    fn bounds(&mut self, index: &Expr, span: Span, scope: &Scope, call: Option<Span>) {
+        let Some(rows) = &scope.rows else { return };
+        let f = self.constant("F").flatten();
+        let mut bad: Option<i64> = None;
+        let mut lo = i64::MAX;
+        let mut hi = i64::MIN;
+        for row in rows {
+            let Some(v) = self.eval(index, &scope.vars, row) else { return };
+            lo = lo.min(v);
+            hi = hi.max(v);
+            if bad.is_none() && (v < 0 || f.is_some_and(|f| v > f)) {
+                bad = Some(v);
+            }
+        }
+        let Some(v) = bad else { return };
+        let line = match f {
+            Some(f) => format!("the line's devices are M[0] (the feeder) to M[{f}] (the output, F)"),
+            None => "device indices start at M[0], the feeder".to_string(),
+        };
+        let message = if lo == hi {
+            format!("device index {v} is outside the line")
+        } else {
+            format!("device index ranges over {lo}..{hi}, and {v} is outside the line")
+        };
+        let mut d = Diagnostic::new(Code::E1006, self.file, span, message).note(line);
+        if let Some(call) = call {
+            d = d.label(call, "in the expansion of this call");
+        }
+        self.push(d);
+    }
+
+    fn cond(&mut self, c: &Cond, scope: &Scope, report: bool, call: Option<Span>) {
+        match &c.kind {
+            CondKind::Or(a, b) | CondKind::And(a, b) => {
+                self.cond(a, scope, report, call);
+                self.cond(b, scope, report, call);
+            }
+            CondKind::Not(a) | CondKind::Paren(a) => self.cond(a, scope, report, call),
+            CondKind::Is { device, .. } => self.place(device, scope, report, call, true),
+            CondKind::Holding | CondKind::Empty | CondKind::Error => {}
+        }
+    }
+
+    fn call(&mut self, span: Span, name: &Name, args: &[Expr], scope: &Scope, report: bool) {
+        for a in args {
+            self.expr(a, scope, report);
+        }
+        let Some(&m) = self.macros.get(name.text.as_str()) else {
+            if report {
+                let mut d = Diagnostic::new(Code::E1004, self.file, name.span, format!("unknown macro `{}`", name.text));
+                if let Some(s) = did_you_mean(&name.text, self.macros.keys().copied()) {
+                    d = d.help(format!("did you mean `{s}`?"));
+                }
+                self.push(d);
+            }
+            return;
+        };
+        if m.params.len() != args.len() {
+            if report {
+                let plural = |n: usize| if n == 1 { "" } else { "s" };
+                self.push(
+                    Diagnostic::new(
+                        Code::E1005,
+                        self.file,
+                        span,
+                        format!(
+                            "macro `{}` takes {} argument{}, but {} {} given",
+                            name.text,
+                            m.params.len(),
+                            plural(m.params.len()),
+                            args.len(),
+                            if args.len() == 1 { "is" } else { "are" }
+                        ),
+                    )
+                    .label(m.name.span, "defined here"),
+                );
+            }
+            return;
+        }
+        if self.recursive.contains(name.text.as_str()) || self.expansions >= MAX_EXPANSIONS {
+            return;
+        }
+        self.expansions += 1;
+        // The macro body sees its parameters only, bound to the arguments' values.
+        let rows = scope.rows.as_ref().and_then(|rows| {
+            let mut out: Vec<Vec<i64>> = Vec::with_capacity(rows.len());
+            for row in rows {
+                let values: Option<Vec<i64>> = args.iter().map(|a| self.eval(a, &scope.vars, row)).collect();
+                out.push(values?);
+            }
+            out.sort_unstable();
+            out.dedup();
+            Some(out)
+        });
+        let inner = Scope { vars: m.params.iter().map(|p| p.text.clone()).collect(), rows };
+        self.block(&m.body, &inner, false, Some(span));
+    }
+}

@@ -1,0 +1,280 @@
+//! The abstract syntax tree of a TORPL program. Every node carries its span;
+//! parts that did not parse are `Error` nodes, so a tree always exists.
+
+use crate::diag::Span;
+
+/// A whole program (TORPL.md section 2, `program`).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Program {
+    pub name: Option<Name>,
+    /// The `CELL "file"` line: the path without quotes, and the span of the string.
+    pub cell: Option<(String, Span)>,
+    pub macros: Vec<Macro>,
+    pub body: Vec<Stmt>,
+    /// Whether the file ends with `END PROGRAM`.
+    pub end_program: bool,
+}
+
+/// A name as written: bare (`lathe_B`) or quoted (`"0-position"`, without the quotes).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Name {
+    pub text: String,
+    pub quoted: bool,
+    pub span: Span,
+}
+
+/// `MACRO name(params) body END MACRO`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Macro {
+    pub name: Name,
+    pub params: Vec<Name>,
+    pub body: Vec<Stmt>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stmt {
+    pub kind: StmtKind,
+    pub span: Span,
+}
+
+/// The criterion of `MINIMIZE`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Criterion {
+    Time,
+    Energy,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum StmtKind {
+    /// `MOVE EMPTY|HOLDING part [FROM p] TO q [VIA ...] [MINIMIZE ...]`; `holding` is
+    /// `None` for EMPTY.
+    Move {
+        holding: Option<Name>,
+        from: Option<Place>,
+        to: Place,
+        via: Vec<Place>,
+        minimize: Option<Criterion>,
+    },
+    Pickup { part: Name, at: Place },
+    Place { part: Name, on: Place },
+    /// `WAIT FOR cond [TIMEOUT seconds]`.
+    Wait { cond: Cond, timeout: Option<(f64, Span)> },
+    Start { device: Place },
+    /// `PICK-AND-PLACE part FROM a TO b`, expanded by [`crate::check`].
+    PickAndPlace { part: Name, from: Place, to: Place },
+    /// `IF c THEN ... {ELSIF c THEN ...} [ELSE ...] END IF`.
+    If { arms: Vec<(Cond, Vec<Stmt>)>, otherwise: Option<Vec<Stmt>> },
+    Loop { body: Vec<Stmt> },
+    For { var: Name, from: Expr, to: Expr, body: Vec<Stmt> },
+    /// `SELECT var IN from..to NEAREST WHERE cond body [ELSE ...] END SELECT`.
+    Select { var: Name, from: Expr, to: Expr, cond: Cond, body: Vec<Stmt>, otherwise: Option<Vec<Stmt>> },
+    Call { name: Name, args: Vec<Expr> },
+    Halt,
+    /// A statement that did not parse; its diagnostic was reported.
+    Error,
+}
+
+/// A position or device reference: a name, or `M[expr]`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Place {
+    Named(Name),
+    Indexed { index: Expr, span: Span },
+}
+
+impl Place {
+    pub fn span(&self) -> Span {
+        match self {
+            Place::Named(n) => n.span,
+            Place::Indexed { span, .. } => *span,
+        }
+    }
+}
+
+/// A device state in a condition (eq. 15-21).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DeviceState {
+    /// A, "not work-free".
+    Free,
+    /// B, "not work-not free".
+    Ready,
+    /// C, "work-not free".
+    Working,
+}
+
+impl DeviceState {
+    /// The paper's quoted name of the state.
+    pub fn paper_name(self) -> &'static str {
+        match self {
+            DeviceState::Free => "not work-free",
+            DeviceState::Ready => "not work-not free",
+            DeviceState::Working => "work-not free",
+        }
+    }
+
+    pub fn keyword(self) -> &'static str {
+        match self {
+            DeviceState::Free => "FREE",
+            DeviceState::Ready => "READY",
+            DeviceState::Working => "WORKING",
+        }
+    }
+
+    pub fn from_paper_name(s: &str) -> Option<DeviceState> {
+        [DeviceState::Free, DeviceState::Ready, DeviceState::Working]
+            .into_iter()
+            .find(|d| d.paper_name() == s)
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cond {
+    pub kind: CondKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum CondKind {
+    Or(Box<Cond>, Box<Cond>),
+    And(Box<Cond>, Box<Cond>),
+    Not(Box<Cond>),
+    Paren(Box<Cond>),
+    /// `dev EQ state` (`equal`) or `dev NE state`; `quoted` keeps the paper's spelling.
+    Is { device: Place, equal: bool, state: DeviceState, quoted: bool },
+    Holding,
+    Empty,
+    Error,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExprKind {
+    Int(i64),
+    /// A loop, SELECT or macro variable, or `N` / `F`.
+    Var(String),
+    Neg(Box<Expr>),
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+    Paren(Box<Expr>),
+    Error,
+}
+
+/// Sets every span in the tree to the empty span at 0: for comparing trees by
+/// structure alone (the formatter's round-trip tests).
+pub fn erase_spans(program: &mut Program) {
+    let zero = Span::default();
+    fn name(n: &mut Name) {
+        n.span = Span::default();
+    }
+    fn place(p: &mut Place) {
+        match p {
+            Place::Named(n) => name(n),
+            Place::Indexed { index, span } => {
+                *span = Span::default();
+                expr(index);
+            }
+        }
+    }
+    fn expr(e: &mut Expr) {
+        e.span = Span::default();
+        match &mut e.kind {
+            ExprKind::Neg(a) | ExprKind::Paren(a) => expr(a),
+            ExprKind::Binary(_, a, b) => {
+                expr(a);
+                expr(b);
+            }
+            ExprKind::Int(_) | ExprKind::Var(_) | ExprKind::Error => {}
+        }
+    }
+    fn cond(c: &mut Cond) {
+        c.span = Span::default();
+        match &mut c.kind {
+            CondKind::Or(a, b) | CondKind::And(a, b) => {
+                cond(a);
+                cond(b);
+            }
+            CondKind::Not(a) | CondKind::Paren(a) => cond(a),
+            CondKind::Is { device, .. } => place(device),
+            CondKind::Holding | CondKind::Empty | CondKind::Error => {}
+        }
+    }
+    fn stmts(s: &mut [Stmt]) {
+        s.iter_mut().for_each(stmt);
+    }
+    fn stmt(s: &mut Stmt) {
+        s.span = Span::default();
+        match &mut s.kind {
+            StmtKind::Move { holding, from, to, via, .. } => {
+                holding.iter_mut().for_each(name);
+                from.iter_mut().for_each(place);
+                place(to);
+                via.iter_mut().for_each(place);
+            }
+            StmtKind::Pickup { part, at: p } | StmtKind::Place { part, on: p } => {
+                name(part);
+                place(p);
+            }
+            StmtKind::Wait { cond: c, timeout } => {
+                cond(c);
+                if let Some((_, sp)) = timeout {
+                    *sp = Span::default();
+                }
+            }
+            StmtKind::Start { device } => place(device),
+            StmtKind::PickAndPlace { part, from, to } => {
+                name(part);
+                place(from);
+                place(to);
+            }
+            StmtKind::If { arms, otherwise } => {
+                for (c, b) in arms {
+                    cond(c);
+                    stmts(b);
+                }
+                otherwise.iter_mut().for_each(|b| stmts(b));
+            }
+            StmtKind::Loop { body } => stmts(body),
+            StmtKind::For { var, from, to, body } => {
+                name(var);
+                expr(from);
+                expr(to);
+                stmts(body);
+            }
+            StmtKind::Select { var, from, to, cond: c, body, otherwise } => {
+                name(var);
+                expr(from);
+                expr(to);
+                cond(c);
+                stmts(body);
+                otherwise.iter_mut().for_each(|b| stmts(b));
+            }
+            StmtKind::Call { name: n, args } => {
+                name(n);
+                args.iter_mut().for_each(expr);
+            }
+            StmtKind::Halt | StmtKind::Error => {}
+        }
+    }
+    program.name.iter_mut().for_each(name);
+    if let Some((_, sp)) = &mut program.cell {
+        *sp = zero;
+    }
+    for m in &mut program.macros {
+        m.span = zero;
+        name(&mut m.name);
+        m.params.iter_mut().for_each(name);
+        stmts(&mut m.body);
+    }
+    stmts(&mut program.body);
+}

@@ -1,0 +1,285 @@
+//! Before parsing: enforce the nesting limits and balance the blocks.
+//!
+//! The token stream is rewritten so that the parser only ever sees blocks that
+//! close, nesting at most [`MAX_DEPTH`] deep, and lines of at most
+//! [`MAX_OPERATORS`] operators:
+//! - a block left open (at the end of the file, or when an `END` of an enclosing
+//!   block comes first) gets a zero-width `END kind` inserted, and E0102;
+//! - an `END kind` with no open block of that kind is dropped, with E0102;
+//! - tokens past the depth limit are dropped up to their closer, with E0202;
+//! - the rest of a line past the operator limit is dropped, with E0203.
+//!
+//! This keeps the parser's recursion bounded and its error recovery local,
+//! whatever the input.
+
+use super::lexer::Token;
+use crate::diag::{Code, Diagnostic, FileId, Span};
+
+/// How deep blocks and parentheses may nest together.
+pub const MAX_DEPTH: usize = 200;
+/// How many operators one line may hold.
+pub const MAX_OPERATORS: usize = 1000;
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Open {
+    Block(BlockKind),
+    Paren,
+    Bracket,
+}
+
+/// The kinds of block that an `END kind` closes.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum BlockKind {
+    If,
+    Loop,
+    For,
+    Select,
+    Macro,
+}
+
+impl BlockKind {
+    fn of(token: &Token<'_>) -> Option<BlockKind> {
+        Some(match token {
+            Token::If => BlockKind::If,
+            Token::Loop => BlockKind::Loop,
+            Token::For => BlockKind::For,
+            Token::Select => BlockKind::Select,
+            Token::Macro => BlockKind::Macro,
+            _ => return None,
+        })
+    }
+
+    fn token(self) -> Token<'static> {
+        match self {
+            BlockKind::If => Token::If,
+            BlockKind::Loop => Token::Loop,
+            BlockKind::For => Token::For,
+            BlockKind::Select => Token::Select,
+            BlockKind::Macro => Token::Macro,
+        }
+    }
+}
+
+fn is_operator(t: &Token<'_>) -> bool {
+    matches!(t, Token::And | Token::Or | Token::Not | Token::Plus | Token::Minus | Token::Star)
+}
+
+/// Rewrites `tokens` (comments already removed) as described in the module docs.
+pub fn balance<'a>(file: FileId, tokens: Vec<(Token<'a>, Span)>, diags: &mut Vec<Diagnostic>) -> Vec<(Token<'a>, Span)> {
+    let mut out: Vec<(Token<'a>, Span)> = Vec::with_capacity(tokens.len() + 8);
+    let mut stack: Vec<(Open, Span)> = Vec::new();
+    // While over the depth limit: the depth to return to before keeping tokens again.
+    let mut skipping_to: Option<usize> = None;
+    let mut operators = 0usize;
+    let mut skipping_line = false;
+    let mut i = 0;
+    while i < tokens.len() {
+        let (token, span) = tokens[i];
+        if matches!(token, Token::Newline | Token::Semi) {
+            operators = 0;
+            skipping_line = false;
+        } else if skipping_line {
+            i += 1;
+            continue;
+        } else if is_operator(&token) {
+            operators += 1;
+            if operators > MAX_OPERATORS && skipping_to.is_none() {
+                diags.push(
+                    Diagnostic::new(Code::E0203, file, span, format!("more than {MAX_OPERATORS} operators on one line"))
+                        .note("the rest of this line is skipped"),
+                );
+                skipping_line = true;
+                i += 1;
+                continue;
+            }
+        }
+
+        // What this token opens or closes.
+        let prev = i.checked_sub(1).map(|j| tokens[j].0);
+        let opens = match token {
+            Token::LParen => Some(Open::Paren),
+            Token::LBracket => Some(Open::Bracket),
+            // `WAIT FOR` is a condition, not a loop.
+            Token::For if prev == Some(Token::Wait) => None,
+            t if prev != Some(Token::End) => BlockKind::of(&t).map(Open::Block),
+            _ => None,
+        };
+        if let Some(open) = opens {
+            stack.push((open, span));
+            if skipping_to.is_none() && stack.len() > MAX_DEPTH {
+                diags.push(
+                    Diagnostic::new(Code::E0202, file, span, format!("nesting deeper than {MAX_DEPTH} levels"))
+                        .note("this block or parenthesis and everything inside it are skipped"),
+                );
+                skipping_to = Some(MAX_DEPTH);
+            }
+            if skipping_to.is_none() {
+                out.push((token, span));
+            }
+            i += 1;
+            continue;
+        }
+
+        match token {
+            Token::RParen | Token::RBracket => {
+                let want = if token == Token::RParen { Open::Paren } else { Open::Bracket };
+                if stack.last().map(|(o, _)| *o) == Some(want) {
+                    stack.pop();
+                }
+                // An unmatched closer is left for the parser to report.
+                if skipping_to.is_none() {
+                    out.push((token, span));
+                } else if Some(stack.len()) == skipping_to {
+                    skipping_to = None;
+                }
+                i += 1;
+            }
+            Token::End => {
+                let next = tokens.get(i + 1).copied();
+                let kind = next.and_then(|(t, _)| BlockKind::of(&t));
+                if skipping_to.is_some() {
+                    if kind.is_some() {
+                        pop_block(&mut stack);
+                        if Some(stack.len()) == skipping_to {
+                            skipping_to = None;
+                        }
+                        i += 2;
+                    } else {
+                        i += 1;
+                    }
+                    continue;
+                }
+                match (kind, next) {
+                    (Some(kind), Some((kind_token, kind_span))) => {
+                        let end_span = span.cover(kind_span);
+                        // Drop parentheses left open on the way (the parser reports them).
+                        while matches!(stack.last(), Some((Open::Paren | Open::Bracket, _))) {
+                            stack.pop();
+                        }
+                        if stack.iter().any(|(o, _)| *o == Open::Block(kind)) {
+                            close_until(file, &mut stack, &mut out, Some(kind), end_span, diags);
+                            stack.pop();
+                            out.push((token, span));
+                            out.push((kind_token, kind_span));
+                        } else {
+                            diags.push(
+                                Diagnostic::new(
+                                    Code::E0102,
+                                    file,
+                                    end_span,
+                                    format!("`END {}` without an open `{}`", kind.token(), kind.token()),
+                                )
+                                .note("this END is ignored"),
+                            );
+                        }
+                        i += 2;
+                    }
+                    (None, Some((Token::Program, _))) => {
+                        close_until(file, &mut stack, &mut out, None, span, diags);
+                        out.push((token, span));
+                        i += 1;
+                    }
+                    _ => {
+                        out.push((token, span));
+                        i += 1;
+                    }
+                }
+            }
+            _ => {
+                if skipping_to.is_none() {
+                    out.push((token, span));
+                }
+                i += 1;
+            }
+        }
+    }
+    let eof = tokens.last().map_or(Span::default(), |(_, s)| Span::new(s.end as usize, s.end as usize));
+    if skipping_to.is_none() {
+        close_until(file, &mut stack, &mut out, None, eof, diags);
+    }
+    out
+}
+
+fn pop_block(stack: &mut Vec<(Open, Span)>) {
+    while let Some((open, _)) = stack.pop() {
+        if matches!(open, Open::Block(_)) {
+            break;
+        }
+    }
+}
+
+/// Closes every open block above the innermost `until` (all of them for `None`),
+/// inserting zero-width `END kind` tokens at `at` and reporting each.
+fn close_until<'a>(
+    file: FileId,
+    stack: &mut Vec<(Open, Span)>,
+    out: &mut Vec<(Token<'a>, Span)>,
+    until: Option<BlockKind>,
+    at: Span,
+    diags: &mut Vec<Diagnostic>,
+) {
+    let here = Span::new(at.start as usize, at.start as usize);
+    while let Some(&(open, open_span)) = stack.last() {
+        match open {
+            Open::Block(kind) if Some(kind) == until => break,
+            Open::Block(kind) => {
+                let what = if until.is_some() { "this END closes an enclosing block first" } else { "the file ends here" };
+                diags.push(
+                    Diagnostic::new(Code::E0102, file, open_span, format!("`{}` is not closed", kind.token()))
+                        .label(at, what)
+                        .help(format!("add `END {}`", kind.token())),
+                );
+                out.push((Token::End, here));
+                out.push((kind.token(), here));
+            }
+            Open::Paren | Open::Bracket => {}
+        }
+        stack.pop();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::syntax::lexer::lex;
+
+    fn run(text: &str) -> (String, Vec<Code>) {
+        let mut d = Vec::new();
+        let toks: Vec<_> =
+            lex(FileId(0), text, &mut d).into_iter().filter(|(t, _)| !matches!(t, Token::Comment(_))).collect();
+        let out = balance(FileId(0), toks, &mut d);
+        let s: Vec<String> = out.iter().map(|(t, _)| t.to_string()).collect();
+        (s.join(" "), d.iter().map(|d| d.code).collect())
+    }
+
+    #[test]
+    fn inserts_the_missing_end() {
+        let (s, c) = run("LOOP\nIF x THEN\nEND LOOP");
+        assert_eq!(s, "LOOP \\n IF x THEN \\n END IF END LOOP");
+        assert_eq!(c, vec![Code::E0102]);
+    }
+
+    #[test]
+    fn drops_a_stray_end_and_closes_at_eof() {
+        let (s, c) = run("END IF\nFOR i = 0 TO 1\nWAIT FOR HOLDING");
+        assert_eq!(s, "\\n FOR i = 0 TO 1 \\n WAIT FOR HOLDING END FOR");
+        assert_eq!(c, vec![Code::E0102, Code::E0102]);
+    }
+
+    #[test]
+    fn deep_nesting_is_cut_at_the_limit() {
+        let depth = MAX_DEPTH + 50;
+        let text = "LOOP\n".repeat(depth) + &"END LOOP\n".repeat(depth);
+        let (s, c) = run(&text);
+        assert_eq!(c, vec![Code::E0202]);
+        assert_eq!(s.matches("LOOP").count(), 2 * MAX_DEPTH);
+    }
+
+    #[test]
+    fn long_lines_are_cut() {
+        let text = "WAIT FOR ".to_string() + &"NOT ".repeat(MAX_OPERATORS + 5) + "HOLDING\nHALT";
+        let (s, c) = run(&text);
+        assert_eq!(c, vec![Code::E0203]);
+        assert!(s.ends_with("\\n HALT"));
+    }
+}

@@ -1,0 +1,487 @@
+//! The parser: tokens to a [`Program`], with chumsky.
+//!
+//! Parsing never fails. Each statement that does not parse becomes a
+//! [`StmtKind::Error`] node, skipped up to the end of its line (or through its
+//! block, nesting respected); conditions recover up to `THEN`. The blocks were
+//! balanced beforehand ([`super::balance`]), so recovery stays local and every
+//! syntax error of a file is reported in one run.
+
+use super::ast::*;
+use super::lexer::Token;
+use crate::diag::{Code, Diagnostic, FileId, Span};
+use chumsky::input::ValueInput;
+use chumsky::prelude::*;
+
+type Extra<'t, 's> = extra::Err<Rich<'t, Token<'s>, SimpleSpan>>;
+
+fn sp(s: SimpleSpan) -> Span {
+    Span::new(s.start, s.end)
+}
+
+/// A custom error carrying its code as a `E0000: ` prefix of the message
+/// (decoded in [`to_diagnostic`]).
+fn coded<'t, 's>(code: Code, span: SimpleSpan, message: impl std::fmt::Display) -> Rich<'t, Token<'s>, SimpleSpan> {
+    Rich::custom(span, format!("{}: {message}", code.as_str()))
+}
+
+/// What the top level of a file consists of, before it is assembled into a [`Program`].
+#[derive(Clone, Debug)]
+enum Item {
+    Stmt(Stmt),
+    Macro(Macro),
+    Program(Name, Span),
+    Cell(String, Span, Span),
+    EndProgram(Span),
+}
+
+fn name_parser<'t, 's: 't, I>() -> impl Parser<'t, I, Name, Extra<'t, 's>> + Clone
+where
+    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
+{
+    select! {
+        Token::Ident(s) => (s.to_string(), false),
+        Token::Str(s) => (s[1..s.len() - 1].to_string(), true),
+    }
+    .map_with(|(text, quoted), e| Name { text, quoted, span: sp(e.span()) })
+    .labelled("name")
+}
+
+fn expr_parser<'t, 's: 't, I>() -> impl Parser<'t, I, Expr, Extra<'t, 's>> + Clone
+where
+    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
+{
+    recursive(|expr| {
+        let int = select! { Token::Int(s) => s }.validate(|s: &str, e, emitter| match s.parse::<i64>() {
+            Ok(v) => ExprKind::Int(v),
+            Err(_) => {
+                emitter.emit(coded(Code::E0006, e.span(), format!("integer `{s}` does not fit in 64 bits")));
+                ExprKind::Error
+            }
+        });
+        let atom = choice((
+            int,
+            select! { Token::Ident(s) => ExprKind::Var(s.to_string()) },
+            expr.delimited_by(just(Token::LParen), just(Token::RParen))
+                .map(|e| ExprKind::Paren(Box::new(e))),
+        ))
+        .map_with(|kind, e| Expr { kind, span: sp(e.span()) })
+        .labelled("expression");
+        let unary = just(Token::Minus)
+            .map_with(|_, e| sp(e.span()))
+            .repeated()
+            .foldr(atom, |minus, e| Expr { span: minus.cover(e.span), kind: ExprKind::Neg(Box::new(e)) });
+        let product = unary.clone().foldl(just(Token::Star).ignore_then(unary).repeated(), |a, b| Expr {
+            span: a.span.cover(b.span),
+            kind: ExprKind::Binary(BinOp::Mul, Box::new(a), Box::new(b)),
+        });
+        let op = choice((just(Token::Plus).to(BinOp::Add), just(Token::Minus).to(BinOp::Sub)));
+        product.clone().foldl(op.then(product).repeated(), |a, (op, b)| Expr {
+            span: a.span.cover(b.span),
+            kind: ExprKind::Binary(op, Box::new(a), Box::new(b)),
+        })
+    })
+    .boxed()
+}
+
+fn place_parser<'t, 's: 't, I>(
+    expr: impl Parser<'t, I, Expr, Extra<'t, 's>> + Clone,
+) -> impl Parser<'t, I, Place, Extra<'t, 's>> + Clone
+where
+    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
+{
+    let indexed = select! { Token::Ident("M") => () }
+        .ignore_then(expr.delimited_by(just(Token::LBracket), just(Token::RBracket)))
+        .map_with(|index, e| Place::Indexed { index, span: sp(e.span()) });
+    indexed.or(name_parser().map(Place::Named)).labelled("position")
+}
+
+fn cond_parser<'t, 's: 't, I>(
+    place: impl Parser<'t, I, Place, Extra<'t, 's>> + Clone + 't,
+) -> impl Parser<'t, I, Cond, Extra<'t, 's>> + Clone
+where
+    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
+{
+    let state = select! {
+        Token::Free => Some((DeviceState::Free, false)),
+        Token::Ready => Some((DeviceState::Ready, false)),
+        Token::Working => Some((DeviceState::Working, false)),
+        Token::Str(s) => DeviceState::from_paper_name(&s[1..s.len() - 1]).map(|d| (d, true)),
+        Token::Ident(_) => None,
+    }
+    .validate(|state, e, emitter| {
+        if state.is_none() {
+            emitter.emit(coded(Code::E0103, e.span(), "unknown device state"));
+        }
+        state
+    })
+    .labelled("device state");
+    recursive(|cond| {
+        let is = place
+            .then(choice((just(Token::Eq).to(true), just(Token::Ne).to(false))))
+            .then(state)
+            .map(|((device, equal), state)| match state {
+                Some((state, quoted)) => CondKind::Is { device, equal, state, quoted },
+                None => CondKind::Error,
+            });
+        let atom = choice((
+            cond.delimited_by(just(Token::LParen), just(Token::RParen))
+                .map(|c| CondKind::Paren(Box::new(c))),
+            just(Token::Holding).to(CondKind::Holding),
+            just(Token::Empty).to(CondKind::Empty),
+            is,
+        ))
+        .map_with(|kind, e| Cond { kind, span: sp(e.span()) })
+        .labelled("condition");
+        let not = just(Token::Not)
+            .map_with(|_, e| sp(e.span()))
+            .repeated()
+            .foldr(atom, |not, c| Cond { span: not.cover(c.span), kind: CondKind::Not(Box::new(c)) });
+        let and = not.clone().foldl(just(Token::And).ignore_then(not).repeated(), |a, b| Cond {
+            span: a.span.cover(b.span),
+            kind: CondKind::And(Box::new(a), Box::new(b)),
+        });
+        and.clone().foldl(just(Token::Or).ignore_then(and).repeated(), |a, b| Cond {
+            span: a.span.cover(b.span),
+            kind: CondKind::Or(Box::new(a), Box::new(b)),
+        })
+    })
+    .boxed()
+}
+
+/// Tokens that open a block (`FOR` after `WAIT` is handled before this is asked).
+fn opener<'t, 's: 't, I>() -> impl Parser<'t, I, (), Extra<'t, 's>> + Clone
+where
+    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
+{
+    one_of([Token::If, Token::Loop, Token::For, Token::Select, Token::Macro]).ignored()
+}
+
+/// Skips one statement's worth of tokens, through whole blocks: the recovery of
+/// a statement that does not parse. Terminates because blocks are balanced.
+fn skip_statement<'t, 's: 't, I>() -> impl Parser<'t, I, (), Extra<'t, 's>> + Clone
+where
+    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
+{
+    let balanced = recursive(|balanced| {
+        let inner = choice((
+            balanced,
+            one_of([Token::Newline, Token::Semi, Token::Else, Token::Elsif]).ignored(),
+        ));
+        choice((
+            just(Token::Wait).then(just(Token::For)).ignored(),
+            opener()
+                .ignore_then(inner.repeated())
+                .then_ignore(just(Token::End).then(any()))
+                .ignored(),
+            none_of([
+                Token::End,
+                Token::Else,
+                Token::Elsif,
+                Token::Newline,
+                Token::Semi,
+                Token::If,
+                Token::Loop,
+                Token::For,
+                Token::Select,
+                Token::Macro,
+            ])
+            .ignored(),
+        ))
+    });
+    balanced.repeated().at_least(1)
+}
+
+fn item_parser<'t, 's: 't, I>() -> impl Parser<'t, I, Vec<Item>, Extra<'t, 's>>
+where
+    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
+{
+    let sep = one_of([Token::Newline, Token::Semi]).ignored();
+    let seps = sep.repeated();
+    let name = name_parser();
+    let expr = expr_parser();
+    let place = place_parser(expr.clone()).boxed();
+    let cond = cond_parser(place.clone());
+    // A condition that does not parse is skipped up to its THEN or line end.
+    let cond_recovering = cond
+        .clone()
+        .recover_with(via_parser(
+            none_of([Token::Then, Token::Newline, Token::Semi, Token::Timeout])
+                .repeated()
+                .map_with(|_, e| Cond { kind: CondKind::Error, span: sp(e.span()) }),
+        ))
+        .boxed();
+    let end_of_stmt = choice((
+        sep.repeated().at_least(1).ignored(),
+        one_of([Token::End, Token::Else, Token::Elsif]).rewind().ignored(),
+        end(),
+    ));
+
+    recursive(|item| {
+        // A block body: statements, each ended by a separator or the block's END.
+        let block = seps
+            .ignore_then(
+                none_of([Token::End, Token::Else, Token::Elsif])
+                    .rewind()
+                    .ignore_then(item.clone())
+                    .then_ignore(end_of_stmt.clone())
+                    .repeated()
+                    .collect::<Vec<Item>>(),
+            )
+            .validate(|items, _, emitter| {
+                items
+                    .into_iter()
+                    .map(|item| match item {
+                        Item::Stmt(s) => s,
+                        other => {
+                            let (what, span) = match &other {
+                                Item::Macro(m) => ("a MACRO is defined at the top level only", m.span),
+                                Item::Program(_, s) => ("PROGRAM comes first in a file", *s),
+                                Item::Cell(_, s, _) => ("CELL comes before the first statement", *s),
+                                Item::EndProgram(s) => ("END PROGRAM ends the file, outside every block", *s),
+                                Item::Stmt(_) => unreachable!("matched above"),
+                            };
+                            emitter.emit(coded(Code::E0104, SimpleSpan::from(span.range()), what));
+                            Stmt { kind: StmtKind::Error, span }
+                        }
+                    })
+                    .collect::<Vec<Stmt>>()
+            })
+            .boxed();
+        let end_kw = |kind: Token<'s>| just(Token::End).ignore_then(just(kind));
+
+        let holding_part = choice((just(Token::Empty).to(None), just(Token::Holding).ignore_then(name.clone()).map(Some)));
+        let criterion = choice((just(Token::Time).to(Criterion::Time), just(Token::Energy).to(Criterion::Energy)));
+        let mv = just(Token::Move)
+            .ignore_then(holding_part)
+            .then(just(Token::From).ignore_then(place.clone()).or_not())
+            .then(just(Token::To).ignore_then(place.clone()))
+            .then(
+                just(Token::Via)
+                    .ignore_then(place.clone().separated_by(just(Token::Comma)).at_least(1).collect::<Vec<_>>())
+                    .or_not(),
+            )
+            .then(just(Token::Minimize).ignore_then(criterion).or_not())
+            .map(|((((holding, from), to), via), minimize)| StmtKind::Move {
+                holding,
+                from,
+                to,
+                via: via.unwrap_or_default(),
+                minimize,
+            });
+        let pickup = just(Token::Pickup)
+            .ignore_then(name.clone())
+            .then_ignore(just(Token::At))
+            .then(place.clone())
+            .map(|(part, at)| StmtKind::Pickup { part, at });
+        let place_stmt = just(Token::Place)
+            .ignore_then(name.clone())
+            .then_ignore(just(Token::On))
+            .then(place.clone())
+            .map(|(part, on)| StmtKind::Place { part, on });
+        let number = select! { Token::Int(s) => s, Token::Decimal(s) => s }
+            .try_map(|s: &str, span| {
+                s.parse::<f64>()
+                    .map_err(|_| coded(Code::E0006, span, format!("`{s}` is not a number")))
+            })
+            .map_with(|v, e| (v, sp(e.span())))
+            .labelled("number of seconds");
+        let wait = just(Token::Wait)
+            .ignore_then(just(Token::For))
+            .ignore_then(cond_recovering.clone())
+            .then(just(Token::Timeout).ignore_then(number).or_not())
+            .map(|(cond, timeout)| StmtKind::Wait { cond, timeout });
+        let start = just(Token::Start).ignore_then(place.clone()).map(|device| StmtKind::Start { device });
+        let pnp = just(Token::PickAndPlace)
+            .ignore_then(name.clone())
+            .then_ignore(just(Token::From))
+            .then(place.clone())
+            .then_ignore(just(Token::To))
+            .then(place.clone())
+            .map(|((part, from), to)| StmtKind::PickAndPlace { part, from, to });
+        let arm = cond_recovering.clone().then_ignore(just(Token::Then)).then(block.clone());
+        let if_stmt = just(Token::If)
+            .ignore_then(arm.clone())
+            .then(just(Token::Elsif).ignore_then(arm).repeated().collect::<Vec<_>>())
+            .then(just(Token::Else).ignore_then(block.clone()).or_not())
+            .then_ignore(end_kw(Token::If))
+            .map(|((first, mut rest), otherwise)| {
+                rest.insert(0, first);
+                StmtKind::If { arms: rest, otherwise }
+            });
+        let loop_stmt = just(Token::Loop)
+            .ignore_then(block.clone())
+            .then_ignore(end_kw(Token::Loop))
+            .map(|body| StmtKind::Loop { body });
+        let for_stmt = just(Token::For)
+            .ignore_then(name.clone())
+            .then_ignore(just(Token::Assign))
+            .then(expr.clone())
+            .then_ignore(just(Token::To))
+            .then(expr.clone())
+            .then(block.clone())
+            .then_ignore(end_kw(Token::For))
+            .map(|(((var, from), to), body)| StmtKind::For { var, from, to, body });
+        let select_stmt = just(Token::Select)
+            .ignore_then(name.clone())
+            .then_ignore(just(Token::In))
+            .then(expr.clone())
+            .then_ignore(just(Token::DotDot))
+            .then(expr.clone())
+            .then_ignore(just(Token::Nearest).then(just(Token::Where)))
+            .then(cond_recovering.clone())
+            .then(block.clone())
+            .then(just(Token::Else).ignore_then(block.clone()).or_not())
+            .then_ignore(end_kw(Token::Select))
+            .map(|(((((var, from), to), cond), body), otherwise)| StmtKind::Select {
+                var,
+                from,
+                to,
+                cond,
+                body,
+                otherwise,
+            });
+        let call = name
+            .clone()
+            .then(
+                expr.clone()
+                    .separated_by(just(Token::Comma))
+                    .collect::<Vec<_>>()
+                    .delimited_by(just(Token::LParen), just(Token::RParen)),
+            )
+            .map(|(name, args)| StmtKind::Call { name, args });
+        let halt = just(Token::Halt).to(StmtKind::Halt);
+
+        let stmt = choice((mv, pickup, place_stmt, wait, start, pnp, if_stmt, loop_stmt, for_stmt, select_stmt, halt, call))
+            .map_with(|kind, e| Stmt { kind, span: sp(e.span()) })
+            .labelled("statement")
+            .boxed();
+
+        let macro_def = just(Token::Macro)
+            .ignore_then(name.clone())
+            .then(
+                name.clone()
+                    .separated_by(just(Token::Comma))
+                    .collect::<Vec<_>>()
+                    .delimited_by(just(Token::LParen), just(Token::RParen)),
+            )
+            .then(block.clone())
+            .then_ignore(end_kw(Token::Macro))
+            .map_with(|((name, params), body), e| Item::Macro(Macro { name, params, body, span: sp(e.span()) }));
+        let program = just(Token::Program)
+            .ignore_then(name.clone())
+            .map_with(|n, e| Item::Program(n, sp(e.span())));
+        let cell = just(Token::Cell)
+            .ignore_then(select! { Token::Str(s) => s }.map_with(|s, e| (s, sp(e.span()))).labelled("file name in quotes"))
+            .map_with(|(s, str_span), e| Item::Cell(s[1..s.len() - 1].to_string(), sp(e.span()), str_span));
+        let end_program = just(Token::End)
+            .then(just(Token::Program))
+            .map_with(|_, e| Item::EndProgram(sp(e.span())));
+
+        choice((macro_def, program, cell, end_program, stmt.map(Item::Stmt)))
+            .recover_with(via_parser(
+                skip_statement().map_with(|_, e| Item::Stmt(Stmt { kind: StmtKind::Error, span: sp(e.span()) })),
+            ))
+            .boxed()
+    })
+    .then_ignore(end_of_stmt)
+    .repeated()
+    .collect::<Vec<Item>>()
+    .delimited_by(seps, end())
+    // A stray END (of a block that is already closed) stops the items: skip it.
+    .recover_with(skip_then_retry_until(any().ignored(), end()))
+}
+
+/// Parses balanced tokens (comments removed) into a program.
+pub fn parse_tokens(file: FileId, tokens: &[(Token<'_>, Span)], text_len: usize, diags: &mut Vec<Diagnostic>) -> Program {
+    let simple: Vec<(Token<'_>, SimpleSpan)> =
+        tokens.iter().map(|(t, s)| (*t, SimpleSpan::from(s.range()))).collect();
+    let eoi = SimpleSpan::from(text_len..text_len);
+    let input = simple.as_slice().split_token_span(eoi);
+    let (items, errors) = item_parser().parse(input).into_output_errors();
+    for error in errors {
+        diags.push(to_diagnostic(file, &error));
+    }
+    assemble(file, items.unwrap_or_default(), diags)
+}
+
+/// Builds the program from its top-level items, reporting items out of place (E0104).
+fn assemble(file: FileId, items: Vec<Item>, diags: &mut Vec<Diagnostic>) -> Program {
+    let mut program = Program::default();
+    let mut seen_stmt = false;
+    let mut seen_header = false;
+    let mut misplaced = |span: Span, message: &str| diags.push(Diagnostic::new(Code::E0104, file, span, message));
+    for item in items {
+        if program.end_program {
+            let span = match &item {
+                Item::Stmt(s) => s.span,
+                Item::Macro(m) => m.span,
+                Item::Program(_, s) | Item::Cell(_, s, _) | Item::EndProgram(s) => *s,
+            };
+            misplaced(span, "nothing may follow END PROGRAM");
+            continue;
+        }
+        match item {
+            Item::Stmt(s) => {
+                seen_stmt = true;
+                program.body.push(s);
+            }
+            Item::Macro(m) => {
+                if seen_stmt {
+                    misplaced(m.span, "macros are defined before the first statement");
+                }
+                program.macros.push(m);
+            }
+            Item::Program(name, span) => {
+                if program.name.is_some() {
+                    misplaced(span, "PROGRAM is given twice");
+                } else if seen_header || seen_stmt || !program.macros.is_empty() {
+                    misplaced(span, "PROGRAM comes first in a file");
+                } else {
+                    program.name = Some(name);
+                }
+                seen_header = true;
+            }
+            Item::Cell(path, span, str_span) => {
+                if program.cell.is_some() {
+                    misplaced(span, "CELL is given twice");
+                } else if seen_stmt || !program.macros.is_empty() {
+                    misplaced(span, "CELL comes before macros and statements");
+                } else {
+                    program.cell = Some((path, str_span));
+                }
+                seen_header = true;
+            }
+            Item::EndProgram(_) => program.end_program = true,
+        }
+    }
+    program
+}
+
+fn to_diagnostic(file: FileId, error: &Rich<'_, Token<'_>, SimpleSpan>) -> Diagnostic {
+    let span = sp(*error.span());
+    if let chumsky::error::RichReason::Custom(message) = error.reason() {
+        let code = Code::ALL.iter().copied().find(|c| message.starts_with(&format!("{}: ", c.as_str())));
+        return match code {
+            Some(code) => Diagnostic::new(code, file, span, &message[code.as_str().len() + 2..]),
+            None => Diagnostic::new(Code::E0101, file, span, message.clone()),
+        };
+    }
+    let found = error.found().map_or("end of input".to_string(), Token::describe);
+    let mut expected: Vec<String> = error
+        .expected()
+        .map(|p| match p {
+            chumsky::error::RichPattern::Token(t) => t.describe(),
+            chumsky::error::RichPattern::Label(l) => l.to_string(),
+            chumsky::error::RichPattern::EndOfInput => "end of input".to_string(),
+            other => other.to_string(),
+        })
+        .collect();
+    expected.sort();
+    expected.dedup();
+    let message = match expected.len() {
+        0 => format!("unexpected {found}"),
+        1 => format!("expected {}, found {found}", expected[0]),
+        n => format!("expected {} or {}, found {found}", expected[..n - 1].join(", "), expected[n - 1]),
+    };
+    Diagnostic::new(Code::E0101, file, span, message)
+}
