@@ -137,6 +137,20 @@ codes! {
     /// n-1 links, and at least two joints.
     E0808 "cell-robot-shape" Error "inconsistent robot description";
 
+    /// A cell file is at most 1 MiB, and holds at most 1,000 devices, 1,000
+    /// extra positions, 1,000 obstacles, 1,000 part types, 1,000 bodies per
+    /// device or obstacle, 10,000 points per convex body, 16 joints and 10,000
+    /// move-time overrides. These limits keep every input within bounded time
+    /// and memory; a larger file is refused, or the over-long list is reported
+    /// and not checked further.
+    E0809 "cell-too-large" Error "a cell-file limit is exceeded";
+
+    /// Two `[[motion.override]]` tables give a time for the same move: the same
+    /// `from` and `to`, and `holding` values that overlap (an override without
+    /// `holding` covers both EMPTY and HOLDING moves). An override applies in the
+    /// direction it names only, so `A` to `B` and `B` to `A` do not conflict.
+    E0810 "cell-conflicting-override" Error "two overrides for one move";
+
     // ---- E1xxx: names and types -------------------------------------------------
 
     /// A device name that the cell does not define.

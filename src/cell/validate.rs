@@ -1,0 +1,1211 @@
+//! Validation of the raw cell file ([`super::raw`]) into the typed [`Cell`]:
+//! every missing key, value out of range, duplicate or unknown name, line-order
+//! and robot-shape problem, all of them in one pass.
+//!
+//! [`validate`] always builds a cell, with placeholder values (0, empty names)
+//! where a value is missing or wrong; the caller must discard it if any
+//! diagnostic was reported. Checks that relate several values (min <= max,
+//! names that refer to others) are made only when each value is valid, so
+//! that one mistake gives one diagnostic.
+
+use super::raw::{self, Misspelt, Parsed, RawBody, S, list, sp};
+use super::{
+    Body, Cell, CellSpans, Criterion, Device, DeviceKind, Joint, Link, MAX_BODIES, MAX_DEVICES,
+    MAX_JOINT_STEPS, MAX_JOINTS, MAX_OBSTACLES, MAX_OVERRIDES, MAX_PARTS, MAX_POSITIONS,
+    MAX_VERTICES, Motion, MoveOverride, Obstacle, Part, Pose, Position, Robot, Shape, StartMode,
+};
+use crate::diag::{Code, Diagnostic, FileId, Span, did_you_mean};
+use std::collections::HashMap;
+
+/// The range a number must lie in; every number must also be finite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Range {
+    Any,
+    Positive,
+    NonNegative,
+    Fraction,
+}
+
+impl Range {
+    fn holds(self, x: f64) -> bool {
+        x.is_finite()
+            && match self {
+                Range::Any => true,
+                Range::Positive => x > 0.0,
+                Range::NonNegative => x >= 0.0,
+                Range::Fraction => (0.0..=1.0).contains(&x),
+            }
+    }
+
+    fn words(self) -> &'static str {
+        match self {
+            Range::Any => "a finite number",
+            Range::Positive => "greater than 0",
+            Range::NonNegative => "0 or more",
+            Range::Fraction => "between 0 and 1",
+        }
+    }
+}
+
+/// The validator's state: where to report, and what the key check found.
+struct V<'a> {
+    file: FileId,
+    text: &'a str,
+    root: Span,
+    misspelt: &'a [Misspelt],
+    out: &'a mut Vec<Diagnostic>,
+}
+
+/// A name of the shared namespace of devices, positions and obstacles.
+struct Defined {
+    span: Span,
+    kind: &'static str,
+}
+
+impl V<'_> {
+    fn diag(&self, code: Code, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::new(code, self.file, span, message)
+    }
+
+    fn push(&mut self, d: Diagnostic) {
+        self.out.push(d);
+    }
+
+    /// The source text of a span, to quote a value as the user wrote it.
+    fn src(&self, span: Span) -> &str {
+        let s = self.text.get(span.range()).unwrap_or("");
+        if s.len() > 60 { "this value" } else { s }
+    }
+
+    /// The span to report a missing key of a table at: the table's header, or
+    /// the file's start for the top level.
+    fn table_at(&self, table: Span) -> Span {
+        if table == self.root {
+            Span::new(0, 0)
+        } else {
+            table
+        }
+    }
+
+    /// Reports that `key` is missing from the table at `table`, unless a
+    /// misspelling of it was reported there already.
+    fn missing(&mut self, table: Span, keys: &[&str], what: &str) {
+        if self
+            .misspelt
+            .iter()
+            .any(|m| m.table == table && keys.contains(&m.key))
+        {
+            return;
+        }
+        let key = match keys {
+            [one] => format!("`{one}`"),
+            _ => keys
+                .iter()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(" or "),
+        };
+        let d = self.diag(
+            Code::E0804,
+            self.table_at(table),
+            format!("{what} has no {key}"),
+        );
+        self.push(d);
+    }
+
+    fn required<'r, T>(
+        &mut self,
+        v: &'r Option<S<T>>,
+        table: Span,
+        key: &str,
+        what: &str,
+    ) -> Option<&'r S<T>> {
+        if v.is_none() {
+            self.missing(table, &[key], what);
+        }
+        v.as_ref()
+    }
+
+    fn number(&mut self, v: &S<f64>, key: &str, what: &str, range: Range) -> Option<f64> {
+        let x = *v.get_ref();
+        if range.holds(x) {
+            return Some(x);
+        }
+        let must = if x.is_finite() {
+            range.words()
+        } else {
+            "a finite number"
+        };
+        let d = self.diag(
+            Code::E0803,
+            sp(v),
+            format!("`{key}` of {what} must be {must}, not {}", self.src(sp(v))),
+        );
+        self.push(d);
+        None
+    }
+
+    /// A required number.
+    fn req_number(
+        &mut self,
+        v: &Option<S<f64>>,
+        table: Span,
+        key: &str,
+        what: &str,
+        range: Range,
+    ) -> Option<f64> {
+        let v = self.required(v, table, key, what)?;
+        self.number(v, key, what, range)
+    }
+
+    /// An optional number with its default.
+    fn opt_number(
+        &mut self,
+        v: &Option<S<f64>>,
+        default: f64,
+        key: &str,
+        what: &str,
+        range: Range,
+    ) -> Option<f64> {
+        match v {
+            Some(v) => self.number(v, key, what, range),
+            None => Some(default),
+        }
+    }
+
+    fn vec3(&mut self, v: &S<[f64; 3]>, key: &str, what: &str, range: Range) -> Option<[f64; 3]> {
+        let x = *v.get_ref();
+        if x.iter().all(|c| range.holds(*c)) {
+            return Some(x);
+        }
+        let must = if x.iter().all(|c| c.is_finite()) {
+            range.words()
+        } else {
+            "a finite number"
+        };
+        let d = self.diag(
+            Code::E0803,
+            sp(v),
+            format!(
+                "every component of `{key}` of {what} must be {must}, not {}",
+                self.src(sp(v))
+            ),
+        );
+        self.push(d);
+        None
+    }
+
+    fn opt_vec3(&mut self, v: &Option<S<[f64; 3]>>, key: &str, what: &str) -> Option<[f64; 3]> {
+        match v {
+            Some(v) => self.vec3(v, key, what, Range::Any),
+            None => Some([0.0; 3]),
+        }
+    }
+
+    /// A name: not empty, no control characters (TORPL names are on one line).
+    fn name(&mut self, v: &Option<S<String>>, table: Span, what: &str) -> Option<(String, Span)> {
+        let v = self.required(v, table, "name", what)?;
+        let name = v.get_ref();
+        let problem = if name.is_empty() {
+            Some("a name cannot be empty")
+        } else if name.chars().any(char::is_control) {
+            Some("a name cannot hold control characters such as line breaks or tabs")
+        } else {
+            None
+        };
+        match problem {
+            None => Some((name.clone(), sp(v))),
+            Some(p) => {
+                let d = self.diag(Code::E0803, sp(v), format!("invalid name for {what}: {p}"));
+                self.push(d);
+                None
+            }
+        }
+    }
+
+    /// A word out of a fixed set.
+    fn word<T: Copy>(
+        &mut self,
+        v: &S<String>,
+        key: &str,
+        what: &str,
+        words: &[(&'static str, T)],
+    ) -> Option<T> {
+        let given = v.get_ref().as_str();
+        if let Some((_, t)) = words.iter().find(|(w, _)| *w == given) {
+            return Some(*t);
+        }
+        let names: Vec<&str> = words.iter().map(|(w, _)| *w).collect();
+        let mut d = self
+            .diag(
+                Code::E0803,
+                sp(v),
+                format!("`{key}` of {what} cannot be \"{given}\""),
+            )
+            .note(format!("`{key}` is one of {}", alternatives(&names)));
+        if let Some(s) = did_you_mean(given, names.iter().copied()) {
+            d = d.help(format!("did you mean \"{s}\"?"));
+        }
+        self.push(d);
+        None
+    }
+
+    /// A value given in radians (`key`) or in degrees (`key_deg`), at most one of
+    /// them. `None`: an error was reported; `Some(None)`: neither was given.
+    fn angle(
+        &mut self,
+        rad: &Option<S<f64>>,
+        deg: &Option<S<f64>>,
+        key: &str,
+        what: &str,
+        range: Range,
+    ) -> Option<Option<(f64, Span)>> {
+        let deg_key = format!("{key}_deg");
+        match (rad, deg) {
+            (None, None) => Some(None),
+            (Some(r), None) => Some(Some((self.number(r, key, what, range)?, sp(r)))),
+            (None, Some(d)) => Some(Some((
+                self.number(d, &deg_key, what, range)?.to_radians(),
+                sp(d),
+            ))),
+            (Some(r), Some(d)) => {
+                let (second, (first, first_key)) = if sp(r).start > sp(d).start {
+                    (sp(r), (sp(d), deg_key.as_str()))
+                } else {
+                    (sp(d), (sp(r), key))
+                };
+                let diag = self
+                    .diag(
+                        Code::E0803,
+                        second,
+                        format!("{what} gives both `{key}` and `{key}_deg`"),
+                    )
+                    .label(first, format!("`{first_key}` is given here"))
+                    .help(format!(
+                        "keep one of them: `{key}` is in radians, `{key}_deg` in degrees"
+                    ));
+                self.push(diag);
+                None
+            }
+        }
+    }
+
+    /// Checks a list's length against its limit; `false` if it is too long (and
+    /// its items are then not checked, to bound the work).
+    fn within<T>(&mut self, list: &S<Vec<T>>, limit: usize, what: &str) -> bool {
+        let n = list.get_ref().len();
+        if n <= limit {
+            return true;
+        }
+        let d = self.diag(
+            Code::E0809,
+            sp(list),
+            format!("{n} {what}; a cell file holds at most {limit}"),
+        );
+        self.push(d);
+        false
+    }
+}
+
+/// "`a`, `b` or `c`"
+fn alternatives(items: &[&str]) -> String {
+    let quoted: Vec<String> = items.iter().map(|i| format!("\"{i}\"")).collect();
+    match quoted.as_slice() {
+        [] => String::new(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+fn ordinal_what(kind: &str, i: usize, name: Option<&(String, Span)>) -> String {
+    match name {
+        Some((n, _)) => format!("{kind} `{n}`"),
+        None => format!("{kind} {}", i + 1),
+    }
+}
+
+/// Validates the raw cell. See the module documentation: the result is only
+/// meaningful if no diagnostic was reported.
+pub(super) fn validate(
+    file: FileId,
+    text: &str,
+    parsed: Parsed,
+    out: &mut Vec<Diagnostic>,
+) -> Cell {
+    let Parsed {
+        cell: raw,
+        root,
+        misspelt,
+    } = parsed;
+    let mut v = V {
+        file,
+        text,
+        root,
+        misspelt: &misspelt,
+        out,
+    };
+    let mut spans = CellSpans::default();
+    let mut names: HashMap<String, Defined> = HashMap::new();
+
+    // `description` is free text: serde has checked that it is a string.
+    let name = v
+        .name(&raw.name, root, "the cell")
+        .map(|(n, _)| n)
+        .unwrap_or_default();
+
+    let parts = parts(&mut v, &raw, root, &mut spans);
+    let devices = devices(&mut v, &raw, root, &mut spans, &mut names);
+    let positions = positions(&mut v, &raw, &mut spans, &mut names);
+    let obstacles = obstacles(&mut v, &raw, &mut spans, &mut names);
+
+    let position_names: Vec<&str> = devices
+        .iter()
+        .map(|d| d.0.name.as_str())
+        .chain(positions.iter().map(|p| p.name.as_str()))
+        .filter(|n| !n.is_empty())
+        .collect();
+    // A name is known if it is a device or a position, or if its definition was
+    // itself wrong (then it has been reported already).
+    let all_known = position_names.len() == devices.len() + positions.len();
+
+    let robot = robot(&mut v, &raw, root, &mut spans, &position_names, all_known);
+    let motion = motion(&mut v, &raw, &mut spans, &position_names, all_known);
+
+    // Resolve the per-device pickup and place times against the robot's.
+    let devices = devices
+        .into_iter()
+        .map(|(mut d, pickup, place)| {
+            d.pickup_time = pickup.unwrap_or(robot.pickup_time);
+            d.place_time = place.unwrap_or(robot.place_time);
+            d
+        })
+        .collect();
+
+    Cell {
+        name,
+        devices,
+        positions,
+        obstacles,
+        parts,
+        robot,
+        motion,
+        spans,
+    }
+}
+
+fn parts(v: &mut V, raw: &raw::RawCell, root: Span, spans: &mut CellSpans) -> Vec<Part> {
+    let Some(list) = &raw.part else {
+        v.missing(root, &["part"], "the cell");
+        return Vec::new();
+    };
+    if list.get_ref().is_empty() {
+        let d = v.diag(
+            Code::E0803,
+            sp(list),
+            "the cell needs at least one part type ([[part]])",
+        );
+        v.push(d);
+    }
+    if !v.within(list, MAX_PARTS, "part types") {
+        return Vec::new();
+    }
+    let mut seen: HashMap<String, Span> = HashMap::new();
+    let mut parts = Vec::new();
+    for (i, p) in list.get_ref().iter().enumerate() {
+        let table = sp(p);
+        let p = p.get_ref();
+        let name = v.name(&p.name, table, &format!("part {}", i + 1));
+        let what = ordinal_what("part", i, name.as_ref());
+        let mass = v.req_number(&p.mass, table, "mass", &what, Range::NonNegative);
+        let size = v
+            .required(&p.size, table, "size", &what)
+            .and_then(|s| v.vec3(s, "size", &what, Range::Positive));
+        if let Some((n, span)) = &name {
+            if let Some(first) = seen.get(n) {
+                let d = v
+                    .diag(
+                        Code::E0805,
+                        *span,
+                        format!("a part type named `{n}` is already defined"),
+                    )
+                    .label(*first, "first defined here");
+                v.push(d);
+            } else {
+                seen.insert(n.clone(), *span);
+            }
+        }
+        spans.parts.push(name.as_ref().map_or(table, |(_, s)| *s));
+        parts.push(Part {
+            name: name.map(|(n, _)| n).unwrap_or_default(),
+            mass: mass.unwrap_or(0.0),
+            size: size.unwrap_or([0.0; 3]),
+        });
+    }
+    parts
+}
+
+/// Records a name of the namespace shared by devices, positions and obstacles.
+fn define(
+    v: &mut V,
+    names: &mut HashMap<String, Defined>,
+    name: &str,
+    span: Span,
+    kind: &'static str,
+) {
+    if let Some(first) = names.get(name) {
+        let d = v
+            .diag(
+                Code::E0805,
+                span,
+                format!(
+                    "the name `{name}` is already taken by {} {}",
+                    article(first.kind),
+                    first.kind
+                ),
+            )
+            .label(
+                first.span,
+                format!("{} `{name}` is defined here", first.kind),
+            )
+            .note("devices, positions and obstacles share one set of names");
+        v.push(d);
+    } else {
+        names.insert(name.to_string(), Defined { span, kind });
+    }
+}
+
+fn article(word: &str) -> &'static str {
+    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    }
+}
+
+/// The devices, each with its own pickup and place times if it overrides the
+/// robot's.
+fn devices(
+    v: &mut V,
+    raw: &raw::RawCell,
+    root: Span,
+    spans: &mut CellSpans,
+    names: &mut HashMap<String, Defined>,
+) -> Vec<(Device, Option<f64>, Option<f64>)> {
+    let Some(list) = &raw.device else {
+        v.missing(root, &["device"], "the cell");
+        return Vec::new();
+    };
+    if !v.within(list, MAX_DEVICES, "devices") {
+        return Vec::new();
+    }
+    let kinds = [
+        ("feeder", DeviceKind::Feeder),
+        ("machine", DeviceKind::Machine),
+        ("output", DeviceKind::Output),
+    ];
+    let starts = [("place", StartMode::Place), ("signal", StartMode::Signal)];
+    let mut devices = Vec::new();
+    // Each device's kind and name span, for the line-order check; `None` if a
+    // kind is wrong, and then the order is not checked.
+    let mut order: Option<Vec<(DeviceKind, Span)>> = Some(Vec::new());
+    for (i, d) in list.get_ref().iter().enumerate() {
+        let table = sp(d);
+        let d = d.get_ref();
+        let name = v.name(&d.name, table, &format!("device {}", i + 1));
+        let what = ordinal_what("device", i, name.as_ref());
+        let kind = v
+            .required(&d.kind, table, "kind", &what)
+            .and_then(|k| v.word(k, "kind", &what, &kinds));
+        let position = v
+            .required(&d.position, table, "position", &what)
+            .and_then(|p| v.vec3(p, "position", &what, Range::Any));
+        let tooling_time = match (kind, &d.tooling_time) {
+            (Some(DeviceKind::Machine), t) => {
+                v.req_number(t, table, "tooling_time", &what, Range::Positive)
+            }
+            (Some(k), Some(t)) => {
+                let diag = v
+                    .diag(
+                        Code::E0803,
+                        sp(t),
+                        format!("{what} is the {}: it has no `tooling_time`", k.as_str()),
+                    )
+                    .help("only machines have a tooling time; remove this line");
+                v.push(diag);
+                None
+            }
+            (_, _) => Some(0.0),
+        };
+        let start = match (kind, &d.start) {
+            (_, None) => Some(StartMode::Place),
+            (Some(DeviceKind::Machine) | None, Some(s)) => v.word(s, "start", &what, &starts),
+            (Some(k), Some(s)) => {
+                let diag = v
+                    .diag(
+                        Code::E0803,
+                        sp(s),
+                        format!("{what} is the {}: it has no `start`", k.as_str()),
+                    )
+                    .help("only machines are started; remove this line");
+                v.push(diag);
+                None
+            }
+        };
+        let pickup = d
+            .pickup_time
+            .as_ref()
+            .map(|t| v.number(t, "pickup_time", &what, Range::NonNegative));
+        let place = d
+            .place_time
+            .as_ref()
+            .map(|t| v.number(t, "place_time", &what, Range::NonNegative));
+        let bodies = bodies(v, &d.body, &what, false, table);
+
+        let name_span = name.as_ref().map_or(table, |(_, s)| *s);
+        if let Some((n, span)) = &name {
+            define(v, names, n, *span, "device");
+        }
+        match (&mut order, kind) {
+            (Some(o), Some(k)) => o.push((k, name_span)),
+            _ => order = None,
+        }
+        spans.devices.push(name_span);
+        spans
+            .device_positions
+            .push(d.position.as_ref().map_or(table, sp));
+        devices.push((
+            Device {
+                name: name.map(|(n, _)| n).unwrap_or_default(),
+                kind: kind.unwrap_or(DeviceKind::Machine),
+                position: position.unwrap_or([0.0; 3]),
+                tooling_time: tooling_time.unwrap_or(0.0),
+                pickup_time: 0.0,
+                place_time: 0.0,
+                start: start.unwrap_or_default(),
+                bodies,
+            },
+            pickup.flatten(),
+            place.flatten(),
+        ));
+    }
+    if let Some(order) = order {
+        line_order(v, &order, sp(list), &devices);
+    }
+    devices
+}
+
+/// One feeder first, one output last, machines between.
+fn line_order(
+    v: &mut V,
+    order: &[(DeviceKind, Span)],
+    list: Span,
+    devices: &[(Device, Option<f64>, Option<f64>)],
+) {
+    let name = |i: usize| devices[i].0.name.as_str();
+    for (kind, end) in [
+        (DeviceKind::Feeder, 0usize),
+        (DeviceKind::Output, order.len().saturating_sub(1)),
+    ] {
+        let word = kind.as_str();
+        let at: Vec<usize> = order
+            .iter()
+            .enumerate()
+            .filter(|(_, (k, _))| *k == kind)
+            .map(|(i, _)| i)
+            .collect();
+        let Some(&first) = at.first() else {
+            let place = if kind == DeviceKind::Feeder {
+                "first"
+            } else {
+                "last"
+            };
+            let d = v
+                .diag(Code::E0806, list, format!("the line has no {word}"))
+                .note(format!("a line is one feeder, then its machines, then one output; the {place} device must have `kind = \"{word}\"`"));
+            v.push(d);
+            continue;
+        };
+        for &extra in &at[1..] {
+            let d = v
+                .diag(
+                    Code::E0806,
+                    order[extra].1,
+                    format!("`{}` is a second {word}; a line has one", name(extra)),
+                )
+                .label(order[first].1, format!("the {word} is `{}`", name(first)));
+            v.push(d);
+        }
+        if first != end {
+            let (place, whose) = if kind == DeviceKind::Feeder {
+                ("first", "starts")
+            } else {
+                ("last", "ends")
+            };
+            let d = v
+                .diag(
+                    Code::E0806,
+                    order[first].1,
+                    format!(
+                        "the {word} `{}` must be the {place} device of the line",
+                        name(first)
+                    ),
+                )
+                .label(
+                    order[end].1,
+                    format!("the line {whose} with `{}`", name(end)),
+                )
+                .note("devices are listed in line order: the feeder, the machines, the output");
+            v.push(d);
+        }
+    }
+}
+
+/// The bodies of a device (any number) or an obstacle (at least one).
+fn bodies(
+    v: &mut V,
+    list: &Option<S<Vec<S<RawBody>>>>,
+    owner: &str,
+    needs_one: bool,
+    table: Span,
+) -> Vec<Body> {
+    let Some(list) = list else {
+        if needs_one {
+            v.missing(table, &["body"], owner);
+        }
+        return Vec::new();
+    };
+    if needs_one && list.get_ref().is_empty() {
+        let d = v.diag(
+            Code::E0803,
+            sp(list),
+            format!("{owner} needs at least one body"),
+        );
+        v.push(d);
+    }
+    if !v.within(list, MAX_BODIES, &format!("bodies in {owner}")) {
+        return Vec::new();
+    }
+    let mut bodies = Vec::new();
+    for (i, b) in list.get_ref().iter().enumerate() {
+        let table = sp(b);
+        let b = b.get_ref();
+        let what = format!("body {} of {owner}", i + 1);
+        let shape = match (&b.size, &b.points) {
+            (None, None) => {
+                v.missing(table, &["box", "points"], &what);
+                None
+            }
+            (Some(s), Some(p)) => {
+                let (second, first) = if sp(s).start > sp(p).start {
+                    (sp(s), sp(p))
+                } else {
+                    (sp(p), sp(s))
+                };
+                let d = v
+                    .diag(
+                        Code::E0803,
+                        second,
+                        format!("{what} gives both `box` and `points`"),
+                    )
+                    .label(first, "the other shape is given here")
+                    .help("a body is one box or one convex polyhedron; make two bodies for both");
+                v.push(d);
+                None
+            }
+            (Some(s), None) => v
+                .vec3(s, "box", &what, Range::Positive)
+                .map(|size| Shape::Box { size }),
+            (None, Some(p)) => convex(v, p, &what).map(|points| Shape::Convex { points }),
+        };
+        let at = v.opt_vec3(&b.at, "at", &what);
+        let rpy = match (&b.rpy, &b.rpy_deg) {
+            (None, None) => Some([0.0; 3]),
+            (Some(r), None) => v.vec3(r, "rpy", &what, Range::Any),
+            (None, Some(d)) => v
+                .vec3(d, "rpy_deg", &what, Range::Any)
+                .map(|a| a.map(f64::to_radians)),
+            (Some(r), Some(d)) => {
+                let (second, first) = if sp(r).start > sp(d).start {
+                    (sp(r), sp(d))
+                } else {
+                    (sp(d), sp(r))
+                };
+                let diag = v
+                    .diag(
+                        Code::E0803,
+                        second,
+                        format!("{what} gives both `rpy` and `rpy_deg`"),
+                    )
+                    .label(first, "the orientation is given here")
+                    .help("keep one of them: `rpy` is in radians, `rpy_deg` in degrees");
+                v.push(diag);
+                None
+            }
+        };
+        bodies.push(Body {
+            shape: shape.unwrap_or(Shape::Box { size: [0.0; 3] }),
+            pose: Pose {
+                translation: at.unwrap_or([0.0; 3]),
+                rpy: rpy.unwrap_or([0.0; 3]),
+            },
+        });
+    }
+    bodies
+}
+
+/// The vertices of a convex body: 4 to [`MAX_VERTICES`] finite points, not all
+/// in one plane.
+fn convex(v: &mut V, list: &S<Vec<S<[f64; 3]>>>, what: &str) -> Option<Vec<[f64; 3]>> {
+    if !v.within(list, MAX_VERTICES, &format!("points in {what}")) {
+        return None;
+    }
+    let mut points = Vec::with_capacity(list.get_ref().len());
+    let mut ok = true;
+    for p in list.get_ref() {
+        match v.vec3(p, "points", what, Range::Any) {
+            Some(p) => points.push(p),
+            None => ok = false,
+        }
+    }
+    if !ok {
+        return None;
+    }
+    if points.len() < 4 {
+        let d = v
+            .diag(Code::E0803, sp(list), format!("{what} has {} points; a convex body needs at least 4", points.len()))
+            .note("the body is the convex hull of its points, and a solid needs 4 that are not in one plane");
+        v.push(d);
+        return None;
+    }
+    if let Some(flat) = flat(&points) {
+        let d = v
+            .diag(Code::E0803, sp(list), format!("the points of {what} {flat}"))
+            .note("the body is the convex hull of its points, and a solid needs 4 that are not in one plane");
+        v.push(d);
+        return None;
+    }
+    Some(points)
+}
+
+/// Whether the points span no volume, and how: `None` for a solid.
+/// Distances below a billionth of the points' extent count as zero.
+fn flat(points: &[[f64; 3]]) -> Option<&'static str> {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let norm = |a: [f64; 3]| dot(a, a).sqrt();
+    let farthest = |f: &dyn Fn([f64; 3]) -> f64| {
+        points
+            .iter()
+            .copied()
+            .map(|p| (f(p), p))
+            .fold(
+                (0.0, points[0]),
+                |best, c| if c.0 > best.0 { c } else { best },
+            )
+    };
+    let p0 = points[0];
+    let (extent, p1) = farthest(&|p| norm(sub(p, p0)));
+    let eps = 1e-9 * extent;
+    if extent == 0.0 {
+        return Some("all coincide");
+    }
+    let d1 = sub(p1, p0);
+    let (area, p2) = farthest(&|p| norm(cross(d1, sub(p, p0))));
+    if area / extent <= eps {
+        return Some("all lie on one line");
+    }
+    let n = cross(d1, sub(p2, p0)).map(|c| c / area);
+    let (height, _) = farthest(&|p| dot(n, sub(p, p0)).abs());
+    if height <= eps {
+        Some("all lie in one plane")
+    } else {
+        None
+    }
+}
+
+fn positions(
+    v: &mut V,
+    raw: &raw::RawCell,
+    spans: &mut CellSpans,
+    names: &mut HashMap<String, Defined>,
+) -> Vec<Position> {
+    let Some(list) = &raw.position else {
+        return Vec::new();
+    };
+    if !v.within(list, MAX_POSITIONS, "positions") {
+        return Vec::new();
+    }
+    let mut positions = Vec::new();
+    for (i, p) in list.get_ref().iter().enumerate() {
+        let table = sp(p);
+        let p = p.get_ref();
+        let name = v.name(&p.name, table, &format!("position {}", i + 1));
+        let what = ordinal_what("position", i, name.as_ref());
+        let position = v
+            .required(&p.position, table, "position", &what)
+            .and_then(|x| v.vec3(x, "position", &what, Range::Any));
+        let name_span = name.as_ref().map_or(table, |(_, s)| *s);
+        if let Some((n, span)) = &name {
+            define(v, names, n, *span, "position");
+        }
+        spans.positions.push(name_span);
+        spans
+            .position_values
+            .push(p.position.as_ref().map_or(table, sp));
+        positions.push(Position {
+            name: name.map(|(n, _)| n).unwrap_or_default(),
+            position: position.unwrap_or([0.0; 3]),
+        });
+    }
+    positions
+}
+
+fn obstacles(
+    v: &mut V,
+    raw: &raw::RawCell,
+    spans: &mut CellSpans,
+    names: &mut HashMap<String, Defined>,
+) -> Vec<Obstacle> {
+    let Some(list) = &raw.obstacle else {
+        return Vec::new();
+    };
+    if !v.within(list, MAX_OBSTACLES, "obstacles") {
+        return Vec::new();
+    }
+    let mut obstacles = Vec::new();
+    for (i, o) in list.get_ref().iter().enumerate() {
+        let table = sp(o);
+        let o = o.get_ref();
+        let name = v.name(&o.name, table, &format!("obstacle {}", i + 1));
+        let what = ordinal_what("obstacle", i, name.as_ref());
+        let bodies = bodies(v, &o.body, &what, true, table);
+        let name_span = name.as_ref().map_or(table, |(_, s)| *s);
+        if let Some((n, span)) = &name {
+            define(v, names, n, *span, "obstacle");
+        }
+        spans.obstacles.push(name_span);
+        obstacles.push(Obstacle {
+            name: name.map(|(n, _)| n).unwrap_or_default(),
+            bodies,
+        });
+    }
+    obstacles
+}
+
+/// Checks that `name` is a device or a position (E0807).
+fn known_position(
+    v: &mut V,
+    name: &S<String>,
+    role: &str,
+    known: &[&str],
+    all_known: bool,
+) -> Option<String> {
+    let n = name.get_ref();
+    if known.contains(&n.as_str()) {
+        return Some(n.clone());
+    }
+    if !all_known {
+        // Some definition was wrong; the name may be that one's.
+        return None;
+    }
+    let mut d = v.diag(
+        Code::E0807,
+        sp(name),
+        format!("{role} `{n}` is no device or position of the cell"),
+    );
+    if let Some(s) = did_you_mean(n, known.iter().copied()) {
+        d = d.help(format!("did you mean `{s}`?"));
+    } else if known.len() <= 20 {
+        d = d.note(format!("the devices and positions are {}", list(known)));
+    }
+    v.push(d);
+    None
+}
+
+fn robot(
+    v: &mut V,
+    raw: &raw::RawCell,
+    root: Span,
+    spans: &mut CellSpans,
+    known: &[&str],
+    all_known: bool,
+) -> Robot {
+    let mut robot = Robot {
+        base_height: 0.0,
+        link_radius: 0.0,
+        pickup_time: 0.0,
+        place_time: 0.0,
+        parking: String::new(),
+        joints: Vec::new(),
+        links: Vec::new(),
+    };
+    let Some(r) = v.required(&raw.robot, root, "robot", "the cell") else {
+        return robot;
+    };
+    let table = sp(r);
+    spans.robot = table;
+    let r = r.get_ref();
+    let what = "the robot";
+    robot.base_height = v
+        .req_number(
+            &r.base_height,
+            table,
+            "base_height",
+            what,
+            Range::NonNegative,
+        )
+        .unwrap_or(0.0);
+    robot.link_radius = v
+        .req_number(&r.link_radius, table, "link_radius", what, Range::Positive)
+        .unwrap_or(0.0);
+    robot.pickup_time = v
+        .req_number(
+            &r.pickup_time,
+            table,
+            "pickup_time",
+            what,
+            Range::NonNegative,
+        )
+        .unwrap_or(0.0);
+    robot.place_time = v
+        .req_number(&r.place_time, table, "place_time", what, Range::NonNegative)
+        .unwrap_or(0.0);
+    if let Some(p) = v.required(&r.parking, table, "parking", what) {
+        spans.parking = sp(p);
+        robot.parking = known_position(v, p, "the robot's parking position", known, all_known)
+            .unwrap_or_default();
+    }
+
+    let joints = v.required(&r.joint, table, "joint", what);
+    let links = v.required(&r.link, table, "link", what);
+    let (Some(joints), Some(links)) = (joints, links) else {
+        return robot;
+    };
+    if !v.within(joints, MAX_JOINTS, "joints") || !v.within(links, MAX_JOINTS - 1, "links") {
+        return robot;
+    }
+    let n = joints.get_ref().len();
+    if n < 2 {
+        let d = v
+            .diag(
+                Code::E0808,
+                sp(joints),
+                format!(
+                    "the robot has {n} joint{}; an arm needs at least 2",
+                    plural(n)
+                ),
+            )
+            .note(
+                "joint 1 turns the arm plane about z; joints 2..n turn the links inside that plane",
+            );
+        v.push(d);
+    } else if links.get_ref().len() != n - 1 {
+        let m = links.get_ref().len();
+        let d = v
+            .diag(
+                Code::E0808,
+                sp(links),
+                format!(
+                    "the robot has {n} joints and {m} link{}; it needs {}",
+                    plural(m),
+                    n - 1
+                ),
+            )
+            .label(sp(joints), format!("{n} joints"))
+            .note("an arm of n joints has n - 1 links: link i is moved by joint i + 1");
+        v.push(d);
+    }
+    for (i, j) in joints.get_ref().iter().enumerate() {
+        spans.joints.push(sp(j));
+        robot.joints.push(joint(v, j, i));
+    }
+    for (i, l) in links.get_ref().iter().enumerate() {
+        let table = sp(l);
+        spans.links.push(table);
+        let l = l.get_ref();
+        let what = format!("link {}", i + 1);
+        robot.links.push(Link {
+            length: v
+                .req_number(&l.length, table, "length", &what, Range::Positive)
+                .unwrap_or(0.0),
+            mass: v
+                .req_number(&l.mass, table, "mass", &what, Range::NonNegative)
+                .unwrap_or(0.0),
+            com: v
+                .opt_number(&l.com, 1.0, "com", &what, Range::Fraction)
+                .unwrap_or(0.0),
+            inertia: v
+                .opt_number(&l.inertia, 0.0, "inertia", &what, Range::NonNegative)
+                .unwrap_or(0.0),
+        });
+    }
+    robot
+}
+
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
+}
+
+fn joint(v: &mut V, j: &S<raw::RawJoint>, i: usize) -> Joint {
+    let table = sp(j);
+    let j = j.get_ref();
+    let what = format!("joint {}", i + 1);
+    let req_angle =
+        |v: &mut V, rad: &Option<S<f64>>, deg: &Option<S<f64>>, key: &str, range: Range| {
+            let got = v.angle(rad, deg, key, &what, range)?;
+            if got.is_none() {
+                v.missing(table, &[key, &format!("{key}_deg")], &what);
+            }
+            got
+        };
+    let min = req_angle(v, &j.min, &j.min_deg, "min", Range::Any);
+    let max = req_angle(v, &j.max, &j.max_deg, "max", Range::Any);
+    let step = req_angle(v, &j.step, &j.step_deg, "step", Range::Positive);
+    if let (Some((lo, lo_span)), Some((hi, hi_span))) = (min, max) {
+        if lo > hi {
+            let d = v
+                .diag(
+                    Code::E0803,
+                    hi_span,
+                    format!("the upper limit of {what} is below its lower limit"),
+                )
+                .label(lo_span, "the lower limit");
+            v.push(d);
+        } else if let Some((dq, dq_span)) = step {
+            let steps = (hi - lo) / dq;
+            if steps > MAX_JOINT_STEPS {
+                let d = v
+                    .diag(
+                        Code::E0803,
+                        dq_span,
+                        format!("the step of {what} cuts its range into {steps:.0} steps; at most {MAX_JOINT_STEPS:.0} are allowed"),
+                    )
+                    .label(lo_span.cover(hi_span), "the range")
+                    .help("make the step larger");
+                v.push(d);
+            }
+        }
+    }
+    let velocity_max = v.angle(
+        &j.velocity_max,
+        &j.velocity_max_deg,
+        "velocity_max",
+        &what,
+        Range::Positive,
+    );
+    Joint {
+        min: min.map_or(0.0, |m| m.0),
+        max: max.map_or(0.0, |m| m.0),
+        step: step.map_or(0.0, |m| m.0),
+        torque_max: v
+            .req_number(&j.torque_max, table, "torque_max", &what, Range::Positive)
+            .unwrap_or(0.0),
+        friction: v
+            .opt_number(&j.friction, 0.0, "friction", &what, Range::NonNegative)
+            .unwrap_or(0.0),
+        velocity_max: velocity_max.flatten().map(|(x, _)| x),
+        rotor_inertia: v
+            .opt_number(
+                &j.rotor_inertia,
+                0.0,
+                "rotor_inertia",
+                &what,
+                Range::NonNegative,
+            )
+            .unwrap_or(0.0),
+    }
+}
+
+fn motion(
+    v: &mut V,
+    raw: &raw::RawCell,
+    spans: &mut CellSpans,
+    known: &[&str],
+    all_known: bool,
+) -> Motion {
+    let mut motion = Motion::default();
+    let Some(m) = &raw.motion else {
+        return motion;
+    };
+    let m = m.get_ref();
+    let what = "[motion]";
+    if let Some(c) = &m.criterion {
+        let criteria = [("time", Criterion::Time), ("energy", Criterion::Energy)];
+        motion.criterion = v.word(c, "criterion", what, &criteria).unwrap_or_default();
+    }
+    motion.max_speed = v
+        .opt_number(&m.max_speed, 1.0, "max_speed", what, Range::Positive)
+        .unwrap_or(0.0);
+    motion.max_acceleration = v
+        .opt_number(
+            &m.max_acceleration,
+            2.0,
+            "max_acceleration",
+            what,
+            Range::Positive,
+        )
+        .unwrap_or(0.0);
+    let Some(list) = &m.overrides else {
+        return motion;
+    };
+    if !v.within(list, MAX_OVERRIDES, "move-time overrides") {
+        return motion;
+    }
+    // (from, to) -> every override of that move so far, for conflicts.
+    let mut seen: HashMap<(String, String), Vec<(Option<bool>, Span)>> = HashMap::new();
+    for (i, o) in list.get_ref().iter().enumerate() {
+        let table = sp(o);
+        spans.overrides.push(table);
+        let o = o.get_ref();
+        let what = format!("override {}", i + 1);
+        let from = v
+            .required(&o.from, table, "from", &what)
+            .map(|n| known_position(v, n, "`from`", known, all_known));
+        let to = v
+            .required(&o.to, table, "to", &what)
+            .map(|n| known_position(v, n, "`to`", known, all_known));
+        let time = v.req_number(&o.time, table, "time", &what, Range::NonNegative);
+        let holding = o.holding.as_ref().map(|h| *h.get_ref());
+        if let (Some(Some(from)), Some(Some(to))) = (&from, &to) {
+            let earlier = seen.entry((from.clone(), to.clone())).or_default();
+            if let Some((h, first)) = earlier
+                .iter()
+                .find(|(h, _)| h.is_none() || holding.is_none() || *h == holding)
+            {
+                let which = |h: &Option<bool>| match h {
+                    None => "every",
+                    Some(true) => "the HOLDING",
+                    Some(false) => "the EMPTY",
+                };
+                let d = v
+                    .diag(Code::E0810, table, format!("{what} overrides {} move from `{from}` to `{to}` again", which(&holding)))
+                    .label(*first, format!("{} move is overridden here", capitalise(which(h))))
+                    .help("keep one override per move, or split them with `holding = true` and `holding = false`");
+                v.push(d);
+            }
+            earlier.push((holding, table));
+        }
+        motion.overrides.push(MoveOverride {
+            from: from.flatten().unwrap_or_default(),
+            to: to.flatten().unwrap_or_default(),
+            holding,
+            time: time.unwrap_or(0.0),
+        });
+    }
+    motion
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
+}
