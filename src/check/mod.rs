@@ -20,3 +20,13 @@ pub struct LineNames {
 pub fn check(file: FileId, program: &Program, names: Option<&LineNames>) -> Vec<Diagnostic> {
     names::check_names(file, program, names)
 }
+
+impl From<&crate::cell::Cell> for LineNames {
+    fn from(cell: &crate::cell::Cell) -> LineNames {
+        LineNames {
+            devices: cell.devices.iter().map(|d| d.name.clone()).collect(),
+            positions: cell.positions.iter().map(|p| p.name.clone()).collect(),
+            parts: cell.parts.iter().map(|p| p.name.clone()).collect(),
+        }
+    }
+}

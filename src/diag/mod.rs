@@ -81,6 +81,8 @@ pub struct Diagnostic {
     pub severity: Severity,
     pub message: String,
     pub loc: Loc,
+    /// The text under the primary span; by default the code's summary.
+    pub primary_label: Option<String>,
     pub labels: Vec<Label>,
     pub notes: Vec<String>,
     pub help: Vec<String>,
@@ -94,10 +96,17 @@ impl Diagnostic {
             severity: code.severity(),
             message: message.into(),
             loc: Loc { file, span },
+            primary_label: None,
             labels: Vec::new(),
             notes: Vec::new(),
             help: Vec::new(),
         }
+    }
+
+    /// Sets the text under the primary span.
+    pub fn primary(mut self, text: impl Into<String>) -> Diagnostic {
+        self.primary_label = Some(text.into());
+        self
     }
 
     /// Adds a label in the same file as the primary span.

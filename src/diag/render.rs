@@ -49,7 +49,7 @@ pub fn human(files: &Files, diagnostics: &[Diagnostic], color: bool) -> String {
 }
 
 fn primary_message(d: &Diagnostic) -> &str {
-    d.code.summary()
+    d.primary_label.as_deref().unwrap_or(d.code.summary())
 }
 
 #[derive(Serialize)]

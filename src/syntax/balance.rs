@@ -169,6 +169,7 @@ pub fn balance<'a>(file: FileId, tokens: Vec<(Token<'a>, Span)>, diags: &mut Vec
                                     end_span,
                                     format!("`END {}` without an open `{}`", kind.token(), kind.token()),
                                 )
+                                .primary("no such block is open here")
                                 .note("this END is ignored"),
                             );
                         }

@@ -56,8 +56,28 @@ pub fn source_text(file: FileId, bytes: &[u8]) -> Result<&str, Diagnostic> {
     })
 }
 
+/// The stack the parser runs on. Nesting is bounded ([`balance::MAX_DEPTH`]),
+/// but one level of the combinator parser takes tens of kilobytes of stack in an
+/// unoptimised build, more than a test thread's 2 MiB allow at the limit. The
+/// memory is only touched as deep as a file nests.
+const PARSER_STACK_BYTES: usize = 256 * 1024 * 1024;
+
 /// Parses a whole file. Never fails: what did not parse is an error node and a diagnostic.
 pub fn parse(file: FileId, text: &str) -> Parse {
+    std::thread::scope(|scope| {
+        let worker = std::thread::Builder::new()
+            .name("torpl-parser".into())
+            .stack_size(PARSER_STACK_BYTES)
+            .spawn_scoped(scope, || parse_here(file, text));
+        match worker {
+            Ok(handle) => handle.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            // No thread to be had: parse on this one (its stack suffices in release builds).
+            Err(_) => parse_here(file, text),
+        }
+    })
+}
+
+fn parse_here(file: FileId, text: &str) -> Parse {
     let mut diagnostics = Vec::new();
     if text.len() > MAX_FILE_BYTES {
         diagnostics.extend(source_text(file, text.as_bytes()).err());

@@ -214,16 +214,16 @@ where
         sep.repeated().at_least(1).ignored(),
         one_of([Token::End, Token::Else, Token::Elsif]).rewind().ignored(),
         end(),
-    ));
+    ))
+    .labelled("end of statement");
 
-    recursive(|item| {
+    let item = recursive(|item| {
         // A block body: statements, each ended by a separator or the block's END.
         let block = seps
             .ignore_then(
                 none_of([Token::End, Token::Else, Token::Elsif])
                     .rewind()
                     .ignore_then(item.clone())
-                    .then_ignore(end_of_stmt.clone())
                     .repeated()
                     .collect::<Vec<Item>>(),
             )
@@ -378,17 +378,24 @@ where
             .map_with(|_, e| Item::EndProgram(sp(e.span())));
 
         choice((macro_def, program, cell, end_program, stmt.map(Item::Stmt)))
+            .then_ignore(end_of_stmt.clone())
             .recover_with(via_parser(
-                skip_statement().map_with(|_, e| Item::Stmt(Stmt { kind: StmtKind::Error, span: sp(e.span()) })),
+                skip_statement()
+                    .map_with(|_, e| Item::Stmt(Stmt { kind: StmtKind::Error, span: sp(e.span()) }))
+                    .then_ignore(end_of_stmt.clone()),
             ))
             .boxed()
-    })
-    .then_ignore(end_of_stmt)
-    .repeated()
-    .collect::<Vec<Item>>()
-    .delimited_by(seps, end())
-    // A stray END (of a block that is already closed) stops the items: skip it.
-    .recover_with(skip_then_retry_until(any().ignored(), end()))
+    });
+    // At the top level, a token that starts no item (a stray ELSE, an END of
+    // nothing) is reported and its line skipped.
+    let stray = any()
+        .validate(|t: Token<'s>, e, emitter| {
+            emitter.emit(coded(Code::E0101, e.span(), format!("unexpected {}", t.describe())));
+        })
+        .then(skip_statement().or_not())
+        .then_ignore(end_of_stmt)
+        .map_with(|_, e| Item::Stmt(Stmt { kind: StmtKind::Error, span: sp(e.span()) }));
+    item.or(stray).repeated().collect::<Vec<Item>>().delimited_by(seps, end())
 }
 
 /// Parses balanced tokens (comments removed) into a program.
@@ -399,6 +406,10 @@ pub fn parse_tokens(file: FileId, tokens: &[(Token<'_>, Span)], text_len: usize,
     let input = simple.as_slice().split_token_span(eoi);
     let (items, errors) = item_parser().parse(input).into_output_errors();
     for error in errors {
+        // A bad character or string was reported by the lexer already.
+        if matches!(error.found(), Some(Token::Error | Token::UnterminatedStr(_))) {
+            continue;
+        }
         diags.push(to_diagnostic(file, &error));
     }
     assemble(file, items.unwrap_or_default(), diags)
@@ -478,6 +489,13 @@ fn to_diagnostic(file: FileId, error: &Rich<'_, Token<'_>, SimpleSpan>) -> Diagn
         .collect();
     expected.sort();
     expected.dedup();
+    // Name the construct rather than every token that could start it.
+    if expected.iter().any(|e| e == "statement") {
+        expected.retain(|e| e == "statement" || e == "end of input");
+    }
+    if expected.iter().any(|e| e == "expression") {
+        expected.retain(|e| e != "`-`" && e != "`(`");
+    }
     let message = match expected.len() {
         0 => format!("unexpected {found}"),
         1 => format!("expected {}, found {found}", expected[0]),

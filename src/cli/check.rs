@@ -1,0 +1,73 @@
+//! `torpl check FILE... [--cell C] [--format human|json]`.
+
+use super::input::{Cells, cell_path, load_program};
+use super::{Format, Outcome};
+use crate::check::{self, LineNames};
+use crate::diag::{Diagnostic, Files, Severity, render};
+use std::io::IsTerminal;
+use std::path::Path;
+
+pub fn run(paths: &[std::path::PathBuf], cell_flag: Option<&Path>, format: Format) -> Outcome {
+    let (files, diags, outcome) = check_files(paths, cell_flag);
+    print_diagnostics(&files, &diags, format);
+    outcome
+}
+
+/// What `torpl check` does, without printing: every file read, every diagnostic
+/// and the exit code.
+pub fn check_files(paths: &[std::path::PathBuf], cell_flag: Option<&Path>) -> (Files, Vec<Diagnostic>, Outcome) {
+    let mut files = Files::new();
+    let mut cells = Cells::default();
+    let mut diags: Vec<Diagnostic> = Vec::new();
+    let mut outcome = Outcome::Ok;
+    for path in paths {
+        let loaded = match load_program(&mut files, path) {
+            Ok(l) => l,
+            Err(d) => {
+                diags.push(d);
+                outcome = outcome.max(Outcome::BadInput);
+                continue;
+            }
+        };
+        let mut file_diags = loaded.parse.diagnostics.clone();
+        let names = match cell_path(path, &loaded.parse, cell_flag) {
+            // An invalid cell is reported once (by `cells`) and makes the run exit 2;
+            // the program is still checked for what needs no cell.
+            Some(cell_path) => match cells.get(&mut files, &cell_path, &mut diags) {
+                Some(cell) => Some(LineNames::from(cell)),
+                None => {
+                    outcome = Outcome::BadInput;
+                    None
+                }
+            },
+            None => None,
+        };
+        file_diags.extend(check::check(loaded.file, &loaded.parse.program, names.as_ref()));
+        file_diags.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
+        if file_diags.iter().any(Diagnostic::is_error) {
+            outcome = outcome.max(Outcome::ProgramErrors);
+        }
+        diags.extend(file_diags);
+    }
+    (files, diags, outcome)
+}
+
+/// Prints diagnostics: human reports and a summary on standard error, or the JSON object on standard output.
+pub fn print_diagnostics(files: &Files, diags: &[Diagnostic], format: Format) {
+    match format {
+        Format::Json => println!("{}", render::json(files, diags)),
+        Format::Human => {
+            let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+            eprint!("{}", render::human(files, diags, color));
+            let errors = diags.iter().filter(|d| d.severity == Severity::Error).count();
+            let warnings = diags.len() - errors;
+            if errors + warnings > 0 {
+                eprintln!("{errors} error{}, {warnings} warning{}", plural(errors), plural(warnings));
+            }
+        }
+    }
+}
+
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
+}

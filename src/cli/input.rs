@@ -1,0 +1,88 @@
+//! Reading the files a command names: programs and their cells, with the
+//! diagnostics for files that cannot be read.
+
+use crate::cell::{self, Cell};
+use crate::diag::{Code, Diagnostic, FileId, Files, Span};
+use crate::syntax::{self, Parse};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// A program file, read and parsed.
+pub struct Loaded {
+    pub file: FileId,
+    pub parse: Parse,
+}
+
+/// Reads and parses a program. `Err` carries the diagnostic of a file that could
+/// not be read at all (E0001, E0002, E0201): exit code 2.
+pub fn load_program(files: &mut Files, path: &Path) -> Result<Loaded, Diagnostic> {
+    let shown = path.display().to_string();
+    let bytes = match read_limited(path) {
+        Ok(b) => b,
+        Err(e) => {
+            let file = files.add(shown.clone(), "");
+            return Err(Diagnostic::new(Code::E0001, file, Span::default(), format!("cannot read `{shown}`: {e}")));
+        }
+    };
+    let file_for_errors = FileId(files.iter().count() as u32);
+    match syntax::source_text(file_for_errors, &bytes) {
+        Ok(text) => {
+            let file = files.add(shown, text);
+            let parse = syntax::parse(file, &files.get(file).text);
+            Ok(Loaded { file, parse })
+        }
+        Err(d) => {
+            // Show the readable prefix, so that the offset can be pointed at.
+            let valid = bytes.len().min(syntax::MAX_FILE_BYTES);
+            let prefix = match std::str::from_utf8(&bytes[..valid]) {
+                Ok(s) => s.to_string(),
+                Err(e) => String::from_utf8_lossy(&bytes[..e.valid_up_to()]).into_owned(),
+            };
+            let file = files.add(shown, prefix);
+            debug_assert_eq!(file, file_for_errors);
+            Err(d)
+        }
+    }
+}
+
+/// Reads at most one byte more than the size limit, so that a huge file costs no
+/// more memory than that.
+fn read_limited(path: &Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let file = std::fs::File::open(path)?;
+    let mut bytes = Vec::new();
+    file.take(syntax::MAX_FILE_BYTES as u64 + 1).read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// Where a program's cell is: `--cell`, else its `CELL` line relative to the program.
+pub fn cell_path(program_path: &Path, parse: &Parse, cell_flag: Option<&Path>) -> Option<PathBuf> {
+    if let Some(c) = cell_flag {
+        return Some(c.to_path_buf());
+    }
+    let (rel, _) = parse.program.cell.as_ref()?;
+    let dir = program_path.parent().unwrap_or(Path::new(""));
+    Some(dir.join(rel))
+}
+
+/// Loads each cell once.
+#[derive(Default)]
+pub struct Cells {
+    loaded: HashMap<PathBuf, Result<(Cell, FileId), ()>>,
+}
+
+impl Cells {
+    /// The cell at `path`; on failure its diagnostics are pushed (once) and `None` returned.
+    pub fn get(&mut self, files: &mut Files, path: &Path, diags: &mut Vec<Diagnostic>) -> Option<&Cell> {
+        let entry = self.loaded.entry(path.to_path_buf()).or_insert_with(|| {
+            match cell::load(files, &path.display().to_string()) {
+                Ok(ok) => Ok(ok),
+                Err(errors) => {
+                    diags.extend(errors);
+                    Err(())
+                }
+            }
+        });
+        entry.as_ref().ok().map(|(c, _)| c)
+    }
+}
