@@ -213,7 +213,7 @@ pub(super) fn parse(file: FileId, text: &str, diagnostics: &mut Vec<Diagnostic>)
 /// Where a table sits in the format, for messages and for its allowed keys.
 pub(super) fn table_schema(path: &[&str]) -> Option<(&'static str, &'static [&'static str])> {
     Some(match path {
-        [] => ("the top level", fields_of::<RawCell>()),
+        [] => ("the top-level table", fields_of::<RawCell>()),
         ["part"] => ("a [[part]] table", fields_of::<RawPart>()),
         ["device"] => ("a [[device]] table", fields_of::<RawDevice>()),
         ["device", "body"] => ("a [[device.body]] table", fields_of::<RawBody>()),
@@ -229,8 +229,7 @@ pub(super) fn table_schema(path: &[&str]) -> Option<(&'static str, &'static [&'s
     })
 }
 
-/// Every table path [`table_schema`] knows, for tests.
-#[cfg(test)]
+/// Every table path [`table_schema`] knows.
 pub(super) const TABLE_PATHS: &[&[&str]] = &[
     &[],
     &["part"],
@@ -323,6 +322,18 @@ pub(super) fn list(items: &[&str]) -> String {
     }
 }
 
+/// The keys that hold lists of tables, with the header of one entry.
+const TABLE_LISTS: &[(&str, &str)] = &[
+    ("part", "[[part]]"),
+    ("device", "[[device]]"),
+    ("position", "[[position]]"),
+    ("obstacle", "[[obstacle]]"),
+    ("body", "[[device.body]]"),
+    ("joint", "[[robot.joint]]"),
+    ("link", "[[robot.link]]"),
+    ("override", "[[motion.override]]"),
+];
+
 /// A serde error (a value of the wrong type, or an unknown key that the
 /// key check missed) as a diagnostic.
 fn shape_error(file: FileId, e: &toml::de::Error, text: &str) -> Diagnostic {
@@ -335,18 +346,103 @@ fn shape_error(file: FileId, e: &toml::de::Error, text: &str) -> Diagnostic {
         return Diagnostic::new(Code::E0804, file, span, message.replacen("field", "key", 1));
     }
     let message = humanise(message);
-    let mut d = Diagnostic::new(Code::E0803, file, span, message.clone());
-    let found = text.get(span.range()).unwrap_or("");
-    if message.contains("expected an array") && message.contains("invalid type: table") {
-        d = d.help(if found.starts_with('[') {
-            "this key takes a list of tables: write `[[...]]`, with double brackets, once per entry"
-        } else {
-            "this key takes a list of tables: write one `[[...]]` table per entry"
-        });
-    } else if message.contains("expected an array") {
-        d = d.help("this key takes a list: write one `[[...]]` table per entry");
+    let site = site_of(text, span);
+    // toml hands a date-time to serde as a table.
+    let found_text = text.get(span.range()).unwrap_or("");
+    let message = if found_text.starts_with(|c: char| c.is_ascii_digit()) {
+        message.replace("invalid type: table", "invalid type: date-time")
+    } else {
+        message
+    };
+    let mut d = match (&site, reword(&message)) {
+        (Some(site), Some((expected, found))) => {
+            let subject = if site.element {
+                format!("each element of `{}`", site.key)
+            } else {
+                format!("`{}`", site.key)
+            };
+            Diagnostic::new(
+                Code::E0803,
+                file,
+                span,
+                format!("{subject} must be {expected}, not {found}"),
+            )
+        }
+        _ => Diagnostic::new(Code::E0803, file, span, message.clone()),
+    };
+    if let Some(site) = site.filter(|s| !s.element && message.ends_with("expected an array")) {
+        if let Some((key, header)) = TABLE_LISTS.iter().find(|(k, _)| *k == site.key) {
+            let header = site
+                .header
+                .map_or(header.to_string(), |h| format!("[[{h}]]"));
+            d = d.help(format!(
+                "`{key}` is a list of tables: write a `{header}` table, with double brackets, for each entry"
+            ));
+        }
     }
     d
+}
+
+/// Where a value sits: the key it belongs to, whether it is an element of that
+/// key's array, and the header path if it is a table header.
+struct Site<'t> {
+    key: &'t str,
+    element: bool,
+    header: Option<&'t str>,
+}
+
+/// The key of the value at `span`, read off the text: `kind` for `kind = 3`,
+/// `device` for `[device]`, `points` (an element) for `points = [[0, 0]]`.
+/// `None` if the line does not show it, or it is not a key of the format.
+fn site_of(text: &str, span: Span) -> Option<Site<'_>> {
+    let start = span.start as usize;
+    let line_start = text.get(..start)?.rfind('\n').map_or(0, |i| i + 1);
+    let prefix = text.get(line_start..start)?;
+    let found = text.get(span.range())?;
+    let site = if prefix.trim().is_empty() && found.starts_with('[') {
+        let path = found.trim_start_matches('[').trim_end_matches(']').trim();
+        let key = path.rsplit('.').next()?.trim();
+        Site {
+            key,
+            element: false,
+            header: Some(path),
+        }
+    } else {
+        let eq = prefix.rfind('=')?;
+        let element = !prefix[eq + 1..].trim().is_empty();
+        let before = prefix[..eq].trim_end();
+        let key = before
+            .rsplit(|c: char| c.is_whitespace() || matches!(c, '{' | ',' | '[' | '.'))
+            .next()?
+            .trim_matches('"');
+        Site {
+            key,
+            element,
+            header: None,
+        }
+    };
+    let known = TABLE_PATHS
+        .iter()
+        .filter_map(|p| table_schema(p))
+        .any(|(_, keys)| keys.contains(&site.key));
+    known.then_some(site)
+}
+
+/// serde's "invalid type: X, expected Y" and "invalid length N, expected Y" as
+/// (what was expected, what was found).
+fn reword(message: &str) -> Option<(String, String)> {
+    if let Some(rest) = message.strip_prefix("invalid type: ") {
+        let (found, expected) = rest.split_once(", expected ")?;
+        let article = if found.starts_with(['a', 'e', 'i', 'o', 'u']) {
+            "an"
+        } else {
+            "a"
+        };
+        return Some((expected.to_string(), format!("{article} {found}")));
+    }
+    let rest = message.strip_prefix("invalid length ")?;
+    let (n, expected) = rest.split_once(", expected ")?;
+    Some((expected.to_string(), format!("one of length {n}")))
 }
 
 /// serde's words for TOML's.

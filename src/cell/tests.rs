@@ -327,3 +327,40 @@ fn cells_serialise_to_json() {
     );
     assert!(json.get("spans").is_none());
 }
+
+#[test]
+fn long_lists_are_capped() {
+    let mut text = String::from("name = \"x\"\n");
+    for i in 0..=MAX_DEVICES {
+        text += &format!("[[device]]\nname = \"d{i}\"\n");
+    }
+    assert_eq!(
+        codes(&text).iter().filter(|c| **c == Code::E0809).count(),
+        1
+    );
+
+    let points = vec!["[0, 0, 0]"; MAX_VERTICES + 1].join(", ");
+    let text = MINIMAL.replace("box = [0.4, 0.4, 0.2]", &format!("points = [{points}]"));
+    assert_eq!(codes(&text), [Code::E0809]);
+}
+
+#[test]
+fn diagnostics_are_capped() {
+    let mut text = format!("{MINIMAL}\n[motion]\n");
+    for i in 0..5000 {
+        text += &format!("[[motion.override]]\nfrom = \"nowhere{i}\"\nto = \"A\"\ntime = 1\n");
+    }
+    let d = parse(FileId(0), &text).err().unwrap_or_default();
+    assert_eq!(d.len(), MAX_DIAGNOSTICS);
+    assert!(d.iter().all(|d| d.code == Code::E0807));
+    let last = &d[MAX_DIAGNOSTICS - 1];
+    assert_eq!(
+        last.notes.last().map(String::as_str),
+        Some("4900 more problems in this file are not shown")
+    );
+    // In file order.
+    assert!(
+        d.windows(2)
+            .all(|w| w[0].loc.span.start < w[1].loc.span.start)
+    );
+}

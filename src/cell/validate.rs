@@ -11,8 +11,9 @@
 use super::raw::{self, Misspelt, Parsed, RawBody, S, list, sp};
 use super::{
     Body, Cell, CellSpans, Criterion, Device, DeviceKind, Joint, Link, MAX_BODIES, MAX_DEVICES,
-    MAX_JOINT_STEPS, MAX_JOINTS, MAX_OBSTACLES, MAX_OVERRIDES, MAX_PARTS, MAX_POSITIONS,
-    MAX_VERTICES, Motion, MoveOverride, Obstacle, Part, Pose, Position, Robot, Shape, StartMode,
+    MAX_DIAGNOSTICS, MAX_JOINT_STEPS, MAX_JOINTS, MAX_OBSTACLES, MAX_OVERRIDES, MAX_PARTS,
+    MAX_POSITIONS, MAX_VERTICES, Motion, MoveOverride, Obstacle, Part, Pose, Position, Robot,
+    Shape, StartMode,
 };
 use crate::diag::{Code, Diagnostic, FileId, Span, did_you_mean};
 use std::collections::HashMap;
@@ -53,6 +54,8 @@ struct V<'a> {
     text: &'a str,
     root: Span,
     misspelt: &'a [Misspelt],
+    /// Keys missing at the top level, reported together at the end.
+    top_missing: Vec<String>,
     out: &'a mut Vec<Diagnostic>,
 }
 
@@ -97,14 +100,11 @@ impl V<'_> {
         {
             return;
         }
-        let key = match keys {
-            [one] => format!("`{one}`"),
-            _ => keys
-                .iter()
-                .map(|k| format!("`{k}`"))
-                .collect::<Vec<_>>()
-                .join(" or "),
-        };
+        if table == self.root {
+            self.top_missing.extend(keys.iter().map(|k| k.to_string()));
+            return;
+        }
+        let key = or_list(keys);
         let d = self.diag(
             Code::E0804,
             self.table_at(table),
@@ -307,7 +307,17 @@ impl V<'_> {
     }
 }
 
-/// "`a`, `b` or `c`"
+/// `a`, `b` or `c`
+fn or_list(items: &[&str]) -> String {
+    let quoted: Vec<String> = items.iter().map(|i| format!("`{i}`")).collect();
+    match quoted.as_slice() {
+        [] => String::new(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+/// "a", "b" or "c"
 fn alternatives(items: &[&str]) -> String {
     let quoted: Vec<String> = items.iter().map(|i| format!("\"{i}\"")).collect();
     match quoted.as_slice() {
@@ -342,6 +352,7 @@ pub(super) fn validate(
         text,
         root,
         misspelt: &misspelt,
+        top_missing: Vec::new(),
         out,
     };
     let mut spans = CellSpans::default();
@@ -370,6 +381,21 @@ pub(super) fn validate(
 
     let robot = robot(&mut v, &raw, root, &mut spans, &position_names, all_known);
     let motion = motion(&mut v, &raw, &mut spans, &position_names, all_known);
+
+    if !v.top_missing.is_empty() {
+        let keys: Vec<&str> = v.top_missing.iter().map(String::as_str).collect();
+        let d = v
+            .diag(
+                Code::E0804,
+                Span::new(0, 0),
+                format!("the cell file has no {}", or_list(&keys)),
+            )
+            .note(
+                "a cell file needs a `name`, at least one [[part]], its [[device]]s in line \
+                 order and a [robot] table",
+            );
+        v.push(d);
+    }
 
     // Resolve the per-device pickup and place times against the robot's.
     let devices = devices
@@ -613,7 +639,7 @@ fn line_order(
             .filter(|(_, (k, _))| *k == kind)
             .map(|(i, _)| i)
             .collect();
-        let Some(&first) = at.first() else {
+        if at.is_empty() {
             let place = if kind == DeviceKind::Feeder {
                 "first"
             } else {
@@ -621,21 +647,30 @@ fn line_order(
             };
             let d = v
                 .diag(Code::E0806, list, format!("the line has no {word}"))
-                .note(format!("a line is one feeder, then its machines, then one output; the {place} device must have `kind = \"{word}\"`"));
+                .note(format!(
+                    "a line is one feeder, then its machines, then one output; the {place} \
+                     device must have `kind = \"{word}\"`"
+                ));
             v.push(d);
             continue;
-        };
-        for &extra in &at[1..] {
+        }
+        // The device taken for the line's feeder (output): the one at the
+        // line's start (end) if there is one, else the first in the file.
+        let primary = if order[end].0 == kind { end } else { at[0] };
+        for &other in at.iter().filter(|&&i| i != primary) {
             let d = v
                 .diag(
                     Code::E0806,
-                    order[extra].1,
-                    format!("`{}` is a second {word}; a line has one", name(extra)),
+                    order[other].1,
+                    format!("`{}` is another {word}; a line has one", name(other)),
                 )
-                .label(order[first].1, format!("the {word} is `{}`", name(first)));
+                .label(
+                    order[primary].1,
+                    format!("the {word} is `{}`", name(primary)),
+                );
             v.push(d);
         }
-        if first != end {
+        if primary != end {
             let (place, whose) = if kind == DeviceKind::Feeder {
                 ("first", "starts")
             } else {
@@ -644,10 +679,10 @@ fn line_order(
             let d = v
                 .diag(
                     Code::E0806,
-                    order[first].1,
+                    order[primary].1,
                     format!(
                         "the {word} `{}` must be the {place} device of the line",
-                        name(first)
+                        name(primary)
                     ),
                 )
                 .label(
@@ -918,9 +953,12 @@ fn known_position(
     let mut d = v.diag(
         Code::E0807,
         sp(name),
-        format!("{role} `{n}` is no device or position of the cell"),
+        format!("{role} `{n}`, which is no device or position of the cell"),
     );
-    if let Some(s) = did_you_mean(n, known.iter().copied()) {
+    // Past the diagnostics shown, spare the suggestions (a file of thousands
+    // of bad names would spend seconds on them).
+    let shown = v.out.len() < MAX_DIAGNOSTICS;
+    if let Some(s) = did_you_mean(n, known.iter().copied()).filter(|_| shown) {
         d = d.help(format!("did you mean `{s}`?"));
     } else if known.len() <= 20 {
         d = d.note(format!("the devices and positions are {}", list(known)));
@@ -979,8 +1017,8 @@ fn robot(
         .unwrap_or(0.0);
     if let Some(p) = v.required(&r.parking, table, "parking", what) {
         spans.parking = sp(p);
-        robot.parking = known_position(v, p, "the robot's parking position", known, all_known)
-            .unwrap_or_default();
+        robot.parking =
+            known_position(v, p, "the robot parks at", known, all_known).unwrap_or_default();
     }
 
     let joints = v.required(&r.joint, table, "joint", what);
@@ -1123,6 +1161,9 @@ fn joint(v: &mut V, j: &S<raw::RawJoint>, i: usize) -> Joint {
     }
 }
 
+/// An override seen before: its index, its `holding` and its table's span.
+type Earlier = (usize, Option<bool>, Span);
+
 fn motion(
     v: &mut V,
     raw: &raw::RawCell,
@@ -1159,7 +1200,7 @@ fn motion(
         return motion;
     }
     // (from, to) -> every override of that move so far, for conflicts.
-    let mut seen: HashMap<(String, String), Vec<(Option<bool>, Span)>> = HashMap::new();
+    let mut seen: HashMap<(String, String), Vec<Earlier>> = HashMap::new();
     for (i, o) in list.get_ref().iter().enumerate() {
         let table = sp(o);
         spans.overrides.push(table);
@@ -1167,30 +1208,38 @@ fn motion(
         let what = format!("override {}", i + 1);
         let from = v
             .required(&o.from, table, "from", &what)
-            .map(|n| known_position(v, n, "`from`", known, all_known));
+            .map(|n| known_position(v, n, &format!("{what} moves from"), known, all_known));
         let to = v
             .required(&o.to, table, "to", &what)
-            .map(|n| known_position(v, n, "`to`", known, all_known));
+            .map(|n| known_position(v, n, &format!("{what} moves to"), known, all_known));
         let time = v.req_number(&o.time, table, "time", &what, Range::NonNegative);
         let holding = o.holding.as_ref().map(|h| *h.get_ref());
         if let (Some(Some(from)), Some(Some(to))) = (&from, &to) {
             let earlier = seen.entry((from.clone(), to.clone())).or_default();
-            if let Some((h, first)) = earlier
-                .iter()
-                .find(|(h, _)| h.is_none() || holding.is_none() || *h == holding)
-            {
-                let which = |h: &Option<bool>| match h {
-                    None => "every",
-                    Some(true) => "the HOLDING",
-                    Some(false) => "the EMPTY",
+            let overlaps = |h: &Option<bool>| h.is_none() || holding.is_none() || *h == holding;
+            if let Some((j, h, first)) = earlier.iter().find(|(_, h, _)| overlaps(h)) {
+                let moves = match holding.or(*h) {
+                    None => "the moves",
+                    Some(true) => "the HOLDING move",
+                    Some(false) => "the EMPTY move",
                 };
-                let d = v
-                    .diag(Code::E0810, table, format!("{what} overrides {} move from `{from}` to `{to}` again", which(&holding)))
-                    .label(*first, format!("{} move is overridden here", capitalise(which(h))))
-                    .help("keep one override per move, or split them with `holding = true` and `holding = false`");
+                let mut d = v
+                    .diag(
+                        Code::E0810,
+                        table,
+                        format!("{what} gives {moves} from `{from}` to `{to}` a second time"),
+                    )
+                    .label(*first, format!("override {} gives its time", j + 1))
+                    .help(
+                        "keep one override per move, or split them with `holding = true` and \
+                         `holding = false`",
+                    );
+                if h.is_none() || holding.is_none() {
+                    d = d.note("an override without `holding` covers both EMPTY and HOLDING moves");
+                }
                 v.push(d);
             }
-            earlier.push((holding, table));
+            earlier.push((i, holding, table));
         }
         motion.overrides.push(MoveOverride {
             from: from.flatten().unwrap_or_default(),
@@ -1200,12 +1249,4 @@ fn motion(
         });
     }
     motion
-}
-
-fn capitalise(s: &str) -> String {
-    let mut c = s.chars();
-    match c.next() {
-        Some(f) => f.to_uppercase().chain(c).collect(),
-        None => String::new(),
-    }
 }

@@ -1,0 +1,206 @@
+//! Cell-file diagnostics, data-driven: every `tests/cells/*.cell.toml` is loaded
+//! and its rendered diagnostics (human, then JSON) are compared with the snapshot
+//! of the same stem in `tests/cells/snapshots/`; a clean file's snapshot is `ok`.
+//! Adding a case is adding a file (then `INSTA_UPDATE=always cargo test --test
+//! cell_files`, and read the new snapshot). Also: the example cells in
+//! `programs/` load clean.
+
+use std::path::Path;
+use torpl::cell::{self, DeviceKind};
+use torpl::diag::{Code, Files, Span, render};
+
+const FIXTURES: &str = "tests/cells";
+
+/// The fixture files, sorted, as paths relative to the package root (so that
+/// the rendered paths do not depend on where the repository is).
+fn fixtures() -> Vec<String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(FIXTURES);
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("cannot list {}: {e}", dir.display()))
+        .filter_map(|entry| entry.ok()?.file_name().into_string().ok())
+        .filter(|name| name.ends_with(".cell.toml"))
+        .collect();
+    names.sort();
+    names
+}
+
+/// What a fixture's snapshot holds.
+fn rendered(path: &str) -> String {
+    let mut files = Files::new();
+    match cell::load(&mut files, path) {
+        Ok(_) => "ok\n".to_string(),
+        Err(diagnostics) => {
+            assert!(
+                !diagnostics.is_empty(),
+                "{path}: an error without diagnostics"
+            );
+            format!(
+                "{}\n{}\n",
+                render::human(&files, &diagnostics, false),
+                render::json(&files, &diagnostics)
+            )
+        }
+    }
+}
+
+#[test]
+fn every_fixture_matches_its_snapshot() {
+    // Paths relative to the package root need the tests to run there.
+    std::env::set_current_dir(env!("CARGO_MANIFEST_DIR")).unwrap_or_else(|e| panic!("cd: {e}"));
+    let names = fixtures();
+    assert!(names.len() >= 10, "fixtures missing from {FIXTURES}");
+    for name in &names {
+        let stem = name.trim_end_matches(".cell.toml");
+        let out = rendered(&format!("{FIXTURES}/{name}"));
+        // Fixture names say what they test: `ok-*` load clean, `eNNNN-*` report
+        // code ENNNN (among others).
+        if stem.starts_with("ok") {
+            assert_eq!(out, "ok\n", "{name} should load clean");
+        } else {
+            let code = stem.split('-').next().unwrap_or("").to_uppercase();
+            assert!(
+                out.contains(&format!("\"code\": \"{code}\"")),
+                "{name} does not report {code}"
+            );
+        }
+        insta::with_settings!({
+            snapshot_path => "cells/snapshots",
+            prepend_module_to_snapshot => false,
+            description => format!("{FIXTURES}/{name}"),
+            omit_expression => true,
+        }, {
+            insta::assert_snapshot!(stem, out);
+        });
+    }
+}
+
+#[test]
+fn every_snapshot_has_a_fixture() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(FIXTURES)
+        .join("snapshots");
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return;
+    };
+    let stems: Vec<String> = fixtures()
+        .iter()
+        .map(|n| n.trim_end_matches(".cell.toml").to_string())
+        .collect();
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if let Some(stem) = name.strip_suffix(".snap") {
+            assert!(
+                stems.iter().any(|s| s == stem),
+                "snapshot {name} has no fixture: delete it"
+            );
+        }
+    }
+}
+
+#[test]
+fn an_unreadable_file_is_e0001_with_a_zero_span() {
+    let mut files = Files::new();
+    let path = "tests/cells/does-not-exist.cell.toml";
+    let diagnostics = match cell::load(&mut files, path) {
+        Ok(_) => panic!("a missing file loaded"),
+        Err(d) => d,
+    };
+    assert_eq!(diagnostics.len(), 1);
+    assert_eq!(diagnostics[0].code, Code::E0001);
+    assert_eq!(diagnostics[0].loc.span, Span::new(0, 0));
+    let file = files.get(diagnostics[0].loc.file);
+    assert_eq!((file.path.as_str(), file.text.as_str()), (path, ""));
+    // Rendering a diagnostic in an empty file works.
+    assert!(render::human(&files, &diagnostics, false).contains("E0001"));
+}
+
+fn example(path: &str) -> cell::Cell {
+    let mut files = Files::new();
+    let full = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    match cell::load(&mut files, &full.to_string_lossy()) {
+        Ok((cell, _)) => cell,
+        Err(d) => panic!("{path}:\n{}", render::human(&files, &d, false)),
+    }
+}
+
+#[test]
+fn the_mill_lathe_example_loads_clean() {
+    let cell = example("programs/mill-lathe/mill-lathe.cell.toml");
+    let names: Vec<&str> = cell.devices.iter().map(|d| d.name.as_str()).collect();
+    assert_eq!(names, ["I", "A", "B", "O"]);
+    assert_eq!(cell.machines(), 2);
+    assert_eq!(cell.devices[0].kind, DeviceKind::Feeder);
+    assert_eq!(cell.devices[3].kind, DeviceKind::Output);
+    assert_eq!(cell.robot.joints.len(), 3);
+    assert_eq!(cell.robot.links.len(), 2);
+    assert_eq!(cell.robot.parking, "parking");
+    assert!(cell.position("parking").is_some());
+    assert!(cell.part("part").is_some());
+    assert_eq!(cell.obstacles.len(), 1);
+    assert!(cell.devices.iter().all(|d| d.bodies.len() == 1));
+}
+
+#[test]
+fn the_five_machine_example_loads_clean() {
+    let cell = example("programs/five-machine/five-machine.cell.toml");
+    let names: Vec<&str> = cell.devices.iter().map(|d| d.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["I", "saw", "mill", "drill", "lathe", "grinder", "O"]
+    );
+    assert_eq!(cell.machines(), 5);
+    // The mill is the bottleneck.
+    let slowest = cell
+        .devices
+        .iter()
+        .max_by(|a, b| a.tooling_time.total_cmp(&b.tooling_time));
+    assert_eq!(slowest.map(|d| d.name.as_str()), Some("mill"));
+    assert_eq!(cell.parts.len(), 1);
+}
+
+/// Each device's position is above one of its bodies, 0 to 0.1 m over its top,
+/// as the example files say (a part sits on the device's top face). Bodies in
+/// the examples are turned about z only.
+#[test]
+fn example_positions_sit_on_their_devices() {
+    for path in [
+        "programs/mill-lathe/mill-lathe.cell.toml",
+        "programs/five-machine/five-machine.cell.toml",
+    ] {
+        let cell = example(path);
+        for d in &cell.devices {
+            let gaps: Vec<f64> = d
+                .bodies
+                .iter()
+                .filter_map(|b| gap_above(d.position, b))
+                .collect();
+            assert!(
+                gaps.iter().any(|g| (0.0..=0.1).contains(g)),
+                "{path}: {} is not just above a body (gaps {gaps:?})",
+                d.name
+            );
+        }
+    }
+}
+
+/// How far `p` is above the top of body `b`, if it is over the body's footprint.
+fn gap_above(p: [f64; 3], b: &cell::Body) -> Option<f64> {
+    let [x, y] = [p[0] - b.pose.translation[0], p[1] - b.pose.translation[1]];
+    let (s, c) = (-b.pose.rpy[2]).sin_cos();
+    let local = [c * x - s * y, s * x + c * y, p[2] - b.pose.translation[2]];
+    let (lo, hi) = match &b.shape {
+        cell::Shape::Box { size } => (size.map(|s| -s / 2.0), size.map(|s| s / 2.0)),
+        cell::Shape::Convex { points } => {
+            points
+                .iter()
+                .fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), q| {
+                    (
+                        std::array::from_fn(|i| lo[i].min(q[i])),
+                        std::array::from_fn(|i| hi[i].max(q[i])),
+                    )
+                })
+        }
+    };
+    let over = (0..2).all(|i| lo[i] <= local[i] && local[i] <= hi[i]);
+    over.then(|| local[2] - hi[2])
+}
