@@ -108,18 +108,26 @@ codes! {
 
     // ---- E08xx: the cell file ---------------------------------------------------
 
-    /// The cell file is not valid TOML.
+    /// The cell file is not valid TOML. Every syntax error is reported (at most
+    /// 20), and nothing else of the file is checked. TOML nests at most 80
+    /// deep.
     E0801 "cell-not-toml" Error "the cell file is not valid TOML";
 
     /// A key that the cell-file format does not define. The message lists the
-    /// keys allowed there.
+    /// keys allowed there and suggests the nearest one; the key is then ignored,
+    /// and the rest of the file is checked.
     E0802 "cell-unknown-key" Error "unknown key in the cell file";
 
-    /// A value of the wrong type (a string where a number belongs, say) or out
-    /// of its range (a negative time, a joint limit with `min > max`).
+    /// A value of the wrong type (a string where a number belongs, say), out
+    /// of its range (a negative time, `nan`, a joint limit with `min > max`),
+    /// or given where it does not apply (a `tooling_time` on the feeder, both
+    /// `min` and `min_deg`, both `box` and `points` in one body). A value of the
+    /// wrong type stops the reading of the file; every other value problem is
+    /// reported in one run.
     E0803 "cell-bad-value" Error "invalid value in the cell file";
 
-    /// A key that must be given is missing.
+    /// A key that must be given is missing. The diagnostic points at the table
+    /// that lacks it (its `[header]`), or at the file's start for the top level.
     E0804 "cell-missing-key" Error "missing key in the cell file";
 
     /// Two devices, positions, obstacles or parts share one name.
@@ -130,11 +138,12 @@ codes! {
     E0806 "cell-line-order" Error "devices out of line order";
 
     /// A name in the cell file (an override's `from`/`to`, the robot's
-    /// `parking`) that names no device or position.
+    /// `parking`) that names no device or extra position. The message suggests
+    /// the nearest name, or lists them all if there are few.
     E0807 "cell-unknown-name" Error "unknown name in the cell file";
 
-    /// The robot's joints and links do not fit together: an arm of n joints has
-    /// n-1 links, and at least two joints.
+    /// The robot's joints and links do not fit together: an arm has at least two
+    /// joints, and n joints have n-1 links (link i is moved by joint i+1).
     E0808 "cell-robot-shape" Error "inconsistent robot description";
 
     /// A cell file is at most 1 MiB, and holds at most 1,000 devices, 1,000
