@@ -30,7 +30,9 @@ fn frontend(c: &mut Criterion) {
             black_box(torpl::syntax::lexer::lex(FileId(0), black_box(&text), &mut d).len())
         })
     });
-    group.bench_function("parse", |b| b.iter(|| black_box(torpl::syntax::parse(FileId(0), black_box(&text)))));
+    group.bench_function("parse", |b| {
+        b.iter(|| black_box(torpl::syntax::parse(FileId(0), black_box(&text))))
+    });
     group.bench_function("check_without_cell", |b| {
         b.iter(|| {
             let parsed = torpl::syntax::parse(FileId(0), black_box(&text));

@@ -11,7 +11,9 @@ fn torpl_files(dir: &str) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut stack = vec![PathBuf::from(dir)];
     while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).expect("the programs directory is part of the repository") {
+        for entry in
+            std::fs::read_dir(&d).expect("the programs directory is part of the repository")
+        {
             let path = entry.expect("a readable directory entry").path();
             if path.is_dir() {
                 stack.push(path);
@@ -26,8 +28,14 @@ fn torpl_files(dir: &str) -> Vec<PathBuf> {
 
 /// The code a file of `programs/errors/` is named after (`E1001-unknown-device.torpl`).
 fn expected_code(path: &Path) -> String {
-    let stem = path.file_stem().and_then(|s| s.to_str()).expect("an ASCII file name");
-    stem.split('-').next().expect("a code before the first dash").to_string()
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .expect("an ASCII file name");
+    stem.split('-')
+        .next()
+        .expect("a code before the first dash")
+        .to_string()
 }
 
 #[test]
@@ -44,11 +52,19 @@ fn every_error_program_reports_its_code_and_matches_its_snapshot() {
             diags.iter().map(|d| d.code.as_str()).collect::<Vec<_>>()
         );
         let file_level = ["E0001", "E0002", "E0201"].contains(&code.as_str());
-        let want = if file_level { Outcome::BadInput } else { Outcome::ProgramErrors };
+        let want = if file_level {
+            Outcome::BadInput
+        } else {
+            Outcome::ProgramErrors
+        };
         assert_eq!(outcome, want, "{}: exit code", path.display());
         let human = render::human(&sources, &diags, false);
         let json = render::json(&sources, &diags);
-        let name = path.file_stem().and_then(|s| s.to_str()).expect("an ASCII file name").to_string();
+        let name = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .expect("an ASCII file name")
+            .to_string();
         insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true }, {
             insta::assert_snapshot!(name, format!("{human}\n{json}\n"));
         });
@@ -72,12 +88,19 @@ fn a_file_over_the_size_limit_is_refused_with_its_code() {
 
 #[test]
 fn every_example_program_checks_clean_and_is_formatted() {
-    let files: Vec<PathBuf> =
-        torpl_files("programs").into_iter().filter(|p| !p.starts_with("programs/errors")).collect();
+    let files: Vec<PathBuf> = torpl_files("programs")
+        .into_iter()
+        .filter(|p| !p.starts_with("programs/errors"))
+        .collect();
     assert!(files.len() >= 4, "the example programs are present");
     for path in files {
         let (sources, diags, outcome) = check_files(std::slice::from_ref(&path), None);
-        assert!(diags.is_empty(), "{}:\n{}", path.display(), render::human(&sources, &diags, false));
+        assert!(
+            diags.is_empty(),
+            "{}:\n{}",
+            path.display(),
+            render::human(&sources, &diags, false)
+        );
         assert_eq!(outcome, Outcome::Ok);
         let text = std::fs::read_to_string(&path).expect("a readable example");
         let parse = torpl::syntax::parse(torpl::diag::FileId(0), &text);
@@ -90,11 +113,28 @@ fn every_example_program_checks_clean_and_is_formatted() {
 fn the_binary_exits_with_the_documented_codes() {
     let bin = env!("CARGO_BIN_EXE_torpl");
     let status = |args: &[&str]| {
-        std::process::Command::new(bin).args(args).output().expect("the binary runs").status.code()
+        std::process::Command::new(bin)
+            .args(args)
+            .output()
+            .expect("the binary runs")
+            .status
+            .code()
     };
-    assert_eq!(status(&["check", "programs/mill-lathe/line_service.torpl"]), Some(0));
-    assert_eq!(status(&["check", "programs/errors/E1001-unknown-device.torpl"]), Some(1));
-    assert_eq!(status(&["check", "programs/errors/no-such-file.torpl"]), Some(2));
+    assert_eq!(
+        status(&["check", "programs/mill-lathe/line_service.torpl"]),
+        Some(0)
+    );
+    assert_eq!(
+        status(&["check", "programs/errors/E1001-unknown-device.torpl"]),
+        Some(1)
+    );
+    assert_eq!(
+        status(&["check", "programs/errors/no-such-file.torpl"]),
+        Some(2)
+    );
     assert_eq!(status(&["check"]), Some(2), "clap's usage error");
-    assert_eq!(status(&["fmt", "--check", "programs/mill-lathe/line_service.torpl"]), Some(0));
+    assert_eq!(
+        status(&["fmt", "--check", "programs/mill-lathe/line_service.torpl"]),
+        Some(0)
+    );
 }

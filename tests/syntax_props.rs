@@ -14,15 +14,26 @@ fn z() -> Span {
 
 fn name() -> impl Strategy<Value = Name> {
     prop_oneof![
-        prop::sample::select(vec!["part", "A", "lathe_B", "parking", "x1"])
-            .prop_map(|s| Name { text: s.to_string(), quoted: false, span: z() }),
+        prop::sample::select(vec!["part", "A", "lathe_B", "parking", "x1"]).prop_map(|s| Name {
+            text: s.to_string(),
+            quoted: false,
+            span: z()
+        }),
         prop::sample::select(vec!["0-position", "not a keyword", "i-th position", "FREE"])
-            .prop_map(|s| Name { text: s.to_string(), quoted: true, span: z() }),
+            .prop_map(|s| Name {
+                text: s.to_string(),
+                quoted: true,
+                span: z()
+            }),
     ]
 }
 
 fn var() -> impl Strategy<Value = Name> {
-    prop::sample::select(vec!["i", "j", "k"]).prop_map(|s| Name { text: s.to_string(), quoted: false, span: z() })
+    prop::sample::select(vec!["i", "j", "k"]).prop_map(|s| Name {
+        text: s.to_string(),
+        quoted: false,
+        span: z(),
+    })
 }
 
 fn e(kind: ExprKind) -> Expr {
@@ -40,7 +51,11 @@ fn expr_prec(x: &Expr) -> u8 {
 }
 
 fn paren_if(x: Expr, needed: bool) -> Box<Expr> {
-    Box::new(if needed { e(ExprKind::Paren(Box::new(x))) } else { x })
+    Box::new(if needed {
+        e(ExprKind::Paren(Box::new(x)))
+    } else {
+        x
+    })
 }
 
 fn expr() -> impl Strategy<Value = Expr> {
@@ -55,13 +70,16 @@ fn expr() -> impl Strategy<Value = Expr> {
                 e(ExprKind::Neg(paren_if(a, needs)))
             }),
             inner.clone().prop_map(|a| e(ExprKind::Paren(Box::new(a)))),
-            (prop::sample::select(vec![BinOp::Add, BinOp::Sub, BinOp::Mul]), inner.clone(), inner).prop_map(
-                |(op, a, b)| {
+            (
+                prop::sample::select(vec![BinOp::Add, BinOp::Sub, BinOp::Mul]),
+                inner.clone(),
+                inner
+            )
+                .prop_map(|(op, a, b)| {
                     let p = if op == BinOp::Mul { 1 } else { 0 };
                     let (na, nb) = (expr_prec(&a) < p, expr_prec(&b) <= p);
                     e(ExprKind::Binary(op, paren_if(a, na), paren_if(b, nb)))
-                }
-            ),
+                }),
         ]
     })
 }
@@ -87,16 +105,30 @@ fn cond_prec(x: &Cond) -> u8 {
 }
 
 fn cparen_if(x: Cond, needed: bool) -> Box<Cond> {
-    Box::new(if needed { c(CondKind::Paren(Box::new(x))) } else { x })
+    Box::new(if needed {
+        c(CondKind::Paren(Box::new(x)))
+    } else {
+        x
+    })
 }
 
 fn cond() -> impl Strategy<Value = Cond> {
-    let state = prop::sample::select(vec![DeviceState::Free, DeviceState::Ready, DeviceState::Working]);
+    let state = prop::sample::select(vec![
+        DeviceState::Free,
+        DeviceState::Ready,
+        DeviceState::Working,
+    ]);
     let leaf = prop_oneof![
         Just(c(CondKind::Holding)),
         Just(c(CondKind::Empty)),
-        (place(), any::<bool>(), state, any::<bool>())
-            .prop_map(|(device, equal, state, quoted)| c(CondKind::Is { device, equal, state, quoted })),
+        (place(), any::<bool>(), state, any::<bool>()).prop_map(
+            |(device, equal, state, quoted)| c(CondKind::Is {
+                device,
+                equal,
+                state,
+                quoted
+            })
+        ),
     ];
     leaf.prop_recursive(3, 12, 2, |inner| {
         prop_oneof![
@@ -109,7 +141,11 @@ fn cond() -> impl Strategy<Value = Cond> {
                 let p = if or { 0 } else { 1 };
                 let (na, nb) = (cond_prec(&a) < p, cond_prec(&b) <= p);
                 let (a, b) = (cparen_if(a, na), cparen_if(b, nb));
-                c(if or { CondKind::Or(a, b) } else { CondKind::And(a, b) })
+                c(if or {
+                    CondKind::Or(a, b)
+                } else {
+                    CondKind::And(a, b)
+                })
             }),
         ]
     })
@@ -120,18 +156,43 @@ fn st(kind: StmtKind) -> Stmt {
 }
 
 fn simple_stmt() -> impl Strategy<Value = Stmt> {
-    let criterion = prop::option::of(prop::sample::select(vec![Criterion::Time, Criterion::Energy]));
+    let criterion = prop::option::of(prop::sample::select(vec![
+        Criterion::Time,
+        Criterion::Energy,
+    ]));
     prop_oneof![
-        (prop::option::of(name()), prop::option::of(place()), place(), prop::collection::vec(place(), 0..3), criterion)
-            .prop_map(|(holding, from, to, via, minimize)| st(StmtKind::Move { holding, from, to, via, minimize })),
+        (
+            prop::option::of(name()),
+            prop::option::of(place()),
+            place(),
+            prop::collection::vec(place(), 0..3),
+            criterion
+        )
+            .prop_map(|(holding, from, to, via, minimize)| st(StmtKind::Move {
+                holding,
+                from,
+                to,
+                via,
+                minimize
+            })),
         (name(), place()).prop_map(|(part, at)| st(StmtKind::Pickup { part, at })),
         (name(), place()).prop_map(|(part, on)| st(StmtKind::Place { part, on })),
-        (cond(), prop::option::of(prop::sample::select(vec![1.0, 2.5, 30.0]))).prop_map(|(cond, t)| st(
-            StmtKind::Wait { cond, timeout: t.map(|t| (t, z())) }
-        )),
+        (
+            cond(),
+            prop::option::of(prop::sample::select(vec![1.0, 2.5, 30.0]))
+        )
+            .prop_map(|(cond, t)| st(StmtKind::Wait {
+                cond,
+                timeout: t.map(|t| (t, z()))
+            })),
         place().prop_map(|device| st(StmtKind::Start { device })),
-        (name(), place(), place()).prop_map(|(part, from, to)| st(StmtKind::PickAndPlace { part, from, to })),
-        (name(), prop::collection::vec(expr(), 0..3)).prop_map(|(name, args)| st(StmtKind::Call { name, args })),
+        (name(), place(), place()).prop_map(|(part, from, to)| st(StmtKind::PickAndPlace {
+            part,
+            from,
+            to
+        })),
+        (name(), prop::collection::vec(expr(), 0..3))
+            .prop_map(|(name, args)| st(StmtKind::Call { name, args })),
         Just(st(StmtKind::Halt)),
     ]
 }
@@ -140,21 +201,54 @@ fn stmt() -> impl Strategy<Value = Stmt> {
     simple_stmt().prop_recursive(3, 24, 4, |inner| {
         let block = prop::collection::vec(inner, 0..4);
         prop_oneof![
-            (prop::collection::vec((cond(), block.clone()), 1..3), prop::option::of(block.clone()))
+            (
+                prop::collection::vec((cond(), block.clone()), 1..3),
+                prop::option::of(block.clone())
+            )
                 .prop_map(|(arms, otherwise)| st(StmtKind::If { arms, otherwise })),
             block.clone().prop_map(|body| st(StmtKind::Loop { body })),
-            (var(), expr(), expr(), block.clone())
-                .prop_map(|(var, from, to, body)| st(StmtKind::For { var, from, to, body })),
-            (var(), expr(), expr(), cond(), block.clone(), prop::option::of(block)).prop_map(
-                |(var, from, to, cond, body, otherwise)| st(StmtKind::Select { var, from, to, cond, body, otherwise })
-            ),
+            (var(), expr(), expr(), block.clone()).prop_map(|(var, from, to, body)| st(
+                StmtKind::For {
+                    var,
+                    from,
+                    to,
+                    body
+                }
+            )),
+            (
+                var(),
+                expr(),
+                expr(),
+                cond(),
+                block.clone(),
+                prop::option::of(block)
+            )
+                .prop_map(|(var, from, to, cond, body, otherwise)| st(
+                    StmtKind::Select {
+                        var,
+                        from,
+                        to,
+                        cond,
+                        body,
+                        otherwise
+                    }
+                )),
         ]
     })
 }
 
 fn program() -> impl Strategy<Value = Program> {
-    let mac = (name(), prop::collection::vec(var(), 0..3), prop::collection::vec(stmt(), 0..3))
-        .prop_map(|(name, params, body)| Macro { name, params, body, span: z() });
+    let mac = (
+        name(),
+        prop::collection::vec(var(), 0..3),
+        prop::collection::vec(stmt(), 0..3),
+    )
+        .prop_map(|(name, params, body)| Macro {
+            name,
+            params,
+            body,
+            span: z(),
+        });
     (
         prop::option::of(name()),
         prop::option::of(Just(("mill-lathe.cell.toml".to_string(), z()))),
@@ -162,12 +256,22 @@ fn program() -> impl Strategy<Value = Program> {
         prop::collection::vec(stmt(), 0..6),
         any::<bool>(),
     )
-        .prop_map(|(name, cell, macros, body, end_program)| Program { name, cell, macros, body, end_program })
+        .prop_map(|(name, cell, macros, body, end_program)| Program {
+            name,
+            cell,
+            macros,
+            body,
+            end_program,
+        })
 }
 
 fn reparse(text: &str) -> Program {
     let parsed = parse(FileId(0), text);
-    assert!(parsed.diagnostics.is_empty(), "{text}\n{:?}", parsed.diagnostics);
+    assert!(
+        parsed.diagnostics.is_empty(),
+        "{text}\n{:?}",
+        parsed.diagnostics
+    );
     let mut p = parsed.program;
     erase_spans(&mut p);
     p

@@ -27,7 +27,10 @@ struct Scope {
 
 impl Scope {
     fn empty() -> Scope {
-        Scope { vars: Vec::new(), rows: Some(vec![Vec::new()]) }
+        Scope {
+            vars: Vec::new(),
+            rows: Some(vec![Vec::new()]),
+        }
     }
 
     fn has(&self, name: &str) -> bool {
@@ -62,8 +65,13 @@ pub fn check_names(file: FileId, program: &Program, names: Option<&LineNames>) -
         if let Some(first) = c.macros.get(m.name.text.as_str()) {
             let first_span = first.name.span;
             c.push(
-                Diagnostic::new(Code::E1008, file, m.name.span, format!("macro `{}` is defined twice", m.name.text))
-                    .label(first_span, "first defined here"),
+                Diagnostic::new(
+                    Code::E1008,
+                    file,
+                    m.name.span,
+                    format!("macro `{}` is defined twice", m.name.text),
+                )
+                .label(first_span, "first defined here"),
             );
             continue;
         }
@@ -72,8 +80,13 @@ pub fn check_names(file: FileId, program: &Program, names: Option<&LineNames>) -
         for p in &m.params {
             if let Some(&first) = seen.get(p.text.as_str()) {
                 c.push(
-                    Diagnostic::new(Code::E1009, file, p.span, format!("parameter `{}` is listed twice", p.text))
-                        .label(first, "first listed here"),
+                    Diagnostic::new(
+                        Code::E1009,
+                        file,
+                        p.span,
+                        format!("parameter `{}` is listed twice", p.text),
+                    )
+                    .label(first, "first listed here"),
                 );
             }
             seen.insert(&p.text, p.span);
@@ -81,7 +94,10 @@ pub fn check_names(file: FileId, program: &Program, names: Option<&LineNames>) -
     }
     c.find_recursion(program);
     for m in &program.macros {
-        let scope = Scope { vars: m.params.iter().map(|p| p.text.clone()).collect(), rows: None };
+        let scope = Scope {
+            vars: m.params.iter().map(|p| p.text.clone()).collect(),
+            rows: None,
+        };
         c.block(&m.body, &scope, true, None);
     }
     c.block(&program.body, &Scope::empty(), true, None);
@@ -115,7 +131,9 @@ impl<'a> Checker<'a> {
                         otherwise.iter().for_each(|b| calls(b, out));
                     }
                     StmtKind::Loop { body } | StmtKind::For { body, .. } => calls(body, out),
-                    StmtKind::Select { body, otherwise, .. } => {
+                    StmtKind::Select {
+                        body, otherwise, ..
+                    } => {
                         calls(body, out);
                         otherwise.iter().for_each(|b| calls(b, out));
                     }
@@ -135,7 +153,10 @@ impl<'a> Checker<'a> {
         for m in &program.macros {
             // Depth-first search from m's callees, looking for m.
             let start = m.name.text.as_str();
-            let mut stack: Vec<&str> = graph.get(start).map(|v| v.iter().map(|n| n.text.as_str()).collect()).unwrap_or_default();
+            let mut stack: Vec<&str> = graph
+                .get(start)
+                .map(|v| v.iter().map(|n| n.text.as_str()).collect())
+                .unwrap_or_default();
             let mut seen = HashSet::new();
             while let Some(next) = stack.pop() {
                 if next == start {
@@ -148,7 +169,13 @@ impl<'a> Checker<'a> {
                     break;
                 }
                 if seen.insert(next) {
-                    stack.extend(graph.get(next).into_iter().flatten().map(|n| n.text.as_str()));
+                    stack.extend(
+                        graph
+                            .get(next)
+                            .into_iter()
+                            .flatten()
+                            .map(|n| n.text.as_str()),
+                    );
                 }
             }
         }
@@ -164,7 +191,13 @@ impl<'a> Checker<'a> {
 
     fn stmt(&mut self, s: &'a Stmt, scope: &Scope, report: bool, call: Option<Span>) {
         match &s.kind {
-            StmtKind::Move { holding, from, to, via, .. } => {
+            StmtKind::Move {
+                holding,
+                from,
+                to,
+                via,
+                ..
+            } => {
                 if let Some(part) = holding {
                     self.part(part, report);
                 }
@@ -193,13 +226,25 @@ impl<'a> Checker<'a> {
                 }
             }
             StmtKind::Loop { body } => self.block(body, scope, report, call),
-            StmtKind::For { var, from, to, body } => {
+            StmtKind::For {
+                var,
+                from,
+                to,
+                body,
+            } => {
                 self.expr(from, scope, report);
                 self.expr(to, scope, report);
                 let inner = self.bind(scope, var, from, to);
                 self.block(body, &inner, report, call);
             }
-            StmtKind::Select { var, from, to, cond, body, otherwise } => {
+            StmtKind::Select {
+                var,
+                from,
+                to,
+                cond,
+                body,
+                otherwise,
+            } => {
                 self.expr(from, scope, report);
                 self.expr(to, scope, report);
                 let inner = self.bind(scope, var, from, to);
@@ -221,8 +266,15 @@ impl<'a> Checker<'a> {
         let rows = scope.rows.as_ref().and_then(|rows| {
             let mut out = Vec::new();
             for row in rows {
-                let (a, b) = (self.eval(from, &scope.vars, row)?, self.eval(to, &scope.vars, row)?);
-                let count = if b >= a { (b - a).checked_add(1)? as usize } else { 0 };
+                let (a, b) = (
+                    self.eval(from, &scope.vars, row)?,
+                    self.eval(to, &scope.vars, row)?,
+                );
+                let count = if b >= a {
+                    (b - a).checked_add(1)? as usize
+                } else {
+                    0
+                };
                 if out.len() + count > MAX_ASSIGNMENTS {
                     return None;
                 }
@@ -266,8 +318,18 @@ impl<'a> Checker<'a> {
         match &e.kind {
             ExprKind::Var(name) => {
                 if !scope.has(name) && self.constant(name).is_none() {
-                    let mut d = Diagnostic::new(Code::E1007, self.file, e.span, format!("unknown variable `{name}`"));
-                    let candidates: Vec<&str> = scope.vars.iter().map(String::as_str).chain(["N", "F"]).collect();
+                    let mut d = Diagnostic::new(
+                        Code::E1007,
+                        self.file,
+                        e.span,
+                        format!("unknown variable `{name}`"),
+                    );
+                    let candidates: Vec<&str> = scope
+                        .vars
+                        .iter()
+                        .map(String::as_str)
+                        .chain(["N", "F"])
+                        .collect();
                     if let Some(s) = did_you_mean(name, candidates) {
                         d = d.help(format!("did you mean `{s}`?"));
                     }
@@ -284,11 +346,18 @@ impl<'a> Checker<'a> {
     }
 
     fn part(&mut self, part: &Name, report: bool) {
-        let Some(names) = self.names.filter(|_| report) else { return };
-        if names.parts.iter().any(|p| *p == part.text) {
+        let Some(names) = self.names.filter(|_| report) else {
+            return;
+        };
+        if names.parts.contains(&part.text) {
             return;
         }
-        let mut d = Diagnostic::new(Code::E1003, self.file, part.span, format!("unknown part `{}`", part.text));
+        let mut d = Diagnostic::new(
+            Code::E1003,
+            self.file,
+            part.span,
+            format!("unknown part `{}`", part.text),
+        );
         if let Some(s) = did_you_mean(&part.text, names.parts.iter().map(String::as_str)) {
             d = d.help(format!("did you mean `{s}`?"));
         }
@@ -296,7 +365,14 @@ impl<'a> Checker<'a> {
     }
 
     /// A position (or, with `device`, a device) reference.
-    fn place(&mut self, place: &Place, scope: &Scope, report: bool, call: Option<Span>, device: bool) {
+    fn place(
+        &mut self,
+        place: &Place,
+        scope: &Scope,
+        report: bool,
+        call: Option<Span>,
+        device: bool,
+    ) {
         match place {
             Place::Indexed { index, span } => {
                 self.expr(index, scope, report);
@@ -304,32 +380,62 @@ impl<'a> Checker<'a> {
             }
             // A variable in scope names the device of that index (`MOVE EMPTY TO k` is `M[k]`).
             Place::Named(n) if !n.quoted && scope.has(&n.text) => {
-                let index = Expr { kind: ExprKind::Var(n.text.clone()), span: n.span };
+                let index = Expr {
+                    kind: ExprKind::Var(n.text.clone()),
+                    span: n.span,
+                };
                 self.bounds(&index, n.span, scope, call);
             }
             Place::Named(n) => {
-                let Some(names) = self.names.filter(|_| report) else { return };
-                let is_device = names.devices.iter().any(|d| *d == n.text);
-                let is_position = names.positions.iter().any(|p| *p == n.text);
+                let Some(names) = self.names.filter(|_| report) else {
+                    return;
+                };
+                let is_device = names.devices.contains(&n.text);
+                let is_position = names.positions.contains(&n.text);
                 if is_device || (is_position && !device) {
                     return;
                 }
                 let d = if is_position {
-                    Diagnostic::new(Code::E1011, self.file, n.span, format!("`{}` is a position, not a device", n.text))
-                        .note("only devices have a state and a start signal")
+                    Diagnostic::new(
+                        Code::E1011,
+                        self.file,
+                        n.span,
+                        format!("`{}` is a position, not a device", n.text),
+                    )
+                    .note("only devices have a state and a start signal")
                 } else if device {
-                    let mut d = Diagnostic::new(Code::E1001, self.file, n.span, format!("unknown device `{}`", n.text));
-                    if let Some(s) = did_you_mean(&n.text, names.devices.iter().map(String::as_str)) {
+                    let mut d = Diagnostic::new(
+                        Code::E1001,
+                        self.file,
+                        n.span,
+                        format!("unknown device `{}`", n.text),
+                    );
+                    if let Some(s) = did_you_mean(&n.text, names.devices.iter().map(String::as_str))
+                    {
                         d = d.help(format!("did you mean `{s}`?"));
                     }
                     d.note(format!("the line's devices: {}", names.devices.join(", ")))
                 } else {
-                    let all = names.devices.iter().chain(&names.positions).map(String::as_str);
-                    let mut d = Diagnostic::new(Code::E1002, self.file, n.span, format!("unknown position `{}`", n.text));
+                    let all = names
+                        .devices
+                        .iter()
+                        .chain(&names.positions)
+                        .map(String::as_str);
+                    let mut d = Diagnostic::new(
+                        Code::E1002,
+                        self.file,
+                        n.span,
+                        format!("unknown position `{}`", n.text),
+                    );
                     if let Some(s) = did_you_mean(&n.text, all) {
                         d = d.help(format!("did you mean `{s}`?"));
                     }
-                    let all: Vec<&str> = names.devices.iter().chain(&names.positions).map(String::as_str).collect();
+                    let all: Vec<&str> = names
+                        .devices
+                        .iter()
+                        .chain(&names.positions)
+                        .map(String::as_str)
+                        .collect();
                     d.note(format!("the cell's positions: {}", all.join(", ")))
                 };
                 self.push(d);
@@ -345,7 +451,9 @@ impl<'a> Checker<'a> {
         let mut lo = i64::MAX;
         let mut hi = i64::MIN;
         for row in rows {
-            let Some(v) = self.eval(index, &scope.vars, row) else { return };
+            let Some(v) = self.eval(index, &scope.vars, row) else {
+                return;
+            };
             lo = lo.min(v);
             hi = hi.max(v);
             if bad.is_none() && (v < 0 || f.is_some_and(|f| v > f)) {
@@ -354,7 +462,9 @@ impl<'a> Checker<'a> {
         }
         let Some(v) = bad else { return };
         let line = match f {
-            Some(f) => format!("the line's devices are M[0] (the feeder) to M[{f}] (the output, F)"),
+            Some(f) => {
+                format!("the line's devices are M[0] (the feeder) to M[{f}] (the output, F)")
+            }
             None => "device indices start at M[0], the feeder".to_string(),
         };
         let message = if lo == hi {
@@ -387,7 +497,12 @@ impl<'a> Checker<'a> {
         }
         let Some(&m) = self.macros.get(name.text.as_str()) else {
             if report {
-                let mut d = Diagnostic::new(Code::E1004, self.file, name.span, format!("unknown macro `{}`", name.text));
+                let mut d = Diagnostic::new(
+                    Code::E1004,
+                    self.file,
+                    name.span,
+                    format!("unknown macro `{}`", name.text),
+                );
                 if let Some(s) = did_you_mean(&name.text, self.macros.keys().copied()) {
                     d = d.help(format!("did you mean `{s}`?"));
                 }
@@ -425,14 +540,20 @@ impl<'a> Checker<'a> {
         let rows = scope.rows.as_ref().and_then(|rows| {
             let mut out: Vec<Vec<i64>> = Vec::with_capacity(rows.len());
             for row in rows {
-                let values: Option<Vec<i64>> = args.iter().map(|a| self.eval(a, &scope.vars, row)).collect();
+                let values: Option<Vec<i64>> = args
+                    .iter()
+                    .map(|a| self.eval(a, &scope.vars, row))
+                    .collect();
                 out.push(values?);
             }
             out.sort_unstable();
             out.dedup();
             Some(out)
         });
-        let inner = Scope { vars: m.params.iter().map(|p| p.text.clone()).collect(), rows };
+        let inner = Scope {
+            vars: m.params.iter().map(|p| p.text.clone()).collect(),
+            rows,
+        };
         self.block(&m.body, &inner, false, Some(span));
     }
 }

@@ -15,7 +15,10 @@ pub fn run(paths: &[std::path::PathBuf], cell_flag: Option<&Path>, format: Forma
 
 /// What `torpl check` does, without printing: every file read, every diagnostic
 /// and the exit code.
-pub fn check_files(paths: &[std::path::PathBuf], cell_flag: Option<&Path>) -> (Files, Vec<Diagnostic>, Outcome) {
+pub fn check_files(
+    paths: &[std::path::PathBuf],
+    cell_flag: Option<&Path>,
+) -> (Files, Vec<Diagnostic>, Outcome) {
     let mut files = Files::new();
     let mut cells = Cells::default();
     let mut diags: Vec<Diagnostic> = Vec::new();
@@ -24,7 +27,7 @@ pub fn check_files(paths: &[std::path::PathBuf], cell_flag: Option<&Path>) -> (F
         let loaded = match load_program(&mut files, path) {
             Ok(l) => l,
             Err(d) => {
-                diags.push(d);
+                diags.push(*d);
                 outcome = outcome.max(Outcome::BadInput);
                 continue;
             }
@@ -42,7 +45,11 @@ pub fn check_files(paths: &[std::path::PathBuf], cell_flag: Option<&Path>) -> (F
             },
             None => None,
         };
-        file_diags.extend(check::check(loaded.file, &loaded.parse.program, names.as_ref()));
+        file_diags.extend(check::check(
+            loaded.file,
+            &loaded.parse.program,
+            names.as_ref(),
+        ));
         file_diags.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
         if file_diags.iter().any(Diagnostic::is_error) {
             outcome = outcome.max(Outcome::ProgramErrors);
@@ -59,10 +66,17 @@ pub fn print_diagnostics(files: &Files, diags: &[Diagnostic], format: Format) {
         Format::Human => {
             let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
             eprint!("{}", render::human(files, diags, color));
-            let errors = diags.iter().filter(|d| d.severity == Severity::Error).count();
+            let errors = diags
+                .iter()
+                .filter(|d| d.severity == Severity::Error)
+                .count();
             let warnings = diags.len() - errors;
             if errors + warnings > 0 {
-                eprintln!("{errors} error{}, {warnings} warning{}", plural(errors), plural(warnings));
+                eprintln!(
+                    "{errors} error{}, {warnings} warning{}",
+                    plural(errors),
+                    plural(warnings)
+                );
             }
         }
     }

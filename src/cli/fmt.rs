@@ -14,7 +14,7 @@ pub fn run(paths: &[PathBuf], check: bool) -> Outcome {
         let loaded = match load_program(&mut files, path) {
             Ok(l) => l,
             Err(d) => {
-                print_diagnostics(&files, &[d], Format::Human);
+                print_diagnostics(&files, &[*d], Format::Human);
                 outcome = outcome.max(Outcome::BadInput);
                 continue;
             }

@@ -15,13 +15,18 @@ pub struct Loaded {
 
 /// Reads and parses a program. `Err` carries the diagnostic of a file that could
 /// not be read at all (E0001, E0002, E0201): exit code 2.
-pub fn load_program(files: &mut Files, path: &Path) -> Result<Loaded, Diagnostic> {
+pub fn load_program(files: &mut Files, path: &Path) -> Result<Loaded, Box<Diagnostic>> {
     let shown = path.display().to_string();
     let bytes = match read_limited(path) {
         Ok(b) => b,
         Err(e) => {
             let file = files.add(shown.clone(), "");
-            return Err(Diagnostic::new(Code::E0001, file, Span::default(), format!("cannot read `{shown}`: {e}")));
+            return Err(Box::new(Diagnostic::new(
+                Code::E0001,
+                file,
+                Span::default(),
+                format!("cannot read `{shown}`: {e}"),
+            )));
         }
     };
     let file_for_errors = FileId(files.iter().count() as u32);
@@ -51,7 +56,8 @@ fn read_limited(path: &Path) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
     let file = std::fs::File::open(path)?;
     let mut bytes = Vec::new();
-    file.take(syntax::MAX_FILE_BYTES as u64 + 1).read_to_end(&mut bytes)?;
+    file.take(syntax::MAX_FILE_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)?;
     Ok(bytes)
 }
 
@@ -73,7 +79,12 @@ pub struct Cells {
 
 impl Cells {
     /// The cell at `path`; on failure its diagnostics are pushed (once) and `None` returned.
-    pub fn get(&mut self, files: &mut Files, path: &Path, diags: &mut Vec<Diagnostic>) -> Option<&Cell> {
+    pub fn get(
+        &mut self,
+        files: &mut Files,
+        path: &Path,
+        diags: &mut Vec<Diagnostic>,
+    ) -> Option<&Cell> {
         let entry = self.loaded.entry(path.to_path_buf()).or_insert_with(|| {
             match cell::load(files, &path.display().to_string()) {
                 Ok(ok) => Ok(ok),

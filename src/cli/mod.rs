@@ -11,7 +11,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "torpl", version, about = "A toolchain for TORPL, the task-oriented robot programming language")]
+#[command(
+    name = "torpl",
+    version,
+    about = "A toolchain for TORPL, the task-oriented robot programming language"
+)]
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -69,7 +73,11 @@ impl From<Outcome> for ExitCode {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
-        Command::Check { files, cell, format } => check::run(&files, cell.as_deref(), format),
+        Command::Check {
+            files,
+            cell,
+            format,
+        } => check::run(&files, cell.as_deref(), format),
         Command::Fmt { files, check } => fmt::run(&files, check),
     };
     outcome.into()

@@ -29,12 +29,18 @@ pub struct Span {
 impl Span {
     pub fn new(start: usize, end: usize) -> Span {
         // Files are at most 16 MiB (E0201), so every offset fits in u32.
-        Span { start: start as u32, end: end as u32 }
+        Span {
+            start: start as u32,
+            end: end as u32,
+        }
     }
 
     /// The smallest span covering both.
     pub fn cover(self, other: Span) -> Span {
-        Span { start: self.start.min(other.start), end: self.end.max(other.end) }
+        Span {
+            start: self.start.min(other.start),
+            end: self.end.max(other.end),
+        }
     }
 
     pub fn range(self) -> Range<usize> {
@@ -112,13 +118,19 @@ impl Diagnostic {
     /// Adds a label in the same file as the primary span.
     pub fn label(mut self, span: Span, message: impl Into<String>) -> Diagnostic {
         let file = self.loc.file;
-        self.labels.push(Label { loc: Loc { file, span }, message: message.into() });
+        self.labels.push(Label {
+            loc: Loc { file, span },
+            message: message.into(),
+        });
         self
     }
 
     /// Adds a label in any file.
     pub fn label_at(mut self, loc: Loc, message: impl Into<String>) -> Diagnostic {
-        self.labels.push(Label { loc, message: message.into() });
+        self.labels.push(Label {
+            loc,
+            message: message.into(),
+        });
         self
     }
 
@@ -150,7 +162,11 @@ impl SourceFile {
         let text = text.into();
         let mut line_starts = vec![0];
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i as u32 + 1));
-        SourceFile { path: path.into(), text, line_starts }
+        SourceFile {
+            path: path.into(),
+            text,
+            line_starts,
+        }
     }
 
     /// 1-based line and column (in characters) of a byte offset.
@@ -173,7 +189,11 @@ impl SourceFile {
         };
         let start = start as usize;
         let line_text = self.text[start..].split('\n').next().unwrap_or("");
-        start + line_text.char_indices().nth(column).map_or(line_text.len(), |(i, _)| i)
+        start
+            + line_text
+                .char_indices()
+                .nth(column)
+                .map_or(line_text.len(), |(i, _)| i)
     }
 }
 
@@ -198,7 +218,10 @@ impl Files {
     }
 
     pub fn iter(&self) -> impl Iterator<Item = (FileId, &SourceFile)> {
-        self.files.iter().enumerate().map(|(i, f)| (FileId(i as u32), f))
+        self.files
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (FileId(i as u32), f))
     }
 }
 
@@ -211,7 +234,9 @@ fn edit_distance(a: &str, b: &str) -> usize {
         row[0] = i + 1;
         for (j, &cb) in b.iter().enumerate() {
             let above = row[j + 1];
-            row[j + 1] = (diagonal + usize::from(ca != cb)).min(row[j] + 1).min(above + 1);
+            row[j + 1] = (diagonal + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(above + 1);
             diagonal = above;
         }
     }
@@ -220,13 +245,20 @@ fn edit_distance(a: &str, b: &str) -> usize {
 
 /// The candidate closest to `name`, if it is close enough to be a likely misspelling
 /// (case differences count as near).
-pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
     let limit = (name.chars().count() / 3).max(1);
     candidates
         .into_iter()
         .filter(|c| *c != name)
         .map(|c| {
-            let d = if c.eq_ignore_ascii_case(name) { 0 } else { edit_distance(name, c) };
+            let d = if c.eq_ignore_ascii_case(name) {
+                0
+            } else {
+                edit_distance(name, c)
+            };
             (d, c)
         })
         .filter(|(d, _)| *d <= limit)
@@ -249,7 +281,10 @@ mod tests {
 
     #[test]
     fn suggestions_prefer_the_nearest_name() {
-        assert_eq!(did_you_mean("lathe_b", ["lathe_B", "miller_A"]), Some("lathe_B"));
+        assert_eq!(
+            did_you_mean("lathe_b", ["lathe_B", "miller_A"]),
+            Some("lathe_B")
+        );
         assert_eq!(did_you_mean("mller", ["miller", "lathe"]), Some("miller"));
         assert_eq!(did_you_mean("zzz", ["miller", "lathe"]), None);
     }
@@ -259,7 +294,11 @@ mod tests {
         let mut seen = std::collections::HashSet::new();
         for code in Code::ALL {
             assert!(seen.insert(code.as_str()), "{} twice", code.as_str());
-            assert!(!code.explanation().trim().is_empty(), "{} has no doc", code.as_str());
+            assert!(
+                !code.explanation().trim().is_empty(),
+                "{} has no doc",
+                code.as_str()
+            );
         }
     }
 }

@@ -24,7 +24,11 @@ pub fn human(files: &Files, diagnostics: &[Diagnostic], color: bool) -> String {
             .with_config(config)
             .with_code(d.code.as_str())
             .with_message(&d.message)
-            .with_label(Label::new(primary).with_message(primary_message(d)).with_order(-1));
+            .with_label(
+                Label::new(primary)
+                    .with_message(primary_message(d))
+                    .with_order(-1),
+            );
         for (i, label) in d.labels.iter().enumerate() {
             let path = files.get(label.loc.file).path.clone();
             report = report.with_label(
@@ -102,7 +106,12 @@ pub fn json_value(files: &Files, diagnostics: &[Diagnostic]) -> serde_json::Valu
                     .map(|l| {
                         let f = files.get(l.loc.file);
                         let (line, column) = f.line_col(l.loc.span.start);
-                        JsonLabel { message: &l.message, file: &f.path, line, column }
+                        JsonLabel {
+                            message: &l.message,
+                            file: &f.path,
+                            line,
+                            column,
+                        }
                     })
                     .collect(),
                 notes: d

@@ -56,20 +56,55 @@ pub enum StmtKind {
         via: Vec<Place>,
         minimize: Option<Criterion>,
     },
-    Pickup { part: Name, at: Place },
-    Place { part: Name, on: Place },
+    Pickup {
+        part: Name,
+        at: Place,
+    },
+    Place {
+        part: Name,
+        on: Place,
+    },
     /// `WAIT FOR cond [TIMEOUT seconds]`.
-    Wait { cond: Cond, timeout: Option<(f64, Span)> },
-    Start { device: Place },
+    Wait {
+        cond: Cond,
+        timeout: Option<(f64, Span)>,
+    },
+    Start {
+        device: Place,
+    },
     /// `PICK-AND-PLACE part FROM a TO b`, expanded by [`crate::check`].
-    PickAndPlace { part: Name, from: Place, to: Place },
+    PickAndPlace {
+        part: Name,
+        from: Place,
+        to: Place,
+    },
     /// `IF c THEN ... {ELSIF c THEN ...} [ELSE ...] END IF`.
-    If { arms: Vec<(Cond, Vec<Stmt>)>, otherwise: Option<Vec<Stmt>> },
-    Loop { body: Vec<Stmt> },
-    For { var: Name, from: Expr, to: Expr, body: Vec<Stmt> },
+    If {
+        arms: Vec<(Cond, Vec<Stmt>)>,
+        otherwise: Option<Vec<Stmt>>,
+    },
+    Loop {
+        body: Vec<Stmt>,
+    },
+    For {
+        var: Name,
+        from: Expr,
+        to: Expr,
+        body: Vec<Stmt>,
+    },
     /// `SELECT var IN from..to NEAREST WHERE cond body [ELSE ...] END SELECT`.
-    Select { var: Name, from: Expr, to: Expr, cond: Cond, body: Vec<Stmt>, otherwise: Option<Vec<Stmt>> },
-    Call { name: Name, args: Vec<Expr> },
+    Select {
+        var: Name,
+        from: Expr,
+        to: Expr,
+        cond: Cond,
+        body: Vec<Stmt>,
+        otherwise: Option<Vec<Stmt>>,
+    },
+    Call {
+        name: Name,
+        args: Vec<Expr>,
+    },
     Halt,
     /// A statement that did not parse; its diagnostic was reported.
     Error,
@@ -140,7 +175,12 @@ pub enum CondKind {
     Not(Box<Cond>),
     Paren(Box<Cond>),
     /// `dev EQ state` (`equal`) or `dev NE state`; `quoted` keeps the paper's spelling.
-    Is { device: Place, equal: bool, state: DeviceState, quoted: bool },
+    Is {
+        device: Place,
+        equal: bool,
+        state: DeviceState,
+        quoted: bool,
+    },
     Holding,
     Empty,
     Error,
@@ -215,7 +255,13 @@ pub fn erase_spans(program: &mut Program) {
     fn stmt(s: &mut Stmt) {
         s.span = Span::default();
         match &mut s.kind {
-            StmtKind::Move { holding, from, to, via, .. } => {
+            StmtKind::Move {
+                holding,
+                from,
+                to,
+                via,
+                ..
+            } => {
                 holding.iter_mut().for_each(name);
                 from.iter_mut().for_each(place);
                 place(to);
@@ -245,13 +291,25 @@ pub fn erase_spans(program: &mut Program) {
                 otherwise.iter_mut().for_each(|b| stmts(b));
             }
             StmtKind::Loop { body } => stmts(body),
-            StmtKind::For { var, from, to, body } => {
+            StmtKind::For {
+                var,
+                from,
+                to,
+                body,
+            } => {
                 name(var);
                 expr(from);
                 expr(to);
                 stmts(body);
             }
-            StmtKind::Select { var, from, to, cond: c, body, otherwise } => {
+            StmtKind::Select {
+                var,
+                from,
+                to,
+                cond: c,
+                body,
+                otherwise,
+            } => {
                 name(var);
                 expr(from);
                 expr(to);

@@ -61,11 +61,18 @@ impl BlockKind {
 }
 
 fn is_operator(t: &Token<'_>) -> bool {
-    matches!(t, Token::And | Token::Or | Token::Not | Token::Plus | Token::Minus | Token::Star)
+    matches!(
+        t,
+        Token::And | Token::Or | Token::Not | Token::Plus | Token::Minus | Token::Star
+    )
 }
 
 /// Rewrites `tokens` (comments already removed) as described in the module docs.
-pub fn balance<'a>(file: FileId, tokens: Vec<(Token<'a>, Span)>, diags: &mut Vec<Diagnostic>) -> Vec<(Token<'a>, Span)> {
+pub fn balance<'a>(
+    file: FileId,
+    tokens: Vec<(Token<'a>, Span)>,
+    diags: &mut Vec<Diagnostic>,
+) -> Vec<(Token<'a>, Span)> {
     let mut out: Vec<(Token<'a>, Span)> = Vec::with_capacity(tokens.len() + 8);
     let mut stack: Vec<(Open, Span)> = Vec::new();
     // While over the depth limit: the depth to return to before keeping tokens again.
@@ -85,8 +92,13 @@ pub fn balance<'a>(file: FileId, tokens: Vec<(Token<'a>, Span)>, diags: &mut Vec
             operators += 1;
             if operators > MAX_OPERATORS && skipping_to.is_none() {
                 diags.push(
-                    Diagnostic::new(Code::E0203, file, span, format!("more than {MAX_OPERATORS} operators on one line"))
-                        .note("the rest of this line is skipped"),
+                    Diagnostic::new(
+                        Code::E0203,
+                        file,
+                        span,
+                        format!("more than {MAX_OPERATORS} operators on one line"),
+                    )
+                    .note("the rest of this line is skipped"),
                 );
                 skipping_line = true;
                 i += 1;
@@ -108,8 +120,13 @@ pub fn balance<'a>(file: FileId, tokens: Vec<(Token<'a>, Span)>, diags: &mut Vec
             stack.push((open, span));
             if skipping_to.is_none() && stack.len() > MAX_DEPTH {
                 diags.push(
-                    Diagnostic::new(Code::E0202, file, span, format!("nesting deeper than {MAX_DEPTH} levels"))
-                        .note("this block or parenthesis and everything inside it are skipped"),
+                    Diagnostic::new(
+                        Code::E0202,
+                        file,
+                        span,
+                        format!("nesting deeper than {MAX_DEPTH} levels"),
+                    )
+                    .note("this block or parenthesis and everything inside it are skipped"),
                 );
                 skipping_to = Some(MAX_DEPTH);
             }
@@ -122,7 +139,11 @@ pub fn balance<'a>(file: FileId, tokens: Vec<(Token<'a>, Span)>, diags: &mut Vec
 
         match token {
             Token::RParen | Token::RBracket => {
-                let want = if token == Token::RParen { Open::Paren } else { Open::Bracket };
+                let want = if token == Token::RParen {
+                    Open::Paren
+                } else {
+                    Open::Bracket
+                };
                 if stack.last().map(|(o, _)| *o) == Some(want) {
                     stack.pop();
                 }
@@ -167,7 +188,11 @@ pub fn balance<'a>(file: FileId, tokens: Vec<(Token<'a>, Span)>, diags: &mut Vec
                                     Code::E0102,
                                     file,
                                     end_span,
-                                    format!("`END {}` without an open `{}`", kind.token(), kind.token()),
+                                    format!(
+                                        "`END {}` without an open `{}`",
+                                        kind.token(),
+                                        kind.token()
+                                    ),
                                 )
                                 .primary("no such block is open here")
                                 .note("this END is ignored"),
@@ -194,7 +219,9 @@ pub fn balance<'a>(file: FileId, tokens: Vec<(Token<'a>, Span)>, diags: &mut Vec
             }
         }
     }
-    let eof = tokens.last().map_or(Span::default(), |(_, s)| Span::new(s.end as usize, s.end as usize));
+    let eof = tokens.last().map_or(Span::default(), |(_, s)| {
+        Span::new(s.end as usize, s.end as usize)
+    });
     if skipping_to.is_none() {
         close_until(file, &mut stack, &mut out, None, eof, diags);
     }
@@ -224,11 +251,20 @@ fn close_until<'a>(
         match open {
             Open::Block(kind) if Some(kind) == until => break,
             Open::Block(kind) => {
-                let what = if until.is_some() { "this END closes an enclosing block first" } else { "the file ends here" };
+                let what = if until.is_some() {
+                    "this END closes an enclosing block first"
+                } else {
+                    "the file ends here"
+                };
                 diags.push(
-                    Diagnostic::new(Code::E0102, file, open_span, format!("`{}` is not closed", kind.token()))
-                        .label(at, what)
-                        .help(format!("add `END {}`", kind.token())),
+                    Diagnostic::new(
+                        Code::E0102,
+                        file,
+                        open_span,
+                        format!("`{}` is not closed", kind.token()),
+                    )
+                    .label(at, what)
+                    .help(format!("add `END {}`", kind.token())),
                 );
                 out.push((Token::End, here));
                 out.push((kind.token(), here));
@@ -246,8 +282,10 @@ mod tests {
 
     fn run(text: &str) -> (String, Vec<Code>) {
         let mut d = Vec::new();
-        let toks: Vec<_> =
-            lex(FileId(0), text, &mut d).into_iter().filter(|(t, _)| !matches!(t, Token::Comment(_))).collect();
+        let toks: Vec<_> = lex(FileId(0), text, &mut d)
+            .into_iter()
+            .filter(|(t, _)| !matches!(t, Token::Comment(_)))
+            .collect();
         let out = balance(FileId(0), toks, &mut d);
         let s: Vec<String> = out.iter().map(|(t, _)| t.to_string()).collect();
         (s.join(" "), d.iter().map(|d| d.code).collect())

@@ -30,13 +30,24 @@ pub fn format(parse: &Parse, text: &str) -> Option<String> {
         match t {
             Token::Else => else_at.push(s.start),
             Token::End => {
-                let next = tokens[i + 1..].iter().find(|(t, _)| !matches!(t, Token::Comment(_))).map(|(t, _)| *t);
+                let next = tokens[i + 1..]
+                    .iter()
+                    .find(|(t, _)| !matches!(t, Token::Comment(_)))
+                    .map(|(t, _)| *t);
                 end_at.push((s.start, next == Some(Token::Program)));
             }
             _ => {}
         }
     }
-    let mut p = Printer { text, comments: &parse.comments, next_comment: 0, out: String::new(), last: None, else_at, end_at };
+    let mut p = Printer {
+        text,
+        comments: &parse.comments,
+        next_comment: 0,
+        out: String::new(),
+        last: None,
+        else_at,
+        end_at,
+    };
     p.program(&parse.program);
     Some(p.out)
 }
@@ -72,7 +83,9 @@ impl Printer<'_> {
     /// Where the source line holding `offset` ends.
     fn line_end(&self, offset: u32) -> u32 {
         let from = (offset as usize).min(self.text.len());
-        self.text[from..].find('\n').map_or(self.text.len(), |i| from + i) as u32
+        self.text[from..]
+            .find('\n')
+            .map_or(self.text.len(), |i| from + i) as u32
     }
 
     /// Whether the source has a blank line between the last printed line and `offset`.
@@ -152,13 +165,22 @@ impl Printer<'_> {
         }
         for m in &program.macros {
             let params: Vec<String> = m.params.iter().map(name_text).collect();
-            self.line(0, m.span.start, &format!("MACRO {}({})", name_text(&m.name), params.join(", ")));
+            self.line(
+                0,
+                m.span.start,
+                &format!("MACRO {}({})", name_text(&m.name), params.join(", ")),
+            );
             let after = self.block(&m.body, 1, m.name.span.end);
             self.close(0, after, "END MACRO");
         }
         let last = self.block(&program.body, 0, 0);
         if program.end_program {
-            let anchor = self.end_at.iter().rev().find(|(_, p)| *p).map_or(last, |&(o, _)| o);
+            let anchor = self
+                .end_at
+                .iter()
+                .rev()
+                .find(|(_, p)| *p)
+                .map_or(last, |&(o, _)| o);
             self.line(0, anchor, "END PROGRAM");
         }
         let rest = u32::MAX;
@@ -209,13 +231,30 @@ impl Printer<'_> {
                 let after = self.block(body, indent + 1, at);
                 self.close(indent, after, "END LOOP");
             }
-            StmtKind::For { var, from, to, body } => {
-                let header = format!("FOR {} = {} TO {}", name_text(var), expr_text(from, false), expr_text(to, false));
+            StmtKind::For {
+                var,
+                from,
+                to,
+                body,
+            } => {
+                let header = format!(
+                    "FOR {} = {} TO {}",
+                    name_text(var),
+                    expr_text(from, false),
+                    expr_text(to, false)
+                );
                 self.line(indent, at, &header);
                 let after = self.block(body, indent + 1, to.span.end);
                 self.close(indent, after, "END FOR");
             }
-            StmtKind::Select { var, from, to, cond, body, otherwise } => {
+            StmtKind::Select {
+                var,
+                from,
+                to,
+                cond,
+                body,
+                otherwise,
+            } => {
                 let header = format!(
                     "SELECT {} IN {}..{} NEAREST WHERE {}",
                     name_text(var),
@@ -245,7 +284,13 @@ impl Printer<'_> {
 pub fn simple_stmt_text(kind: &StmtKind) -> String {
     let mut s = String::new();
     match kind {
-        StmtKind::Move { holding, from, to, via, minimize } => {
+        StmtKind::Move {
+            holding,
+            from,
+            to,
+            via,
+            minimize,
+        } => {
             s.push_str("MOVE ");
             match holding {
                 None => s.push_str("EMPTY"),
@@ -283,7 +328,13 @@ pub fn simple_stmt_text(kind: &StmtKind) -> String {
             let _ = write!(s, "START {}", place_text(device));
         }
         StmtKind::PickAndPlace { part, from, to } => {
-            let _ = write!(s, "PICK-AND-PLACE {} FROM {} TO {}", name_text(part), place_text(from), place_text(to));
+            let _ = write!(
+                s,
+                "PICK-AND-PLACE {} FROM {} TO {}",
+                name_text(part),
+                place_text(from),
+                place_text(to)
+            );
         }
         StmtKind::Call { name, args } => {
             let args: Vec<String> = args.iter().map(|a| expr_text(a, false)).collect();
@@ -336,7 +387,11 @@ pub fn expr_text(e: &Expr, compact: bool) -> String {
                 BinOp::Mul => "*",
             };
             let gap = if compact { "" } else { " " };
-            format!("{}{gap}{op}{gap}{}", expr_text(a, compact), expr_text(b, compact))
+            format!(
+                "{}{gap}{op}{gap}{}",
+                expr_text(a, compact),
+                expr_text(b, compact)
+            )
         }
         ExprKind::Error => "<error>".into(),
     }
@@ -348,9 +403,18 @@ pub fn cond_text(c: &Cond) -> String {
         CondKind::And(a, b) => format!("{} AND {}", cond_text(a), cond_text(b)),
         CondKind::Not(a) => format!("NOT {}", cond_text(a)),
         CondKind::Paren(a) => format!("({})", cond_text(a)),
-        CondKind::Is { device, equal, state, quoted } => {
+        CondKind::Is {
+            device,
+            equal,
+            state,
+            quoted,
+        } => {
             let op = if *equal { "EQ" } else { "NE" };
-            let state = if *quoted { format!("\"{}\"", state.paper_name()) } else { state.keyword().to_string() };
+            let state = if *quoted {
+                format!("\"{}\"", state.paper_name())
+            } else {
+                state.keyword().to_string()
+            };
             format!("{} {op} {state}", place_text(device))
         }
         CondKind::Holding => "HOLDING".into(),

@@ -280,7 +280,10 @@ pub fn lex<'a>(file: FileId, text: &'a str, diags: &mut Vec<Diagnostic>) -> Vec<
             Ok(Token::UnterminatedStr(s)) => {
                 diags.push(
                     Diagnostic::new(Code::E0005, file, span, "unterminated string")
-                        .label(Span::new(range.end, range.end), "the closing `\"` is missing here")
+                        .label(
+                            Span::new(range.end, range.end),
+                            "the closing `\"` is missing here",
+                        )
                         .help("quoted names end on the line they start"),
                 );
                 Token::UnterminatedStr(s)
@@ -296,7 +299,10 @@ pub fn lex<'a>(file: FileId, text: &'a str, diags: &mut Vec<Diagnostic>) -> Vec<
                         format!("NUL byte at byte offset {}", range.start),
                     ));
                 } else {
-                    let shown = slice.chars().next().map_or(String::new(), |c| c.escape_debug().to_string());
+                    let shown = slice
+                        .chars()
+                        .next()
+                        .map_or(String::new(), |c| c.escape_debug().to_string());
                     diags.push(Diagnostic::new(
                         Code::E0004,
                         file,
@@ -318,12 +324,23 @@ mod tests {
 
     fn kinds(text: &str) -> Vec<Token<'_>> {
         let mut d = Vec::new();
-        lex(FileId(0), text, &mut d).into_iter().map(|(t, _)| t).collect()
+        lex(FileId(0), text, &mut d)
+            .into_iter()
+            .map(|(t, _)| t)
+            .collect()
     }
 
     #[test]
     fn keywords_ignore_case_and_names_do_not() {
-        assert_eq!(kinds("move Move MOVE lathe_B"), vec![Token::Move, Token::Move, Token::Move, Token::Ident("lathe_B")]);
+        assert_eq!(
+            kinds("move Move MOVE lathe_B"),
+            vec![
+                Token::Move,
+                Token::Move,
+                Token::Move,
+                Token::Ident("lathe_B")
+            ]
+        );
     }
 
     #[test]

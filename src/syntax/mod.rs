@@ -41,18 +41,27 @@ impl Parse {
 
 /// Checks a file's bytes before lexing: its size (E0201) and encoding (E0002).
 /// On success the text is the bytes as UTF-8.
-pub fn source_text(file: FileId, bytes: &[u8]) -> Result<&str, Diagnostic> {
+pub fn source_text(file: FileId, bytes: &[u8]) -> Result<&str, Box<Diagnostic>> {
     if bytes.len() > MAX_FILE_BYTES {
-        return Err(Diagnostic::new(
+        return Err(Box::new(Diagnostic::new(
             Code::E0201,
             file,
             Span::default(),
-            format!("the file has {} bytes; torpl reads at most {} (16 MiB)", bytes.len(), MAX_FILE_BYTES),
-        ));
+            format!(
+                "the file has {} bytes; torpl reads at most {} (16 MiB)",
+                bytes.len(),
+                MAX_FILE_BYTES
+            ),
+        )));
     }
     std::str::from_utf8(bytes).map_err(|e| {
         let at = e.valid_up_to();
-        Diagnostic::new(Code::E0002, file, Span::new(at, at), format!("invalid UTF-8 at byte offset {at}"))
+        Box::new(Diagnostic::new(
+            Code::E0002,
+            file,
+            Span::new(at, at),
+            format!("invalid UTF-8 at byte offset {at}"),
+        ))
     })
 }
 
@@ -70,7 +79,9 @@ pub fn parse(file: FileId, text: &str) -> Parse {
             .stack_size(PARSER_STACK_BYTES)
             .spawn_scoped(scope, || parse_here(file, text));
         match worker {
-            Ok(handle) => handle.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            Ok(handle) => handle
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
             // No thread to be had: parse on this one (its stack suffices in release builds).
             Err(_) => parse_here(file, text),
         }
@@ -80,20 +91,31 @@ pub fn parse(file: FileId, text: &str) -> Parse {
 fn parse_here(file: FileId, text: &str) -> Parse {
     let mut diagnostics = Vec::new();
     if text.len() > MAX_FILE_BYTES {
-        diagnostics.extend(source_text(file, text.as_bytes()).err());
-        return Parse { program: Program::default(), comments: Vec::new(), diagnostics };
+        diagnostics.extend(source_text(file, text.as_bytes()).err().map(|d| *d));
+        return Parse {
+            program: Program::default(),
+            comments: Vec::new(),
+            diagnostics,
+        };
     }
     let tokens = lexer::lex(file, text, &mut diagnostics);
     let mut comments = Vec::new();
     let mut code_tokens = Vec::with_capacity(tokens.len());
     for (token, span) in tokens {
         match token {
-            Token::Comment(text) => comments.push(Comment { span, text: text.to_string() }),
+            Token::Comment(text) => comments.push(Comment {
+                span,
+                text: text.to_string(),
+            }),
             _ => code_tokens.push((token, span)),
         }
     }
     let balanced = balance::balance(file, code_tokens, &mut diagnostics);
     let program = parser::parse_tokens(file, &balanced, text.len(), &mut diagnostics);
     diagnostics.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
-    Parse { program, comments, diagnostics }
+    Parse {
+        program,
+        comments,
+        diagnostics,
+    }
 }

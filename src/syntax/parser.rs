@@ -20,7 +20,11 @@ fn sp(s: SimpleSpan) -> Span {
 
 /// A custom error carrying its code as a `E0000: ` prefix of the message
 /// (decoded in [`to_diagnostic`]).
-fn coded<'t, 's>(code: Code, span: SimpleSpan, message: impl std::fmt::Display) -> Rich<'t, Token<'s>, SimpleSpan> {
+fn coded<'t, 's>(
+    code: Code,
+    span: SimpleSpan,
+    message: impl std::fmt::Display,
+) -> Rich<'t, Token<'s>, SimpleSpan> {
     Rich::custom(span, format!("{}: {message}", code.as_str()))
 }
 
@@ -42,7 +46,11 @@ where
         Token::Ident(s) => (s.to_string(), false),
         Token::Str(s) => (s[1..s.len() - 1].to_string(), true),
     }
-    .map_with(|(text, quoted), e| Name { text, quoted, span: sp(e.span()) })
+    .map_with(|(text, quoted), e| Name {
+        text,
+        quoted,
+        span: sp(e.span()),
+    })
     .labelled("name")
 }
 
@@ -51,34 +59,55 @@ where
     I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
 {
     recursive(|expr| {
-        let int = select! { Token::Int(s) => s }.validate(|s: &str, e, emitter| match s.parse::<i64>() {
-            Ok(v) => ExprKind::Int(v),
-            Err(_) => {
-                emitter.emit(coded(Code::E0006, e.span(), format!("integer `{s}` does not fit in 64 bits")));
-                ExprKind::Error
-            }
-        });
+        let int =
+            select! { Token::Int(s) => s }.validate(|s: &str, e, emitter| match s.parse::<i64>() {
+                Ok(v) => ExprKind::Int(v),
+                Err(_) => {
+                    emitter.emit(coded(
+                        Code::E0006,
+                        e.span(),
+                        format!("integer `{s}` does not fit in 64 bits"),
+                    ));
+                    ExprKind::Error
+                }
+            });
         let atom = choice((
             int,
             select! { Token::Ident(s) => ExprKind::Var(s.to_string()) },
             expr.delimited_by(just(Token::LParen), just(Token::RParen))
                 .map(|e| ExprKind::Paren(Box::new(e))),
         ))
-        .map_with(|kind, e| Expr { kind, span: sp(e.span()) })
+        .map_with(|kind, e| Expr {
+            kind,
+            span: sp(e.span()),
+        })
         .labelled("expression");
         let unary = just(Token::Minus)
             .map_with(|_, e| sp(e.span()))
             .repeated()
-            .foldr(atom, |minus, e| Expr { span: minus.cover(e.span), kind: ExprKind::Neg(Box::new(e)) });
-        let product = unary.clone().foldl(just(Token::Star).ignore_then(unary).repeated(), |a, b| Expr {
-            span: a.span.cover(b.span),
-            kind: ExprKind::Binary(BinOp::Mul, Box::new(a), Box::new(b)),
-        });
-        let op = choice((just(Token::Plus).to(BinOp::Add), just(Token::Minus).to(BinOp::Sub)));
-        product.clone().foldl(op.then(product).repeated(), |a, (op, b)| Expr {
-            span: a.span.cover(b.span),
-            kind: ExprKind::Binary(op, Box::new(a), Box::new(b)),
-        })
+            .foldr(atom, |minus, e| Expr {
+                span: minus.cover(e.span),
+                kind: ExprKind::Neg(Box::new(e)),
+            });
+        let product =
+            unary
+                .clone()
+                .foldl(just(Token::Star).ignore_then(unary).repeated(), |a, b| {
+                    Expr {
+                        span: a.span.cover(b.span),
+                        kind: ExprKind::Binary(BinOp::Mul, Box::new(a), Box::new(b)),
+                    }
+                });
+        let op = choice((
+            just(Token::Plus).to(BinOp::Add),
+            just(Token::Minus).to(BinOp::Sub),
+        ));
+        product
+            .clone()
+            .foldl(op.then(product).repeated(), |a, (op, b)| Expr {
+                span: a.span.cover(b.span),
+                kind: ExprKind::Binary(op, Box::new(a), Box::new(b)),
+            })
     })
     .boxed()
 }
@@ -91,8 +120,13 @@ where
 {
     let indexed = select! { Token::Ident("M") => () }
         .ignore_then(expr.delimited_by(just(Token::LBracket), just(Token::RBracket)))
-        .map_with(|index, e| Place::Indexed { index, span: sp(e.span()) });
-    indexed.or(name_parser().map(Place::Named)).labelled("position")
+        .map_with(|index, e| Place::Indexed {
+            index,
+            span: sp(e.span()),
+        });
+    indexed
+        .or(name_parser().map(Place::Named))
+        .labelled("position")
 }
 
 fn cond_parser<'t, 's: 't, I>(
@@ -117,10 +151,18 @@ where
     .labelled("device state");
     recursive(|cond| {
         let is = place
-            .then(choice((just(Token::Eq).to(true), just(Token::Ne).to(false))))
+            .then(choice((
+                just(Token::Eq).to(true),
+                just(Token::Ne).to(false),
+            )))
             .then(state)
             .map(|((device, equal), state)| match state {
-                Some((state, quoted)) => CondKind::Is { device, equal, state, quoted },
+                Some((state, quoted)) => CondKind::Is {
+                    device,
+                    equal,
+                    state,
+                    quoted,
+                },
                 None => CondKind::Error,
             });
         let atom = choice((
@@ -130,20 +172,29 @@ where
             just(Token::Empty).to(CondKind::Empty),
             is,
         ))
-        .map_with(|kind, e| Cond { kind, span: sp(e.span()) })
+        .map_with(|kind, e| Cond {
+            kind,
+            span: sp(e.span()),
+        })
         .labelled("condition");
         let not = just(Token::Not)
             .map_with(|_, e| sp(e.span()))
             .repeated()
-            .foldr(atom, |not, c| Cond { span: not.cover(c.span), kind: CondKind::Not(Box::new(c)) });
-        let and = not.clone().foldl(just(Token::And).ignore_then(not).repeated(), |a, b| Cond {
-            span: a.span.cover(b.span),
-            kind: CondKind::And(Box::new(a), Box::new(b)),
-        });
-        and.clone().foldl(just(Token::Or).ignore_then(and).repeated(), |a, b| Cond {
-            span: a.span.cover(b.span),
-            kind: CondKind::Or(Box::new(a), Box::new(b)),
-        })
+            .foldr(atom, |not, c| Cond {
+                span: not.cover(c.span),
+                kind: CondKind::Not(Box::new(c)),
+            });
+        let and = not
+            .clone()
+            .foldl(just(Token::And).ignore_then(not).repeated(), |a, b| Cond {
+                span: a.span.cover(b.span),
+                kind: CondKind::And(Box::new(a), Box::new(b)),
+            });
+        and.clone()
+            .foldl(just(Token::Or).ignore_then(and).repeated(), |a, b| Cond {
+                span: a.span.cover(b.span),
+                kind: CondKind::Or(Box::new(a), Box::new(b)),
+            })
     })
     .boxed()
 }
@@ -153,7 +204,14 @@ fn opener<'t, 's: 't, I>() -> impl Parser<'t, I, (), Extra<'t, 's>> + Clone
 where
     I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
 {
-    one_of([Token::If, Token::Loop, Token::For, Token::Select, Token::Macro]).ignored()
+    one_of([
+        Token::If,
+        Token::Loop,
+        Token::For,
+        Token::Select,
+        Token::Macro,
+    ])
+    .ignored()
 }
 
 /// Skips one statement's worth of tokens, through whole blocks: the recovery of
@@ -207,12 +265,17 @@ where
         .recover_with(via_parser(
             none_of([Token::Then, Token::Newline, Token::Semi, Token::Timeout])
                 .repeated()
-                .map_with(|_, e| Cond { kind: CondKind::Error, span: sp(e.span()) }),
+                .map_with(|_, e| Cond {
+                    kind: CondKind::Error,
+                    span: sp(e.span()),
+                }),
         ))
         .boxed();
     let end_of_stmt = choice((
         sep.repeated().at_least(1).ignored(),
-        one_of([Token::End, Token::Else, Token::Elsif]).rewind().ignored(),
+        one_of([Token::End, Token::Else, Token::Elsif])
+            .rewind()
+            .ignored(),
         end(),
     ))
     .labelled("end of statement");
@@ -234,14 +297,23 @@ where
                         Item::Stmt(s) => s,
                         other => {
                             let (what, span) = match &other {
-                                Item::Macro(m) => ("a MACRO is defined at the top level only", m.span),
+                                Item::Macro(m) => {
+                                    ("a MACRO is defined at the top level only", m.span)
+                                }
                                 Item::Program(_, s) => ("PROGRAM comes first in a file", *s),
-                                Item::Cell(_, s, _) => ("CELL comes before the first statement", *s),
-                                Item::EndProgram(s) => ("END PROGRAM ends the file, outside every block", *s),
+                                Item::Cell(_, s, _) => {
+                                    ("CELL comes before the first statement", *s)
+                                }
+                                Item::EndProgram(s) => {
+                                    ("END PROGRAM ends the file, outside every block", *s)
+                                }
                                 Item::Stmt(_) => unreachable!("matched above"),
                             };
                             emitter.emit(coded(Code::E0104, SimpleSpan::from(span.range()), what));
-                            Stmt { kind: StmtKind::Error, span }
+                            Stmt {
+                                kind: StmtKind::Error,
+                                span,
+                            }
                         }
                     })
                     .collect::<Vec<Stmt>>()
@@ -249,15 +321,27 @@ where
             .boxed();
         let end_kw = |kind: Token<'s>| just(Token::End).ignore_then(just(kind));
 
-        let holding_part = choice((just(Token::Empty).to(None), just(Token::Holding).ignore_then(name.clone()).map(Some)));
-        let criterion = choice((just(Token::Time).to(Criterion::Time), just(Token::Energy).to(Criterion::Energy)));
+        let holding_part = choice((
+            just(Token::Empty).to(None),
+            just(Token::Holding).ignore_then(name.clone()).map(Some),
+        ));
+        let criterion = choice((
+            just(Token::Time).to(Criterion::Time),
+            just(Token::Energy).to(Criterion::Energy),
+        ));
         let mv = just(Token::Move)
             .ignore_then(holding_part)
             .then(just(Token::From).ignore_then(place.clone()).or_not())
             .then(just(Token::To).ignore_then(place.clone()))
             .then(
                 just(Token::Via)
-                    .ignore_then(place.clone().separated_by(just(Token::Comma)).at_least(1).collect::<Vec<_>>())
+                    .ignore_then(
+                        place
+                            .clone()
+                            .separated_by(just(Token::Comma))
+                            .at_least(1)
+                            .collect::<Vec<_>>(),
+                    )
                     .or_not(),
             )
             .then(just(Token::Minimize).ignore_then(criterion).or_not())
@@ -290,7 +374,9 @@ where
             .ignore_then(cond_recovering.clone())
             .then(just(Token::Timeout).ignore_then(number).or_not())
             .map(|(cond, timeout)| StmtKind::Wait { cond, timeout });
-        let start = just(Token::Start).ignore_then(place.clone()).map(|device| StmtKind::Start { device });
+        let start = just(Token::Start)
+            .ignore_then(place.clone())
+            .map(|device| StmtKind::Start { device });
         let pnp = just(Token::PickAndPlace)
             .ignore_then(name.clone())
             .then_ignore(just(Token::From))
@@ -298,15 +384,26 @@ where
             .then_ignore(just(Token::To))
             .then(place.clone())
             .map(|((part, from), to)| StmtKind::PickAndPlace { part, from, to });
-        let arm = cond_recovering.clone().then_ignore(just(Token::Then)).then(block.clone());
+        let arm = cond_recovering
+            .clone()
+            .then_ignore(just(Token::Then))
+            .then(block.clone());
         let if_stmt = just(Token::If)
             .ignore_then(arm.clone())
-            .then(just(Token::Elsif).ignore_then(arm).repeated().collect::<Vec<_>>())
+            .then(
+                just(Token::Elsif)
+                    .ignore_then(arm)
+                    .repeated()
+                    .collect::<Vec<_>>(),
+            )
             .then(just(Token::Else).ignore_then(block.clone()).or_not())
             .then_ignore(end_kw(Token::If))
             .map(|((first, mut rest), otherwise)| {
                 rest.insert(0, first);
-                StmtKind::If { arms: rest, otherwise }
+                StmtKind::If {
+                    arms: rest,
+                    otherwise,
+                }
             });
         let loop_stmt = just(Token::Loop)
             .ignore_then(block.clone())
@@ -320,7 +417,12 @@ where
             .then(expr.clone())
             .then(block.clone())
             .then_ignore(end_kw(Token::For))
-            .map(|(((var, from), to), body)| StmtKind::For { var, from, to, body });
+            .map(|(((var, from), to), body)| StmtKind::For {
+                var,
+                from,
+                to,
+                body,
+            });
         let select_stmt = just(Token::Select)
             .ignore_then(name.clone())
             .then_ignore(just(Token::In))
@@ -332,14 +434,16 @@ where
             .then(block.clone())
             .then(just(Token::Else).ignore_then(block.clone()).or_not())
             .then_ignore(end_kw(Token::Select))
-            .map(|(((((var, from), to), cond), body), otherwise)| StmtKind::Select {
-                var,
-                from,
-                to,
-                cond,
-                body,
-                otherwise,
-            });
+            .map(
+                |(((((var, from), to), cond), body), otherwise)| StmtKind::Select {
+                    var,
+                    from,
+                    to,
+                    cond,
+                    body,
+                    otherwise,
+                },
+            );
         let call = name
             .clone()
             .then(
@@ -351,10 +455,26 @@ where
             .map(|(name, args)| StmtKind::Call { name, args });
         let halt = just(Token::Halt).to(StmtKind::Halt);
 
-        let stmt = choice((mv, pickup, place_stmt, wait, start, pnp, if_stmt, loop_stmt, for_stmt, select_stmt, halt, call))
-            .map_with(|kind, e| Stmt { kind, span: sp(e.span()) })
-            .labelled("statement")
-            .boxed();
+        let stmt = choice((
+            mv,
+            pickup,
+            place_stmt,
+            wait,
+            start,
+            pnp,
+            if_stmt,
+            loop_stmt,
+            for_stmt,
+            select_stmt,
+            halt,
+            call,
+        ))
+        .map_with(|kind, e| Stmt {
+            kind,
+            span: sp(e.span()),
+        })
+        .labelled("statement")
+        .boxed();
 
         let macro_def = just(Token::Macro)
             .ignore_then(name.clone())
@@ -366,23 +486,41 @@ where
             )
             .then(block.clone())
             .then_ignore(end_kw(Token::Macro))
-            .map_with(|((name, params), body), e| Item::Macro(Macro { name, params, body, span: sp(e.span()) }));
+            .map_with(|((name, params), body), e| {
+                Item::Macro(Macro {
+                    name,
+                    params,
+                    body,
+                    span: sp(e.span()),
+                })
+            });
         let program = just(Token::Program)
             .ignore_then(name.clone())
             .map_with(|n, e| Item::Program(n, sp(e.span())));
         let cell = just(Token::Cell)
-            .ignore_then(select! { Token::Str(s) => s }.map_with(|s, e| (s, sp(e.span()))).labelled("file name in quotes"))
-            .map_with(|(s, str_span), e| Item::Cell(s[1..s.len() - 1].to_string(), sp(e.span()), str_span));
+            .ignore_then(
+                select! { Token::Str(s) => s }
+                    .map_with(|s, e| (s, sp(e.span())))
+                    .labelled("file name in quotes"),
+            )
+            .map_with(|(s, str_span), e| {
+                Item::Cell(s[1..s.len() - 1].to_string(), sp(e.span()), str_span)
+            });
         let end_program = just(Token::End)
             .then(just(Token::Program))
             .map_with(|_, e| Item::EndProgram(sp(e.span())));
 
         choice((macro_def, program, cell, end_program, stmt.map(Item::Stmt)))
-            .then_ignore(end_of_stmt.clone())
+            .then_ignore(end_of_stmt)
             .recover_with(via_parser(
                 skip_statement()
-                    .map_with(|_, e| Item::Stmt(Stmt { kind: StmtKind::Error, span: sp(e.span()) }))
-                    .then_ignore(end_of_stmt.clone()),
+                    .map_with(|_, e| {
+                        Item::Stmt(Stmt {
+                            kind: StmtKind::Error,
+                            span: sp(e.span()),
+                        })
+                    })
+                    .then_ignore(end_of_stmt),
             ))
             .boxed()
     });
@@ -390,24 +528,46 @@ where
     // nothing) is reported and its line skipped.
     let stray = any()
         .validate(|t: Token<'s>, e, emitter| {
-            emitter.emit(coded(Code::E0101, e.span(), format!("unexpected {}", t.describe())));
+            emitter.emit(coded(
+                Code::E0101,
+                e.span(),
+                format!("unexpected {}", t.describe()),
+            ));
         })
         .then(skip_statement().or_not())
         .then_ignore(end_of_stmt)
-        .map_with(|_, e| Item::Stmt(Stmt { kind: StmtKind::Error, span: sp(e.span()) }));
-    item.or(stray).repeated().collect::<Vec<Item>>().delimited_by(seps, end())
+        .map_with(|_, e| {
+            Item::Stmt(Stmt {
+                kind: StmtKind::Error,
+                span: sp(e.span()),
+            })
+        });
+    item.or(stray)
+        .repeated()
+        .collect::<Vec<Item>>()
+        .delimited_by(seps, end())
 }
 
 /// Parses balanced tokens (comments removed) into a program.
-pub fn parse_tokens(file: FileId, tokens: &[(Token<'_>, Span)], text_len: usize, diags: &mut Vec<Diagnostic>) -> Program {
-    let simple: Vec<(Token<'_>, SimpleSpan)> =
-        tokens.iter().map(|(t, s)| (*t, SimpleSpan::from(s.range()))).collect();
+pub fn parse_tokens(
+    file: FileId,
+    tokens: &[(Token<'_>, Span)],
+    text_len: usize,
+    diags: &mut Vec<Diagnostic>,
+) -> Program {
+    let simple: Vec<(Token<'_>, SimpleSpan)> = tokens
+        .iter()
+        .map(|(t, s)| (*t, SimpleSpan::from(s.range())))
+        .collect();
     let eoi = SimpleSpan::from(text_len..text_len);
     let input = simple.as_slice().split_token_span(eoi);
     let (items, errors) = item_parser().parse(input).into_output_errors();
     for error in errors {
         // A bad character or string was reported by the lexer already.
-        if matches!(error.found(), Some(Token::Error | Token::UnterminatedStr(_))) {
+        if matches!(
+            error.found(),
+            Some(Token::Error | Token::UnterminatedStr(_))
+        ) {
             continue;
         }
         diags.push(to_diagnostic(file, &error));
@@ -420,7 +580,8 @@ fn assemble(file: FileId, items: Vec<Item>, diags: &mut Vec<Diagnostic>) -> Prog
     let mut program = Program::default();
     let mut seen_stmt = false;
     let mut seen_header = false;
-    let mut misplaced = |span: Span, message: &str| diags.push(Diagnostic::new(Code::E0104, file, span, message));
+    let mut misplaced =
+        |span: Span, message: &str| diags.push(Diagnostic::new(Code::E0104, file, span, message));
     for item in items {
         if program.end_program {
             let span = match &item {
@@ -471,13 +632,18 @@ fn assemble(file: FileId, items: Vec<Item>, diags: &mut Vec<Diagnostic>) -> Prog
 fn to_diagnostic(file: FileId, error: &Rich<'_, Token<'_>, SimpleSpan>) -> Diagnostic {
     let span = sp(*error.span());
     if let chumsky::error::RichReason::Custom(message) = error.reason() {
-        let code = Code::ALL.iter().copied().find(|c| message.starts_with(&format!("{}: ", c.as_str())));
+        let code = Code::ALL
+            .iter()
+            .copied()
+            .find(|c| message.starts_with(&format!("{}: ", c.as_str())));
         return match code {
             Some(code) => Diagnostic::new(code, file, span, &message[code.as_str().len() + 2..]),
             None => Diagnostic::new(Code::E0101, file, span, message.clone()),
         };
     }
-    let found = error.found().map_or("end of input".to_string(), Token::describe);
+    let found = error
+        .found()
+        .map_or("end of input".to_string(), Token::describe);
     let mut expected: Vec<String> = error
         .expected()
         .map(|p| match p {
@@ -499,7 +665,11 @@ fn to_diagnostic(file: FileId, error: &Rich<'_, Token<'_>, SimpleSpan>) -> Diagn
     let message = match expected.len() {
         0 => format!("unexpected {found}"),
         1 => format!("expected {}, found {found}", expected[0]),
-        n => format!("expected {} or {}, found {found}", expected[..n - 1].join(", "), expected[n - 1]),
+        n => format!(
+            "expected {} or {}, found {found}",
+            expected[..n - 1].join(", "),
+            expected[n - 1]
+        ),
     };
     Diagnostic::new(Code::E0101, file, span, message)
 }
