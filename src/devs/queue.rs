@@ -1,0 +1,161 @@
+//! The simulator's event queue: an indexed binary min-heap of components keyed
+//! by (next-event time, SELECT rank), so that the top is SELECT(imminent).
+
+/// The heap key of a component: its next-event time t_n in the high 64 bits,
+/// its SELECT rank in the low 32. For t_n ≥ 0 (including +∞) the IEEE-754 bit
+/// pattern orders like the number, so one integer comparison orders by time
+/// and then by SELECT, deterministically.
+#[inline]
+pub(crate) fn key(tn: f64, rank: u32) -> u128 {
+    // `+ 0.0` turns -0.0 into +0.0, whose bit pattern sorts first.
+    (u128::from((tn + 0.0).to_bits()) << 32) | u128::from(rank)
+}
+
+/// The time part of a key.
+#[inline]
+pub(crate) fn key_time(k: u128) -> f64 {
+    // The high 64 bits are exactly the f64 bit pattern stored by `key`.
+    f64::from_bits((k >> 32) as u64)
+}
+
+/// An indexed binary min-heap over the items `0..n`: every item is always in
+/// the heap, and its key can be changed in O(log n).
+pub(crate) struct IndexedHeap {
+    /// Heap order: `heap[0]` has the least key.
+    heap: Vec<u32>,
+    /// `pos[i]`: where item i sits in `heap`.
+    pos: Vec<u32>,
+    /// `keys[i]`: item i's key.
+    keys: Vec<u128>,
+}
+
+impl IndexedHeap {
+    /// A heap of `keys.len()` items with these keys (at most u32::MAX items).
+    pub(crate) fn new(keys: Vec<u128>) -> Self {
+        let n = keys.len();
+        // The coupled model has at most u32::MAX components (CoupledBuilder checks).
+        let heap: Vec<u32> = (0..n as u32).collect();
+        let pos = heap.clone();
+        let mut h = IndexedHeap { heap, pos, keys };
+        for at in (0..n / 2).rev() {
+            h.sift_down(at);
+        }
+        h
+    }
+
+    /// The item with the least key, and that key.
+    #[inline]
+    pub(crate) fn top(&self) -> Option<(usize, u128)> {
+        self.heap
+            .first()
+            .map(|&i| (i as usize, self.keys[i as usize]))
+    }
+
+    /// Item i's key.
+    #[cfg(test)]
+    pub(crate) fn key_of(&self, i: usize) -> u128 {
+        self.keys[i]
+    }
+
+    /// Changes item i's key.
+    #[inline]
+    pub(crate) fn update(&mut self, i: usize, k: u128) {
+        let old = self.keys[i];
+        if k == old {
+            return;
+        }
+        self.keys[i] = k;
+        let at = self.pos[i] as usize;
+        if k < old {
+            self.sift_up(at)
+        } else {
+            self.sift_down(at)
+        }
+    }
+
+    #[inline]
+    fn sift_up(&mut self, mut at: usize) {
+        let item = self.heap[at];
+        let k = self.keys[item as usize];
+        while at > 0 {
+            let parent = (at - 1) / 2;
+            let p = self.heap[parent];
+            if self.keys[p as usize] <= k {
+                break;
+            }
+            self.heap[at] = p;
+            self.pos[p as usize] = at as u32;
+            at = parent;
+        }
+        self.heap[at] = item;
+        self.pos[item as usize] = at as u32;
+    }
+
+    #[inline]
+    fn sift_down(&mut self, mut at: usize) {
+        let n = self.heap.len();
+        let item = self.heap[at];
+        let k = self.keys[item as usize];
+        loop {
+            let left = 2 * at + 1;
+            if left >= n {
+                break;
+            }
+            let right = left + 1;
+            let mut child = left;
+            if right < n
+                && self.keys[self.heap[right] as usize] < self.keys[self.heap[left] as usize]
+            {
+                child = right;
+            }
+            let c = self.heap[child];
+            if self.keys[c as usize] >= k {
+                break;
+            }
+            self.heap[at] = c;
+            self.pos[c as usize] = at as u32;
+            at = child;
+        }
+        self.heap[at] = item;
+        self.pos[item as usize] = at as u32;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_order_by_time_then_rank() {
+        assert!(key(1.0, 5) < key(2.0, 0));
+        assert!(key(1.0, 0) < key(1.0, 1));
+        assert!(key(0.0, 3) < key(1e-300, 0));
+        assert!(key(1e300, u32::MAX) < key(f64::INFINITY, 0));
+        assert_eq!(key(-0.0, 2), key(0.0, 2));
+        assert_eq!(key_time(key(3.25, 7)), 3.25);
+    }
+
+    #[test]
+    fn heap_keeps_the_least_key_on_top_through_updates() {
+        // A deterministic pseudo-random walk of updates, checked against a scan.
+        let n = 37;
+        let mut h = IndexedHeap::new((0..n).map(|i| key(f64::from(i % 5), i)).collect());
+        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        for _ in 0..5000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let i = (x % u64::from(n)) as usize;
+            let t = if x % 11 == 0 {
+                f64::INFINITY
+            } else {
+                ((x >> 20) % 100) as f64
+            };
+            h.update(i, key(t, i as u32));
+            let least = (0..n as usize)
+                .min_by_key(|&j| h.key_of(j))
+                .map(|j| (j, h.key_of(j)));
+            assert_eq!(h.top(), least);
+        }
+    }
+}
