@@ -1,0 +1,348 @@
+//! The technological devices M_0..M_F (eq. 15-21): states, events, their
+//! transition functions as plain functions, and the device's DEVS model.
+//!
+//! The transition functions are the ones the simulator runs and the ones the
+//! verifier calls: [`device_place`], [`device_pickup`], [`device_start`],
+//! [`device_ext`] (eq. 18-20), [`device_int`] (eq. 17), [`device_ta`] (eq. 21).
+
+use crate::devs::Atomic;
+use std::fmt;
+
+/// A device's state, S_i = {A, B, C} (eq. 15) and one hidden state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeviceState {
+    /// A, FREE, "not work-free": not working, empty.
+    Free,
+    /// B, READY, "not work-not free": not working, holds a finished part.
+    Ready,
+    /// C, WORKING, "work-not free": tooling a part; after τ_i it becomes B.
+    Working,
+    /// Holds a part that is not processed yet and waits for START (a device
+    /// with [`StartMode::Signal`], TORPL.md section 2). Its sensor shows B.
+    Loaded,
+}
+
+impl DeviceState {
+    /// Every state, for exhaustive checks.
+    pub const ALL: [DeviceState; 4] = [
+        DeviceState::Free,
+        DeviceState::Ready,
+        DeviceState::Working,
+        DeviceState::Loaded,
+    ];
+
+    /// What the device's sensor shows: [`DeviceState::Loaded`] shows READY (B).
+    pub fn sensed(self) -> DeviceState {
+        match self {
+            DeviceState::Loaded => DeviceState::Ready,
+            s => s,
+        }
+    }
+
+    /// The TORPL name of the sensed state.
+    pub fn torpl_name(self) -> &'static str {
+        match self.sensed() {
+            DeviceState::Free => "FREE",
+            DeviceState::Working => "WORKING",
+            _ => "READY",
+        }
+    }
+}
+
+/// When a machine starts tooling a part (TORPL.md section 2, START).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum StartMode {
+    /// The paper's: PLACE starts the device (A → C, eq. 18).
+    #[default]
+    Place,
+    /// PLACE leaves the part [`DeviceState::Loaded`]; START begins tooling.
+    Signal,
+}
+
+/// Which of the line's devices this is: M_0, one of M_1..M_N, or M_F.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DeviceKind {
+    /// M_0, the feeder conveyor: S_0 = {B} (eq. 19).
+    Feeder,
+    /// M_1..M_N, a workcell (eq. 17-18, 21).
+    Machine(StartMode),
+    /// M_F, the output conveyor: S_F = {A} (eq. 20).
+    Output,
+}
+
+/// An external event for a device, X_i (eq. 16); e0 ("NOTHING DO") is the
+/// absence of an event (`None` in [`device_ext`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeviceEvent {
+    /// e1_i, PLACE "part" ON "i-th position".
+    Place,
+    /// e2_i, PICKUP "part" AT "i-th position".
+    Pickup,
+    /// START, the start signal of the device.
+    Start,
+}
+
+impl DeviceEvent {
+    /// Every event, for exhaustive checks.
+    pub const ALL: [DeviceEvent; 3] = [DeviceEvent::Place, DeviceEvent::Pickup, DeviceEvent::Start];
+}
+
+/// The paper's Failure: an event the device's state does not allow
+/// (eq. 18-20).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Failure {
+    pub kind: DeviceKind,
+    pub event: DeviceEvent,
+    pub state: DeviceState,
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let what = match self.event {
+            DeviceEvent::Place => "PLACE on",
+            DeviceEvent::Pickup => "PICKUP from",
+            DeviceEvent::Start => "START of",
+        };
+        let device = match self.kind {
+            DeviceKind::Feeder => "the feeder",
+            DeviceKind::Machine(_) => "a machine",
+            DeviceKind::Output => "the output",
+        };
+        let state = match self.state {
+            DeviceState::Loaded => "READY (holding an unprocessed part)",
+            s => s.torpl_name(),
+        };
+        write!(f, "{what} {device} in state {state}")
+    }
+}
+
+/// The state a device starts in: the feeder B, every other device A.
+pub fn initial_state(kind: DeviceKind) -> DeviceState {
+    match kind {
+        DeviceKind::Feeder => DeviceState::Ready,
+        _ => DeviceState::Free,
+    }
+}
+
+/// δ_ext(·, e1_i), PLACE (eq. 18-20): a machine goes A → C (or A → loaded
+/// under [`StartMode::Signal`]); the output stays A; the feeder, and a machine
+/// in any other state, fail.
+pub fn device_place(kind: DeviceKind, s: DeviceState) -> Result<DeviceState, Failure> {
+    match (kind, s) {
+        (DeviceKind::Machine(StartMode::Place), DeviceState::Free) => Ok(DeviceState::Working),
+        (DeviceKind::Machine(StartMode::Signal), DeviceState::Free) => Ok(DeviceState::Loaded),
+        (DeviceKind::Output, DeviceState::Free) => Ok(DeviceState::Free),
+        _ => Err(Failure {
+            kind,
+            event: DeviceEvent::Place,
+            state: s,
+        }),
+    }
+}
+
+/// δ_ext(·, e2_i), PICKUP (eq. 18-20): a machine goes B → A; the feeder stays
+/// B; the output, and a machine in any other state (an unprocessed part
+/// included), fail.
+pub fn device_pickup(kind: DeviceKind, s: DeviceState) -> Result<DeviceState, Failure> {
+    match (kind, s) {
+        (DeviceKind::Machine(_), DeviceState::Ready) => Ok(DeviceState::Free),
+        (DeviceKind::Feeder, DeviceState::Ready) => Ok(DeviceState::Ready),
+        _ => Err(Failure {
+            kind,
+            event: DeviceEvent::Pickup,
+            state: s,
+        }),
+    }
+}
+
+/// START: a loaded machine begins tooling; in every other case the signal
+/// changes nothing (under [`StartMode::Place`] it accompanies PLACE).
+pub fn device_start(kind: DeviceKind, s: DeviceState) -> DeviceState {
+    match (kind, s) {
+        (DeviceKind::Machine(StartMode::Signal), DeviceState::Loaded) => DeviceState::Working,
+        _ => s,
+    }
+}
+
+/// δ_ext((s, e), x) (eq. 18-20); `None` is e0, which leaves s as it is.
+pub fn device_ext(
+    kind: DeviceKind,
+    s: DeviceState,
+    x: Option<DeviceEvent>,
+) -> Result<DeviceState, Failure> {
+    match x {
+        None => Ok(s),
+        Some(DeviceEvent::Place) => device_place(kind, s),
+        Some(DeviceEvent::Pickup) => device_pickup(kind, s),
+        Some(DeviceEvent::Start) => Ok(device_start(kind, s)),
+    }
+}
+
+/// δ_int (eq. 17, 19, 20): C → B when tooling ends; every other state stays.
+pub fn device_int(s: DeviceState) -> DeviceState {
+    match s {
+        DeviceState::Working => DeviceState::Ready,
+        s => s,
+    }
+}
+
+/// t_a (eq. 21): the tooling time τ_i in C, ∞ otherwise.
+pub fn device_ta(s: DeviceState, tooling: f64) -> f64 {
+    match s {
+        DeviceState::Working => tooling,
+        _ => f64::INFINITY,
+    }
+}
+
+/// The DEVS model of device M_i (eq. 15).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeviceModel {
+    pub kind: DeviceKind,
+    /// τ_i, seconds.
+    pub tooling: f64,
+}
+
+/// Where a device's model is: up in a device state, or failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DevicePhase {
+    Up(DeviceState),
+    /// Just failed: reports the Failure after 0 s.
+    Failing(Failure),
+    /// Failed and reported; passive.
+    Failed(Failure),
+}
+
+/// The device model's state: its phase and σ, the time left to its next
+/// internal transition. σ is kept so that an event that changes nothing (a
+/// START on a working machine) leaves the tooling's end where it was.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeviceModelState {
+    pub phase: DevicePhase,
+    pub sigma: f64,
+}
+
+/// What a device emits: it finished tooling (C → B), or it failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DeviceOutput {
+    Ready,
+    Failure(Failure),
+}
+
+impl Atomic for DeviceModel {
+    type X = DeviceEvent;
+    type Y = DeviceOutput;
+    type S = DeviceModelState;
+
+    fn initial_state(&self) -> DeviceModelState {
+        DeviceModelState {
+            phase: DevicePhase::Up(initial_state(self.kind)),
+            sigma: f64::INFINITY,
+        }
+    }
+
+    #[inline]
+    fn delta_int(&self, s: &mut DeviceModelState) {
+        match s.phase {
+            DevicePhase::Up(d) => {
+                let next = device_int(d);
+                s.phase = DevicePhase::Up(next);
+                s.sigma = device_ta(next, self.tooling);
+            }
+            DevicePhase::Failing(f) | DevicePhase::Failed(f) => {
+                s.phase = DevicePhase::Failed(f);
+                s.sigma = f64::INFINITY;
+            }
+        }
+    }
+
+    #[inline]
+    fn delta_ext(&self, s: &mut DeviceModelState, elapsed: f64, x: &DeviceEvent) {
+        if let DevicePhase::Up(d) = s.phase {
+            match device_ext(self.kind, d, Some(*x)) {
+                Ok(next) if next == d => s.sigma -= elapsed,
+                Ok(next) => {
+                    s.phase = DevicePhase::Up(next);
+                    s.sigma = device_ta(next, self.tooling);
+                }
+                Err(f) => {
+                    s.phase = DevicePhase::Failing(f);
+                    s.sigma = 0.0;
+                }
+            }
+        } else {
+            s.sigma -= elapsed;
+        }
+    }
+
+    #[inline]
+    fn lambda(&self, s: &DeviceModelState) -> Option<DeviceOutput> {
+        match s.phase {
+            DevicePhase::Up(DeviceState::Working) => Some(DeviceOutput::Ready),
+            DevicePhase::Failing(f) => Some(DeviceOutput::Failure(f)),
+            _ => None,
+        }
+    }
+
+    #[inline]
+    fn ta(&self, s: &DeviceModelState) -> f64 {
+        s.sigma
+    }
+}
+
+/// The states of all devices of a line as a robot model or the transducer
+/// keeps them, changed by the same functions the devices use.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LineView {
+    devices: Vec<(DeviceKind, DeviceState)>,
+}
+
+impl LineView {
+    /// Every device in its initial state.
+    pub fn new(kinds: impl IntoIterator<Item = DeviceKind>) -> Self {
+        LineView {
+            devices: kinds.into_iter().map(|k| (k, initial_state(k))).collect(),
+        }
+    }
+
+    /// The number of devices, F + 1.
+    pub fn len(&self) -> usize {
+        self.devices.len()
+    }
+
+    /// True for a line without devices.
+    pub fn is_empty(&self) -> bool {
+        self.devices.is_empty()
+    }
+
+    /// Device j's true state (`Loaded` included).
+    #[inline]
+    pub fn state(&self, j: usize) -> DeviceState {
+        self.devices[j].1
+    }
+
+    /// Device j's kind.
+    #[inline]
+    pub fn kind(&self, j: usize) -> DeviceKind {
+        self.devices[j].0
+    }
+
+    /// Applies the effect of event `x` on device j (eq. 18-20) and returns
+    /// the new state; on Failure the view is left as it was.
+    #[inline]
+    pub fn apply(&mut self, j: usize, x: DeviceEvent) -> Result<DeviceState, Failure> {
+        let (kind, s) = self.devices[j];
+        let next = device_ext(kind, s, Some(x))?;
+        self.devices[j].1 = next;
+        Ok(next)
+    }
+
+    /// Device j finished tooling (eq. 17).
+    #[inline]
+    pub fn complete(&mut self, j: usize) -> DeviceState {
+        let next = device_int(self.devices[j].1);
+        self.devices[j].1 = next;
+        next
+    }
+}

@@ -1,0 +1,774 @@
+//! The experimental frame (Fig. 3) around the line: the coupled model of the
+//! devices, a robot model (the generator or another [`RobotModel`]), the
+//! transducer that collects the report's figures as the run goes, and the
+//! acceptor that ends the run; and the [`Report`] (TORPL.md section 5).
+//!
+//! Components: device j is component j (0..=F), then the robot, the
+//! transducer and the acceptor. SELECT takes the devices first, in line
+//! order, then the robot (TORPL.md section 2: at equal times device
+//! completions come before the robot decides). Influences: the robot reaches
+//! every device (Z_Rj: its operation on j, e0 for the others, eq. 31-33), the
+//! transducer and the acceptor; each device reaches the robot, the transducer
+//! and the acceptor.
+//!
+//! The transducer's memory does not grow with the number of parts or events:
+//! it keeps per-device and per-move-pair sums and one record per part still
+//! on the line (at most one per device and one in the robot's hand).
+
+use super::device::{
+    DeviceEvent, DeviceKind, DeviceModel, DeviceModelState, DeviceOutput, DeviceState, Failure,
+    LineView,
+};
+use super::generator::Generator;
+use super::robot::{RobotInput, RobotModel, RobotOutput, RobotTimes};
+use super::spec::{LineSpec, MoveTimes, SpecError};
+use crate::devs::{Atomic, CoupledBuilder, Observer, Simulator, Translate};
+
+/// When a run ends (besides a Failure, or a robot that never acts again).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stop {
+    /// After this many parts are delivered to the output (`--details N`).
+    Parts(u64),
+    /// At this time, seconds (`--horizon S`); events at the horizon count.
+    Horizon(f64),
+}
+
+/// An input event anywhere in the line's coupled model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LineEvent {
+    /// For a device: e1, e2 or START.
+    Device(DeviceEvent),
+    /// For the robot.
+    Robot(RobotInput),
+    /// For the transducer and the acceptor: what the robot did.
+    RobotDid(RobotOutput),
+    /// For the transducer and the acceptor: what device j emitted.
+    DeviceDid(usize, DeviceOutput),
+}
+
+/// An output anywhere in the line's coupled model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LineOutput {
+    Device(DeviceOutput),
+    Robot(RobotOutput),
+}
+
+/// A component of the line's coupled model.
+#[derive(Clone, Debug)]
+pub enum LineComponent<R> {
+    Device(DeviceModel),
+    Robot(R),
+    Transducer(Transducer),
+    Acceptor(Acceptor),
+}
+
+/// A component's state.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LineState<RS> {
+    Device(DeviceModelState),
+    Robot(RS),
+    Transducer(TransducerState),
+    Acceptor(AcceptorState),
+}
+
+impl<R: RobotModel> Atomic for LineComponent<R> {
+    type X = LineEvent;
+    type Y = LineOutput;
+    type S = LineState<R::S>;
+
+    fn initial_state(&self) -> Self::S {
+        match self {
+            LineComponent::Device(m) => LineState::Device(m.initial_state()),
+            LineComponent::Robot(r) => LineState::Robot(r.initial_state()),
+            LineComponent::Transducer(t) => LineState::Transducer(t.initial_state()),
+            LineComponent::Acceptor(a) => LineState::Acceptor(a.initial_state()),
+        }
+    }
+
+    #[inline]
+    fn delta_int(&self, s: &mut Self::S) {
+        match (self, s) {
+            (LineComponent::Device(m), LineState::Device(s)) => m.delta_int(s),
+            (LineComponent::Robot(r), LineState::Robot(s)) => r.delta_int(s),
+            // The transducer and the acceptor are passive; component and
+            // state kinds always match (the states come from initial_state).
+            _ => {}
+        }
+    }
+
+    #[inline]
+    fn delta_ext(&self, s: &mut Self::S, elapsed: f64, x: &LineEvent) {
+        match (self, s, x) {
+            (LineComponent::Device(m), LineState::Device(s), LineEvent::Device(x)) => {
+                m.delta_ext(s, elapsed, x)
+            }
+            (LineComponent::Robot(r), LineState::Robot(s), LineEvent::Robot(x)) => {
+                r.delta_ext(s, elapsed, x)
+            }
+            (LineComponent::Transducer(t), LineState::Transducer(s), x) => {
+                t.delta_ext(s, elapsed, x)
+            }
+            (LineComponent::Acceptor(a), LineState::Acceptor(s), x) => a.delta_ext(s, elapsed, x),
+            // LineCoupling sends each component only the events of its kind.
+            _ => {}
+        }
+    }
+
+    #[inline]
+    fn lambda(&self, s: &Self::S) -> Option<LineOutput> {
+        match (self, s) {
+            (LineComponent::Device(m), LineState::Device(s)) => m.lambda(s).map(LineOutput::Device),
+            (LineComponent::Robot(r), LineState::Robot(s)) => r.lambda(s).map(LineOutput::Robot),
+            _ => None,
+        }
+    }
+
+    #[inline]
+    fn ta(&self, s: &Self::S) -> f64 {
+        match (self, s) {
+            (LineComponent::Device(m), LineState::Device(s)) => m.ta(s),
+            (LineComponent::Robot(r), LineState::Robot(s)) => r.ta(s),
+            _ => f64::INFINITY,
+        }
+    }
+}
+
+/// The output translations Z_ij of the line's coupled model (eq. 14, 31-33).
+#[derive(Clone, Copy, Debug)]
+pub struct LineCoupling {
+    /// F + 1; the robot is component `devices`.
+    devices: usize,
+}
+
+impl LineCoupling {
+    fn robot(self) -> usize {
+        self.devices
+    }
+    fn transducer(self) -> usize {
+        self.devices + 1
+    }
+    fn acceptor(self) -> usize {
+        self.devices + 2
+    }
+}
+
+impl<R: RobotModel> Translate<LineComponent<R>> for LineCoupling {
+    #[inline]
+    fn translate(&self, from: usize, to: usize, y: &LineOutput) -> Option<LineEvent> {
+        match *y {
+            LineOutput::Robot(out) => {
+                if to < self.devices {
+                    // Z_Rj (eq. 32-33): the operation for device j, e0 for the rest.
+                    out.op
+                        .filter(|op| op.device == to)
+                        .map(|op| LineEvent::Device(op.event))
+                } else if to == self.acceptor() {
+                    let delivery = out.op.is_some_and(|op| {
+                        op.event == DeviceEvent::Place && op.device == self.devices - 1
+                    });
+                    delivery.then_some(LineEvent::RobotDid(out))
+                } else {
+                    Some(LineEvent::RobotDid(out))
+                }
+            }
+            LineOutput::Device(o) => match o {
+                DeviceOutput::Ready if to == self.robot() => {
+                    Some(LineEvent::Robot(RobotInput::Ready(from)))
+                }
+                DeviceOutput::Ready if to == self.transducer() => {
+                    Some(LineEvent::DeviceDid(from, o))
+                }
+                DeviceOutput::Failure(_) if to != self.robot() => {
+                    Some(LineEvent::DeviceDid(from, o))
+                }
+                _ => None,
+            },
+        }
+    }
+}
+
+/// The acceptor of the frame: counts deliveries and ends the run at the
+/// target or at a Failure.
+#[derive(Clone, Copy, Debug)]
+pub struct Acceptor {
+    target: Option<u64>,
+}
+
+/// The acceptor's state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AcceptorState {
+    pub delivered: u64,
+    /// The device that failed, and how.
+    pub failure: Option<(usize, Failure)>,
+    pub done: bool,
+}
+
+impl Acceptor {
+    fn initial_state(&self) -> AcceptorState {
+        AcceptorState {
+            done: self.target == Some(0),
+            ..AcceptorState::default()
+        }
+    }
+
+    fn delta_ext(&self, s: &mut AcceptorState, _elapsed: f64, x: &LineEvent) {
+        match *x {
+            LineEvent::RobotDid(_) => {
+                s.delivered += 1;
+                s.done |= self.target.is_some_and(|t| s.delivered >= t);
+            }
+            LineEvent::DeviceDid(j, DeviceOutput::Failure(f)) => {
+                s.failure.get_or_insert((j, f));
+                s.done = true;
+            }
+            _ => {}
+        }
+    }
+}
+
+/// The part records the transducer keeps: where the part's time went.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Part {
+    /// The start of its PICKUP at the feeder.
+    start: f64,
+    /// The time up to which its time is accounted for.
+    mark: f64,
+    processing: f64,
+    transfer: f64,
+    waiting: f64,
+}
+
+impl Part {
+    fn new(start: f64) -> Self {
+        Part {
+            start,
+            mark: start,
+            processing: 0.0,
+            transfer: 0.0,
+            waiting: 0.0,
+        }
+    }
+
+    /// The part was idle from `mark` to `from`, then busy until `to`.
+    #[inline]
+    fn transfer(&mut self, from: f64, to: f64) {
+        self.waiting += from - self.mark;
+        self.transfer += to - from;
+        self.mark = to;
+    }
+}
+
+/// Counts and seconds of one kind of move.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Tally {
+    count: u64,
+    seconds: f64,
+}
+
+/// Which deliveries measure the cycle time: those after a mark known from the
+/// start of the run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum CycleRule {
+    /// After delivery number h (d_0 = 0 at time 0).
+    AfterDelivery(u64),
+    /// From the first delivery at or after this time.
+    FromTime(f64),
+}
+
+/// The transducer of the frame: collects the report's figures.
+#[derive(Clone, Debug)]
+pub struct Transducer {
+    kinds: Vec<DeviceKind>,
+    rule: CycleRule,
+}
+
+/// The transducer's state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransducerState {
+    /// The transducer's clock (the sum of its elapsed times).
+    clock: f64,
+    view: LineView,
+    /// When each device's state last changed.
+    since: Vec<f64>,
+    /// Seconds each device spent FREE, READY (B, loaded included), WORKING.
+    occupancy: Vec<[f64; 3]>,
+    robot: RobotTimes,
+    /// The time up to which the robot's time is accounted for.
+    robot_mark: f64,
+    hand: Option<Part>,
+    parts: Vec<Option<Part>>,
+    deliveries: u64,
+    last_delivery: f64,
+    /// (delivery number, time) of the cycle window's mark.
+    cycle_mark: Option<(u64, f64)>,
+    flow: f64,
+    processing: f64,
+    transfer: f64,
+    waiting: f64,
+    /// Per (from, to, holding), row-major, holding fastest.
+    moves: Vec<Tally>,
+}
+
+fn column(s: DeviceState) -> usize {
+    match s {
+        DeviceState::Free => 0,
+        DeviceState::Ready | DeviceState::Loaded => 1,
+        DeviceState::Working => 2,
+    }
+}
+
+impl Transducer {
+    fn initial_state(&self) -> TransducerState {
+        let n = self.kinds.len();
+        TransducerState {
+            clock: 0.0,
+            view: LineView::new(self.kinds.iter().copied()),
+            since: vec![0.0; n],
+            occupancy: vec![[0.0; 3]; n],
+            robot: RobotTimes::default(),
+            robot_mark: 0.0,
+            hand: None,
+            parts: vec![None; n],
+            deliveries: 0,
+            last_delivery: 0.0,
+            cycle_mark: (self.rule == CycleRule::AfterDelivery(0)).then_some((0, 0.0)),
+            flow: 0.0,
+            processing: 0.0,
+            transfer: 0.0,
+            waiting: 0.0,
+            moves: vec![Tally::default(); n * n * 2],
+        }
+    }
+
+    #[inline]
+    fn delta_ext(&self, s: &mut TransducerState, elapsed: f64, x: &LineEvent) {
+        s.clock += elapsed;
+        match *x {
+            LineEvent::RobotDid(out) => self.robot_did(s, &out),
+            LineEvent::DeviceDid(j, DeviceOutput::Ready) => {
+                let since = s.since[j];
+                let now = s.clock;
+                if let Some(p) = &mut s.parts[j] {
+                    p.waiting += since - p.mark;
+                    p.processing += now - since;
+                    p.mark = now;
+                }
+                let old = s.view.state(j);
+                let new = s.view.complete(j);
+                change(s, j, old, new);
+            }
+            _ => {}
+        }
+    }
+
+    #[inline]
+    fn robot_did(&self, s: &mut TransducerState, out: &RobotOutput) {
+        let now = s.clock;
+        let op_start = out.op.map_or(now, |o| now - o.duration);
+        if let Some(m) = out.moved {
+            let move_start = op_start - m.duration;
+            s.robot.idle += move_start - s.robot_mark;
+            s.robot.add_move(m.holding, m.duration);
+            s.robot_mark = op_start;
+            let n = self.kinds.len();
+            if m.from < n && m.to < n {
+                let t = &mut s.moves[(m.from * n + m.to) * 2 + usize::from(m.holding)];
+                t.count += 1;
+                t.seconds += m.duration;
+            }
+            if m.holding {
+                if let Some(p) = &mut s.hand {
+                    p.transfer(move_start, op_start);
+                }
+            }
+        }
+        let Some(op) = out.op else { return };
+        s.robot.idle += op_start - s.robot_mark;
+        s.robot.add_op(op.event, op.duration);
+        s.robot_mark = now;
+        let j = op.device;
+        if j >= self.kinds.len() {
+            return;
+        }
+        let old = s.view.state(j);
+        let Ok(new) = s.view.apply(j, op.event) else {
+            // The device fails too, and the acceptor ends the run.
+            return;
+        };
+        match op.event {
+            DeviceEvent::Pickup => {
+                let mut part = if self.kinds[j] == DeviceKind::Feeder {
+                    Some(Part::new(op_start))
+                } else {
+                    s.parts[j].take()
+                };
+                if let Some(p) = &mut part {
+                    p.transfer(op_start, now);
+                }
+                s.hand = part;
+            }
+            DeviceEvent::Place => {
+                if let Some(mut p) = s.hand.take() {
+                    p.transfer(op_start, now);
+                    if self.kinds[j] == DeviceKind::Output {
+                        self.deliver(s, &p, now);
+                    } else {
+                        s.parts[j] = Some(p);
+                    }
+                }
+            }
+            DeviceEvent::Start => {
+                if new == DeviceState::Working && old != DeviceState::Working {
+                    if let Some(p) = &mut s.parts[j] {
+                        p.waiting += now - p.mark;
+                        p.mark = now;
+                    }
+                }
+            }
+        }
+        change(s, j, old, new);
+    }
+
+    #[inline]
+    fn deliver(&self, s: &mut TransducerState, p: &Part, now: f64) {
+        s.deliveries += 1;
+        s.last_delivery = now;
+        s.flow += now - p.start;
+        s.processing += p.processing;
+        s.transfer += p.transfer;
+        s.waiting += p.waiting;
+        match self.rule {
+            CycleRule::AfterDelivery(h) if s.deliveries == h => s.cycle_mark = Some((h, now)),
+            CycleRule::FromTime(t) if s.cycle_mark.is_none() && now >= t => {
+                s.cycle_mark = Some((s.deliveries, now))
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Device j changed from `old` to `new` at the transducer's clock.
+#[inline]
+fn change(s: &mut TransducerState, j: usize, old: DeviceState, new: DeviceState) {
+    if old != new {
+        s.occupancy[j][column(old)] += s.clock - s.since[j];
+        s.since[j] = s.clock;
+    }
+}
+
+/// Why a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum End {
+    /// The target number of parts was delivered.
+    Parts,
+    /// The horizon was reached.
+    Horizon,
+    /// A device failed.
+    Failure,
+    /// Nothing was scheduled any more (a robot that waits for ever).
+    Stalled,
+}
+
+/// One device's share of sim_time in each state (TORPL.md section 5).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct DeviceReport {
+    pub index: usize,
+    pub free: f64,
+    pub ready: f64,
+    pub working: f64,
+}
+
+/// A part's mean flow time and its parts (TORPL.md section 5).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct FlowTime {
+    pub mean: f64,
+    pub processing: f64,
+    pub transfer: f64,
+    pub waiting: f64,
+}
+
+/// One kind of move: how often, and its mean duration in seconds.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct MoveReport {
+    pub from: usize,
+    pub to: usize,
+    pub holding: bool,
+    pub count: u64,
+    pub duration: f64,
+}
+
+/// The Failure that ended a run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FailureReport {
+    pub time: f64,
+    pub device: usize,
+    pub event: DeviceEvent,
+    /// The device's state, as its sensor shows it.
+    pub state: DeviceState,
+    /// True when the device held an unprocessed part (START not yet given).
+    pub unprocessed: bool,
+    pub message: String,
+}
+
+/// The timing report of one run (TORPL.md section 5, the figures the line
+/// knows; names, the program and the cell are added by the caller).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Report {
+    pub details_completed: u64,
+    /// The last delivery's time (or the horizon, or the Failure's time).
+    pub sim_time: f64,
+    /// Mean interval between deliveries over the second half of the run:
+    /// after delivery ⌊N/2⌋ for `Stop::Parts(N)` (time 0 counting as delivery
+    /// 0), from the first delivery at or after H/2 for `Stop::Horizon(H)`.
+    /// `None` when that half has no interval.
+    pub cycle_time: Option<f64>,
+    pub throughput_per_hour: Option<f64>,
+    pub devices: Vec<DeviceReport>,
+    pub robot: RobotTimes,
+    /// `None` before the first delivery.
+    pub flow_time: Option<FlowTime>,
+    /// Every (from, to, holding) the robot moved along, in that order.
+    pub moves: Vec<MoveReport>,
+    /// Events processed (internal transitions).
+    pub events: u64,
+    /// Transitions made, internal and external.
+    pub transitions: u64,
+    pub end: End,
+    pub failure: Option<FailureReport>,
+}
+
+/// Records the time of every delivery to the output.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Deliveries {
+    output: usize,
+    pub times: Vec<f64>,
+}
+
+impl<R: RobotModel> Observer<LineComponent<R>> for Deliveries {
+    #[inline]
+    fn external(&mut self, t: f64, j: usize, _from: usize, x: &LineEvent, _s: &LineState<R::S>) {
+        if j == self.output && *x == LineEvent::Device(DeviceEvent::Place) {
+            self.times.push(t);
+        }
+    }
+}
+
+/// Runs the line `spec` served by `robot` until `stop`, reporting every
+/// transition to `observer`, and returns the report and the observer.
+pub fn simulate<R: RobotModel, O: Observer<LineComponent<R>>>(
+    spec: &LineSpec,
+    robot: R,
+    stop: Stop,
+    observer: O,
+) -> Result<(Report, O), SpecError> {
+    spec.validate()?;
+    let n = spec.devices();
+    let kinds: Vec<DeviceKind> = spec.kinds().collect();
+    let (target, horizon, rule) = match stop {
+        Stop::Parts(p) => (Some(p), f64::INFINITY, CycleRule::AfterDelivery(p / 2)),
+        Stop::Horizon(h) => (None, h.max(0.0), CycleRule::FromTime(h.max(0.0) / 2.0)),
+    };
+    let mut b = CoupledBuilder::new();
+    for (j, &kind) in kinds.iter().enumerate() {
+        b.add(
+            format!("M{j}"),
+            LineComponent::Device(DeviceModel {
+                kind,
+                tooling: spec.tooling[j],
+            }),
+        );
+    }
+    let coupling = LineCoupling { devices: n };
+    let r = b.add("robot", LineComponent::Robot(robot));
+    let t = b.add(
+        "transducer",
+        LineComponent::Transducer(Transducer {
+            kinds: kinds.clone(),
+            rule,
+        }),
+    );
+    let a = b.add("acceptor", LineComponent::Acceptor(Acceptor { target }));
+    for j in 0..n {
+        b.influence(r, j)
+            .influence(j, r)
+            .influence(j, t)
+            .influence(j, a);
+    }
+    b.influence(r, t).influence(r, a);
+    let model = match b.build(coupling) {
+        Ok(m) => m,
+        // Every index above is in range and none influences itself; the
+        // SELECT order is the order of addition: devices, robot, frame.
+        Err(e) => unreachable!("the line's coupled model is valid by construction: {e}"),
+    };
+    let states = (0..model.len())
+        .map(|i| model.component(i).initial_state())
+        .collect();
+    let mut sim = Simulator::with_states(model, states, observer);
+    let done = |s: &Simulator<LineComponent<R>, LineCoupling, O>| match s.state(a) {
+        LineState::Acceptor(st) => st.done,
+        _ => true,
+    };
+    if !done(&sim) {
+        sim.run_until(horizon, done);
+    }
+    let acceptor = match sim.state(a) {
+        LineState::Acceptor(st) => *st,
+        _ => AcceptorState::default(),
+    };
+    let end = if acceptor.failure.is_some() {
+        End::Failure
+    } else if acceptor.done {
+        End::Parts
+    } else if horizon.is_finite() {
+        End::Horizon
+    } else {
+        End::Stalled
+    };
+    let sim_time = match end {
+        End::Horizon => horizon,
+        End::Parts => match sim.state(t) {
+            LineState::Transducer(ts) if ts.deliveries > 0 => sim.time(),
+            _ => 0.0,
+        },
+        End::Failure | End::Stalled => sim.time(),
+    };
+    let robot_unreported = match (sim.model().component(r), sim.state(r)) {
+        (LineComponent::Robot(m), LineState::Robot(s)) => {
+            m.unreported(s, sim_time - sim.last_time(r))
+        }
+        _ => RobotTimes::default(),
+    };
+    let failure = acceptor.failure.map(|(device, f)| FailureReport {
+        time: sim.time(),
+        device,
+        event: f.event,
+        state: f.state.sensed(),
+        unprocessed: f.state == DeviceState::Loaded,
+        message: f.to_string(),
+    });
+    let events = sim.internal_transitions();
+    let transitions = events + sim.external_transitions();
+    let (_, states, observer) = sim.into_parts();
+    let Some(LineState::Transducer(ts)) = states.into_iter().nth(t) else {
+        unreachable!("component {t} is the transducer");
+    };
+    let report = report(
+        &ts,
+        sim_time,
+        robot_unreported,
+        events,
+        transitions,
+        end,
+        failure,
+    );
+    Ok((report, observer))
+}
+
+fn report(
+    ts: &TransducerState,
+    sim_time: f64,
+    unreported: RobotTimes,
+    events: u64,
+    transitions: u64,
+    end: End,
+    failure: Option<FailureReport>,
+) -> Report {
+    // The transducer's clock stands at its last event; close every account at sim_time.
+    let devices = (0..ts.view.len())
+        .map(|j| {
+            let mut occ = ts.occupancy[j];
+            occ[column(ts.view.state(j))] += sim_time - ts.since[j];
+            let (free, ready, working) = if sim_time > 0.0 {
+                (occ[0] / sim_time, occ[1] / sim_time, occ[2] / sim_time)
+            } else {
+                // A run of length 0: the device spent it all in its state.
+                let mut f = [0.0; 3];
+                f[column(ts.view.state(j))] = 1.0;
+                (f[0], f[1], f[2])
+            };
+            DeviceReport {
+                index: j,
+                free,
+                ready,
+                working,
+            }
+        })
+        .collect();
+    let mut robot = ts.robot;
+    robot.move_empty += unreported.move_empty;
+    robot.move_holding += unreported.move_holding;
+    robot.pickup += unreported.pickup;
+    robot.place += unreported.place;
+    let busy =
+        unreported.move_empty + unreported.move_holding + unreported.pickup + unreported.place;
+    robot.idle += sim_time - ts.robot_mark - busy;
+    let d = ts.deliveries;
+    let flow_time = (d > 0).then(|| {
+        let n = d as f64;
+        FlowTime {
+            mean: ts.flow / n,
+            processing: ts.processing / n,
+            transfer: ts.transfer / n,
+            waiting: ts.waiting / n,
+        }
+    });
+    let cycle_time = ts
+        .cycle_mark
+        .and_then(|(m, tm)| (d > m).then(|| (ts.last_delivery - tm) / (d - m) as f64));
+    let n = ts.view.len();
+    let moves = ts
+        .moves
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.count > 0)
+        .map(|(c, t)| MoveReport {
+            from: c / 2 / n,
+            to: c / 2 % n,
+            holding: c % 2 == 1,
+            count: t.count,
+            duration: t.seconds / t.count as f64,
+        })
+        .collect();
+    Report {
+        details_completed: d,
+        sim_time,
+        cycle_time,
+        throughput_per_hour: cycle_time.filter(|&c| c > 0.0).map(|c| 3600.0 / c),
+        devices,
+        robot,
+        flow_time,
+        moves,
+        events,
+        transitions,
+        end,
+        failure,
+    }
+}
+
+/// Runs the line `spec` served by the paper's generator (eq. 25-33) with the
+/// move times `moves`, until `stop`.
+pub fn simulate_generator(
+    spec: &LineSpec,
+    moves: &impl MoveTimes,
+    stop: Stop,
+) -> Result<Report, SpecError> {
+    let robot = Generator::new(spec, moves)?;
+    Ok(simulate(spec, robot, stop, ())?.0)
+}
+
+/// As [`simulate_generator`], and the time of every delivery, in order.
+pub fn generator_deliveries(
+    spec: &LineSpec,
+    moves: &impl MoveTimes,
+    stop: Stop,
+) -> Result<(Report, Vec<f64>), SpecError> {
+    let robot = Generator::new(spec, moves)?;
+    let log = Deliveries {
+        output: spec.output(),
+        times: Vec::new(),
+    };
+    let (report, log) = simulate(spec, robot, stop, log)?;
+    Ok((report, log.times))
+}
