@@ -140,7 +140,8 @@ impl<M: Atomic, Z: Translate<M>, O: Observer<M>> Simulator<M, Z, O> {
     pub fn step(&mut self) -> Option<f64> {
         let (i, k) = self.queue.top()?;
         let t = key_time(k);
-        if t == f64::INFINITY {
+        // ∞ is passive; so is a NaN time advance, which breaks the contract.
+        if t.is_nan() || t == f64::INFINITY {
             return None;
         }
         self.time = t;

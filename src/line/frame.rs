@@ -67,7 +67,8 @@ pub enum LineComponent<R> {
 pub enum LineState<RS> {
     Device(DeviceModelState),
     Robot(RS),
-    Transducer(TransducerState),
+    /// Boxed: it is large, and the other states are a few bytes.
+    Transducer(Box<TransducerState>),
     Acceptor(AcceptorState),
 }
 
@@ -80,7 +81,7 @@ impl<R: RobotModel> Atomic for LineComponent<R> {
         match self {
             LineComponent::Device(m) => LineState::Device(m.initial_state()),
             LineComponent::Robot(r) => LineState::Robot(r.initial_state()),
-            LineComponent::Transducer(t) => LineState::Transducer(t.initial_state()),
+            LineComponent::Transducer(t) => LineState::Transducer(Box::new(t.initial_state())),
             LineComponent::Acceptor(a) => LineState::Acceptor(a.initial_state()),
         }
     }
