@@ -467,7 +467,8 @@ pub enum End {
     Horizon,
     /// A device failed.
     Failure,
-    /// Nothing was scheduled any more (a robot that waits for ever).
+    /// Nothing was scheduled any more (a robot that waits for ever) before
+    /// the target number of parts; a run with a horizon still ends there.
     Stalled,
 }
 
