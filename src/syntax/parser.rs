@@ -9,10 +9,34 @@
 use super::ast::*;
 use super::lexer::Token;
 use crate::diag::{Code, Diagnostic, FileId, Span};
-use chumsky::input::ValueInput;
+use chumsky::error::{EmptyErr, LabelError};
+use chumsky::input::{Input as _, MappedInput};
 use chumsky::prelude::*;
 
-type Extra<'t, 's> = extra::Err<Rich<'t, Token<'s>, SimpleSpan>>;
+/// The parser's input: the balanced tokens with their spans.
+type Tokens<'t, 's> = MappedInput<'t, Token<'s>, SimpleSpan, &'t [(Token<'s>, SimpleSpan)]>;
+
+/// The error types the parser runs with: [`EmptyErr`] for the fast first pass,
+/// which costs nothing when an alternative fails, and [`Rich`] for the second
+/// pass that a file with errors gets, to build the diagnostics.
+trait ParseError<'t, 's: 't>:
+    chumsky::error::Error<'t, Tokens<'t, 's>> + LabelError<'t, Tokens<'t, 's>, &'static str> + 't
+{
+    /// A custom error carrying its code (see [`coded`]).
+    fn coded(code: Code, span: SimpleSpan, message: String) -> Self;
+}
+
+impl<'t, 's: 't> ParseError<'t, 's> for Rich<'t, Token<'s>, SimpleSpan> {
+    fn coded(code: Code, span: SimpleSpan, message: String) -> Self {
+        Rich::custom(span, format!("{}: {message}", code.as_str()))
+    }
+}
+
+impl<'t, 's: 't> ParseError<'t, 's> for EmptyErr {
+    fn coded(_: Code, _: SimpleSpan, _: String) -> Self {
+        EmptyErr::default()
+    }
+}
 
 fn sp(s: SimpleSpan) -> Span {
     Span::new(s.start, s.end)
@@ -20,12 +44,12 @@ fn sp(s: SimpleSpan) -> Span {
 
 /// A custom error carrying its code as a `E0000: ` prefix of the message
 /// (decoded in [`to_diagnostic`]).
-fn coded<'t, 's>(
+fn coded<'t, 's: 't, E: ParseError<'t, 's>>(
     code: Code,
     span: SimpleSpan,
     message: impl std::fmt::Display,
-) -> Rich<'t, Token<'s>, SimpleSpan> {
-    Rich::custom(span, format!("{}: {message}", code.as_str()))
+) -> E {
+    E::coded(code, span, message.to_string())
 }
 
 /// What the top level of a file consists of, before it is assembled into a [`Program`].
@@ -38,10 +62,8 @@ enum Item {
     EndProgram(Span),
 }
 
-fn name_parser<'t, 's: 't, I>() -> impl Parser<'t, I, Name, Extra<'t, 's>> + Clone
-where
-    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
-{
+fn name_parser<'t, 's: 't, E: ParseError<'t, 's>>()
+-> impl Parser<'t, Tokens<'t, 's>, Name, extra::Err<E>> + Clone {
     select! {
         Token::Ident(s) => (s.to_string(), false),
         Token::Str(s) => (s[1..s.len() - 1].to_string(), true),
@@ -54,10 +76,8 @@ where
     .labelled("name")
 }
 
-fn expr_parser<'t, 's: 't, I>() -> impl Parser<'t, I, Expr, Extra<'t, 's>> + Clone
-where
-    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
-{
+fn expr_parser<'t, 's: 't, E: ParseError<'t, 's>>()
+-> impl Parser<'t, Tokens<'t, 's>, Expr, extra::Err<E>> + Clone {
     recursive(|expr| {
         let int =
             select! { Token::Int(s) => s }.validate(|s: &str, e, emitter| match s.parse::<i64>() {
@@ -112,12 +132,9 @@ where
     .boxed()
 }
 
-fn place_parser<'t, 's: 't, I>(
-    expr: impl Parser<'t, I, Expr, Extra<'t, 's>> + Clone,
-) -> impl Parser<'t, I, Place, Extra<'t, 's>> + Clone
-where
-    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
-{
+fn place_parser<'t, 's: 't, E: ParseError<'t, 's>>(
+    expr: impl Parser<'t, Tokens<'t, 's>, Expr, extra::Err<E>> + Clone,
+) -> impl Parser<'t, Tokens<'t, 's>, Place, extra::Err<E>> + Clone {
     let indexed = select! { Token::Ident("M") => () }
         .ignore_then(expr.delimited_by(just(Token::LBracket), just(Token::RBracket)))
         .map_with(|index, e| Place::Indexed {
@@ -129,12 +146,9 @@ where
         .labelled("position")
 }
 
-fn cond_parser<'t, 's: 't, I>(
-    place: impl Parser<'t, I, Place, Extra<'t, 's>> + Clone + 't,
-) -> impl Parser<'t, I, Cond, Extra<'t, 's>> + Clone
-where
-    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
-{
+fn cond_parser<'t, 's: 't, E: ParseError<'t, 's>>(
+    place: impl Parser<'t, Tokens<'t, 's>, Place, extra::Err<E>> + Clone + 't,
+) -> impl Parser<'t, Tokens<'t, 's>, Cond, extra::Err<E>> + Clone {
     let state = select! {
         Token::Free => Some((DeviceState::Free, false)),
         Token::Ready => Some((DeviceState::Ready, false)),
@@ -200,10 +214,8 @@ where
 }
 
 /// Tokens that open a block (`FOR` after `WAIT` is handled before this is asked).
-fn opener<'t, 's: 't, I>() -> impl Parser<'t, I, (), Extra<'t, 's>> + Clone
-where
-    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
-{
+fn opener<'t, 's: 't, E: ParseError<'t, 's>>()
+-> impl Parser<'t, Tokens<'t, 's>, (), extra::Err<E>> + Clone {
     one_of([
         Token::If,
         Token::Loop,
@@ -216,10 +228,8 @@ where
 
 /// Skips one statement's worth of tokens, through whole blocks: the recovery of
 /// a statement that does not parse. Terminates because blocks are balanced.
-fn skip_statement<'t, 's: 't, I>() -> impl Parser<'t, I, (), Extra<'t, 's>> + Clone
-where
-    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
-{
+fn skip_statement<'t, 's: 't, E: ParseError<'t, 's>>()
+-> impl Parser<'t, Tokens<'t, 's>, (), extra::Err<E>> + Clone {
     let balanced = recursive(|balanced| {
         let inner = choice((
             balanced,
@@ -249,10 +259,8 @@ where
     balanced.repeated().at_least(1)
 }
 
-fn item_parser<'t, 's: 't, I>() -> impl Parser<'t, I, Vec<Item>, Extra<'t, 's>>
-where
-    I: ValueInput<'t, Token = Token<'s>, Span = SimpleSpan>,
-{
+fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
+-> impl Parser<'t, Tokens<'t, 's>, Vec<Item>, extra::Err<E>> {
     let sep = one_of([Token::Newline, Token::Semi]).ignored();
     let seps = sep.repeated();
     let name = name_parser();
@@ -363,9 +371,16 @@ where
             .then(place.clone())
             .map(|(part, on)| StmtKind::Place { part, on });
         let number = select! { Token::Int(s) => s, Token::Decimal(s) => s }
-            .try_map(|s: &str, span| {
-                s.parse::<f64>()
-                    .map_err(|_| coded(Code::E0006, span, format!("`{s}` is not a number")))
+            .validate(|s: &str, e, emitter| {
+                let value = s.parse::<f64>().ok().filter(|v| v.is_finite());
+                value.unwrap_or_else(|| {
+                    emitter.emit(coded(
+                        Code::E0006,
+                        e.span(),
+                        format!("`{s}` is not a number of seconds"),
+                    ));
+                    0.0
+                })
             })
             .map_with(|v, e| (v, sp(e.span())))
             .labelled("number of seconds");
@@ -560,8 +575,17 @@ pub fn parse_tokens(
         .map(|(t, s)| (*t, SimpleSpan::from(s.range())))
         .collect();
     let eoi = SimpleSpan::from(text_len..text_len);
+    // Most files have no syntax error: parse them without building errors first.
+    let fast = item_parser::<EmptyErr>().parse(simple.as_slice().split_token_span(eoi));
+    if !fast.has_errors()
+        && let Some(items) = fast.into_output()
+    {
+        return assemble(file, items, diags);
+    }
     let input = simple.as_slice().split_token_span(eoi);
-    let (items, errors) = item_parser().parse(input).into_output_errors();
+    let (items, errors) = item_parser::<Rich<'_, Token<'_>, SimpleSpan>>()
+        .parse(input)
+        .into_output_errors();
     for error in errors {
         // A bad character or string was reported by the lexer already.
         if matches!(
