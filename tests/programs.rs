@@ -138,3 +138,21 @@ fn the_binary_exits_with_the_documented_codes() {
         Some(0)
     );
 }
+
+#[test]
+fn ten_thousand_nested_ifs_are_one_depth_diagnostic_not_a_crash() {
+    let depth = 10_000;
+    let text = "IF M[0] EQ READY THEN\n".repeat(depth) + &"END IF\n".repeat(depth);
+    let parsed = torpl::syntax::parse(torpl::diag::FileId(0), &text);
+    let codes: Vec<&str> = parsed.diagnostics.iter().map(|d| d.code.as_str()).collect();
+    assert_eq!(codes, ["E0202"]);
+    let diags = torpl::check::check(torpl::diag::FileId(0), &parsed.program, None);
+    assert!(diags.is_empty());
+}
+
+#[test]
+fn an_empty_file_is_an_empty_program() {
+    let parsed = torpl::syntax::parse(torpl::diag::FileId(0), "");
+    assert!(parsed.diagnostics.is_empty());
+    assert!(parsed.program.body.is_empty() && parsed.program.name.is_none());
+}

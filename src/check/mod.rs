@@ -1,6 +1,7 @@
 //! Semantic checks of a parsed program: name resolution against the cell,
-//! arity, index bounds ([`names`]).
+//! arity, index bounds ([`names`]); the expansion of PICK-AND-PLACE ([`expand`]).
 
+pub mod expand;
 pub mod names;
 
 use crate::diag::{Diagnostic, FileId};

@@ -79,6 +79,8 @@ pub fn balance<'a>(
     let mut skipping_to: Option<usize> = None;
     let mut operators = 0usize;
     let mut skipping_line = false;
+    // E0202 is reported once per file, at the first token past the limit.
+    let mut depth_reported = false;
     let mut i = 0;
     while i < tokens.len() {
         let (token, span) = tokens[i];
@@ -119,15 +121,18 @@ pub fn balance<'a>(
         if let Some(open) = opens {
             stack.push((open, span));
             if skipping_to.is_none() && stack.len() > MAX_DEPTH {
-                diags.push(
-                    Diagnostic::new(
-                        Code::E0202,
-                        file,
-                        span,
-                        format!("nesting deeper than {MAX_DEPTH} levels"),
-                    )
-                    .note("this block or parenthesis and everything inside it are skipped"),
-                );
+                if !depth_reported {
+                    diags.push(
+                        Diagnostic::new(
+                            Code::E0202,
+                            file,
+                            span,
+                            format!("nesting deeper than {MAX_DEPTH} levels"),
+                        )
+                        .note("this block or parenthesis and everything inside it are skipped"),
+                    );
+                    depth_reported = true;
+                }
                 skipping_to = Some(MAX_DEPTH);
             }
             if skipping_to.is_none() {
