@@ -2,9 +2,10 @@
 //! every missing key, value out of range, duplicate or unknown name, line-order
 //! and robot-shape problem, all of them in one pass.
 //!
-//! [`validate`] always builds a cell, with placeholder values (0, empty names)
-//! where a value is missing or wrong; the caller must discard it if any
-//! diagnostic was reported. Checks that relate several values (min <= max,
+//! [`validate`] walks the whole file even past a bad value, so that every
+//! problem is reported in one pass; where a value is missing or wrong it fills
+//! in 0 or an empty name to keep going. [`super::parse`] returns the cell only
+//! when no diagnostic was reported, so those fillers never reach a caller. Checks that relate several values (min <= max,
 //! names that refer to others) are made only when each value is valid, so
 //! that one mistake gives one diagnostic.
 
