@@ -13,5 +13,8 @@ pub mod check;
 pub mod cli;
 pub mod devs;
 pub mod diag;
+pub mod interp;
 pub mod line;
+pub mod plan;
+pub mod report;
 pub mod syntax;

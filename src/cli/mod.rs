@@ -5,7 +5,10 @@
 pub mod check;
 mod fmt;
 pub mod input;
+pub mod run;
 
+use crate::cell::Criterion;
+use crate::line;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -44,6 +47,28 @@ enum Command {
         #[arg(long, value_enum, default_value_t)]
         format: Format,
     },
+    /// Run a program against the simulated line and print the timing report.
+    Run {
+        /// The program to run.
+        file: PathBuf,
+        /// The cell file; by default the program's `CELL` line, relative to the program.
+        #[arg(long)]
+        cell: Option<PathBuf>,
+        /// End the run when this many details have reached the output [default: 1000].
+        #[arg(long, value_name = "N", conflicts_with = "horizon")]
+        details: Option<u64>,
+        /// End the run at this simulated time, in seconds.
+        #[arg(long, value_name = "S", value_parser = parse_horizon)]
+        horizon: Option<f64>,
+        /// What MOVEs without MINIMIZE optimise; by default the cell's `motion.criterion`.
+        #[arg(long, value_enum)]
+        criterion: Option<CriterionArg>,
+        #[arg(long, value_enum, default_value_t)]
+        format: Format,
+        /// Write every event of the run to this CSV file (time, model, event, state).
+        #[arg(long, value_name = "F.csv")]
+        trace: Option<PathBuf>,
+    },
     /// Rewrite programs in the canonical layout, keeping every comment.
     Fmt {
         /// The programs to format, in place.
@@ -53,6 +78,22 @@ enum Command {
         #[arg(long)]
         check: bool,
     },
+}
+
+/// `--criterion`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CriterionArg {
+    /// The shortest move.
+    Time,
+    /// The least effort (squared torques over their limits).
+    Energy,
+}
+
+fn parse_horizon(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a number of seconds >= 0")),
+    }
 }
 
 /// The exit codes of TORPL.md section 3.
@@ -78,6 +119,31 @@ pub fn main() -> ExitCode {
             cell,
             format,
         } => check::run(&files, cell.as_deref(), format),
+        Command::Run {
+            file,
+            cell,
+            details,
+            horizon,
+            criterion,
+            format,
+            trace,
+        } => {
+            let stop = match horizon {
+                Some(h) => line::Stop::Horizon(h),
+                None => line::Stop::Parts(details.unwrap_or(1000)),
+            };
+            let args = run::RunArgs {
+                file,
+                cell,
+                stop,
+                criterion: criterion.map(|c| match c {
+                    CriterionArg::Time => Criterion::Time,
+                    CriterionArg::Energy => Criterion::Energy,
+                }),
+                trace,
+            };
+            run::run(&args, format)
+        }
         Command::Fmt { files, check } => fmt::run(&files, check),
     };
     outcome.into()

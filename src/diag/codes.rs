@@ -74,6 +74,10 @@ codes! {
     /// An integer literal does not fit in 64 bits, or a number is malformed.
     E0006 "invalid-number" Error "invalid number literal";
 
+    /// A file torpl was asked to write (such as `torpl run --trace F.csv`)
+    /// cannot be created or written. The command exits with code 2.
+    E0007 "unwritable-file" Error "an output file cannot be written";
+
     // ---- E01xx: syntax ----------------------------------------------------------
 
     /// The parser found a token where the grammar allows none of that kind. The
@@ -165,6 +169,10 @@ codes! {
     /// direction it names only, so `A` to `B` and `B` to `A` do not conflict.
     E0810 "cell-conflicting-override" Error "two overrides for one move";
 
+    /// `torpl run` needs the line the program runs on: give `--cell`, or a
+    /// `CELL "file"` line in the program. The command exits with code 2.
+    E0811 "no-cell" Error "no cell file for the program";
+
     // ---- E1xxx: names and types -------------------------------------------------
 
     /// A device name that the cell does not define.
@@ -206,4 +214,64 @@ codes! {
     /// A name used where a device is needed (a condition `d EQ state`,
     /// `START d`) names a position that is not a device.
     E1011 "not-a-device" Error "not a device";
+
+    /// An expression's value does not fit in 64 bits while the program runs
+    /// (`torpl run`), for example `N * N * ...` repeated.
+    E1012 "arithmetic-overflow" Error "integer overflow";
+
+    // ---- E2xxx: effector and location -------------------------------------------
+    //
+    // `torpl run` reports these when the program does it, with the simulated
+    // time and the state of every device.
+
+    /// `MOVE EMPTY` or `PICKUP` while the robot holds a part: the effector
+    /// must be empty.
+    E2001 "effector-not-empty" Error "the robot already holds a part";
+
+    /// `MOVE HOLDING p` or `PLACE p` while the robot does not hold a part `p`
+    /// (it is empty, or holds another part type).
+    E2002 "not-holding-part" Error "the robot does not hold that part";
+
+    /// `PICKUP` or `PLACE` at a device the robot does not stand at: the robot
+    /// must first `MOVE` there.
+    E2003 "robot-not-there" Error "the robot is not at that position";
+
+    /// `MOVE ... FROM p` while the robot stands somewhere else: `FROM` asserts
+    /// where the move starts.
+    E2004 "move-from-elsewhere" Error "the move does not start where the robot is";
+
+    /// `PICKUP` or `PLACE` at an extra position (such as `parking`): only
+    /// devices take and give parts.
+    E2005 "no-device-there" Error "no device at that position";
+
+    // ---- E3xxx: device-state safety ---------------------------------------------
+
+    /// The paper's Failure (eq. 18): `PLACE` on a machine that is not `FREE`
+    /// (it is tooling a part, or holds one). Guard the `PLACE` with
+    /// `IF M[k] EQ FREE THEN`, or `WAIT FOR M[k] EQ FREE`.
+    E3001 "place-on-busy-device" Error "PLACE on a device that is not FREE";
+
+    /// The paper's Failure (eq. 18): `PICKUP` from a machine that is not
+    /// `READY`: it is `FREE` (nothing to take) or still `WORKING`, or (under
+    /// `start = "signal"`) it holds a part that was never started.
+    E3002 "pickup-from-unready-device" Error "PICKUP from a device that is not READY";
+
+    /// The paper's Failure (eq. 19): the feeder conveyor `M[0]` only gives parts.
+    E3003 "place-on-feeder" Error "PLACE on the feeder";
+
+    /// The paper's Failure (eq. 20): the output conveyor `M[F]` only takes parts.
+    E3004 "pickup-from-output" Error "PICKUP from the output";
+
+    /// The robot waits for a device event (a `WAIT`, a `SELECT` without `ELSE`
+    /// and no candidate, or a loop pass that changed nothing) while no device
+    /// is working, so nothing can ever happen again: a deadlock.
+    E3005 "deadlock" Error "the robot waits for ever";
+
+    /// The program ran a million statements without spending time (a large
+    /// `FOR` over statements that take no time): torpl stops it rather than
+    /// hang.
+    E3006 "no-progress" Error "the program spends no time";
+
+    /// `WAIT FOR c TIMEOUT t`: the condition did not hold within t seconds.
+    E3007 "wait-timeout" Error "WAIT timed out";
 }

@@ -280,6 +280,8 @@ enum CycleRule {
 #[derive(Clone, Debug)]
 pub struct Transducer {
     kinds: Vec<DeviceKind>,
+    /// The number of positions moves are tallied over (at least the devices).
+    positions: usize,
     rule: CycleRule,
 }
 
@@ -337,7 +339,7 @@ impl Transducer {
             processing: 0.0,
             transfer: 0.0,
             waiting: 0.0,
-            moves: vec![Tally::default(); n * n * 2],
+            moves: vec![Tally::default(); self.positions * self.positions * 2],
         }
     }
 
@@ -371,7 +373,7 @@ impl Transducer {
             s.robot.idle += move_start - s.robot_mark;
             s.robot.add_move(m.holding, m.duration);
             s.robot_mark = op_start;
-            let n = self.kinds.len();
+            let n = self.positions;
             if m.from < n && m.to < n {
                 let t = &mut s.moves[(m.from * n + m.to) * 2 + usize::from(m.holding)];
                 t.count += 1;
@@ -470,6 +472,9 @@ pub enum End {
     /// Nothing was scheduled any more (a robot that waits for ever) before
     /// the target number of parts; a run with a horizon still ends there.
     Stalled,
+    /// The robot model stopped ([`RobotModel::stopped`]): its program ended
+    /// or stopped at an error.
+    Stopped,
 }
 
 /// One device's share of sim_time in each state (TORPL.md section 5).
@@ -547,6 +552,16 @@ pub struct Deliveries {
     pub times: Vec<f64>,
 }
 
+impl Deliveries {
+    /// Records the deliveries to device `output` (F).
+    pub fn new(output: usize) -> Self {
+        Deliveries {
+            output,
+            times: Vec::new(),
+        }
+    }
+}
+
 impl<R: RobotModel> Observer<LineComponent<R>> for Deliveries {
     #[inline]
     fn external(&mut self, t: f64, j: usize, _from: usize, x: &LineEvent, _s: &LineState<R::S>) {
@@ -564,6 +579,28 @@ pub fn simulate<R: RobotModel, O: Observer<LineComponent<R>>>(
     stop: Stop,
     observer: O,
 ) -> Result<(Report, O), SpecError> {
+    simulate_run(spec, robot, stop, observer).map(|run| (run.report, run.observer))
+}
+
+/// A finished run: the report, the observer, and the robot's last state.
+#[derive(Clone, Debug)]
+pub struct Run<S, O> {
+    pub report: Report,
+    pub observer: O,
+    /// The robot's state when the run ended.
+    pub robot: S,
+    /// True when nothing was scheduled any more: no device was working and
+    /// the robot waited for an event that could not come.
+    pub quiescent: bool,
+}
+
+/// As [`simulate`], and the robot's last state.
+pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
+    spec: &LineSpec,
+    robot: R,
+    stop: Stop,
+    observer: O,
+) -> Result<Run<R::S, O>, SpecError> {
     spec.validate()?;
     let n = spec.devices();
     let kinds: Vec<DeviceKind> = spec.kinds().collect();
@@ -582,11 +619,13 @@ pub fn simulate<R: RobotModel, O: Observer<LineComponent<R>>>(
         );
     }
     let coupling = LineCoupling { devices: n };
+    let positions = robot.positions().unwrap_or(n).max(n);
     let r = b.add("robot", LineComponent::Robot(robot));
     let t = b.add(
         "transducer",
         LineComponent::Transducer(Transducer {
             kinds: kinds.clone(),
+            positions,
             rule,
         }),
     );
@@ -608,9 +647,12 @@ pub fn simulate<R: RobotModel, O: Observer<LineComponent<R>>>(
         .map(|i| model.component(i).initial_state())
         .collect();
     let mut sim = Simulator::with_states(model, states, observer);
-    let done = |s: &Simulator<LineComponent<R>, LineCoupling, O>| match s.state(a) {
-        LineState::Acceptor(st) => st.done,
-        _ => true,
+    let done = |s: &Simulator<LineComponent<R>, LineCoupling, O>| {
+        let accepted = match s.state(a) {
+            LineState::Acceptor(st) => st.done,
+            _ => true,
+        };
+        accepted || robot_stopped(s, r)
     };
     if !done(&sim) {
         sim.run_until(horizon, done);
@@ -621,6 +663,8 @@ pub fn simulate<R: RobotModel, O: Observer<LineComponent<R>>>(
     };
     let end = if acceptor.failure.is_some() {
         End::Failure
+    } else if robot_stopped(&sim, r) {
+        End::Stopped
     } else if acceptor.done {
         End::Parts
     } else if horizon.is_finite() {
@@ -634,7 +678,7 @@ pub fn simulate<R: RobotModel, O: Observer<LineComponent<R>>>(
             LineState::Transducer(ts) if ts.deliveries > 0 => sim.time(),
             _ => 0.0,
         },
-        End::Failure | End::Stalled => sim.time(),
+        End::Failure | End::Stalled | End::Stopped => sim.time(),
     };
     let robot_unreported = match (sim.model().component(r), sim.state(r)) {
         (LineComponent::Robot(m), LineState::Robot(s)) => {
@@ -652,9 +696,14 @@ pub fn simulate<R: RobotModel, O: Observer<LineComponent<R>>>(
     });
     let events = sim.internal_transitions();
     let transitions = events + sim.external_transitions();
+    let quiescent = sim.next_time() == f64::INFINITY;
     let (_, states, observer) = sim.into_parts();
-    let Some(LineState::Transducer(ts)) = states.into_iter().nth(t) else {
-        unreachable!("component {t} is the transducer");
+    let mut states = states.into_iter();
+    // Components r and t = r + 1 are the robot and the transducer (see above).
+    let (Some(LineState::Robot(robot)), Some(LineState::Transducer(ts))) =
+        (states.nth(r), states.next())
+    else {
+        unreachable!("components {r} and {t} are the robot and the transducer");
     };
     let report = report(
         &ts,
@@ -665,7 +714,22 @@ pub fn simulate<R: RobotModel, O: Observer<LineComponent<R>>>(
         end,
         failure,
     );
-    Ok((report, observer))
+    Ok(Run {
+        report,
+        observer,
+        robot,
+        quiescent,
+    })
+}
+
+fn robot_stopped<R: RobotModel, O: Observer<LineComponent<R>>>(
+    s: &Simulator<LineComponent<R>, LineCoupling, O>,
+    r: usize,
+) -> bool {
+    match (s.model().component(r), s.state(r)) {
+        (LineComponent::Robot(m), LineState::Robot(st)) => m.stopped(st),
+        _ => false,
+    }
 }
 
 fn report(
@@ -706,6 +770,8 @@ fn report(
     let busy =
         unreported.move_empty + unreported.move_holding + unreported.pickup + unreported.place;
     robot.idle += sim_time - ts.robot_mark - busy;
+    // Rounding can leave a robot that was never idle at -1e-16 s.
+    robot.idle = robot.idle.max(0.0);
     let d = ts.deliveries;
     let flow_time = (d > 0).then(|| {
         let n = d as f64;
@@ -719,7 +785,8 @@ fn report(
     let cycle_time = ts
         .cycle_mark
         .and_then(|(m, tm)| (d > m).then(|| (ts.last_delivery - tm) / (d - m) as f64));
-    let n = ts.view.len();
+    // The tallies cover positions × positions × {empty, holding}.
+    let n = (ts.moves.len() / 2).isqrt();
     let moves = ts
         .moves
         .iter()

@@ -30,7 +30,9 @@ pub enum RobotInput {
     Ready(usize),
 }
 
-/// A robot move between two devices' positions (MOVE EMPTY / MOVE HOLDING).
+/// A robot move between two positions (MOVE EMPTY / MOVE HOLDING). Device j's
+/// position is position j; a robot's extra positions (such as `parking`)
+/// follow the devices' (see [`RobotModel::positions`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Move {
     pub from: usize,
@@ -104,4 +106,17 @@ pub trait RobotModel: Atomic<X = RobotInput, Y = RobotOutput> {
     /// reported yet, `elapsed` seconds after its last transition: what a run
     /// cut at a horizon counts for the operation under way. `idle` is unused.
     fn unreported(&self, s: &Self::S, elapsed: f64) -> RobotTimes;
+
+    /// How many positions the robot moves between, if more than the line's
+    /// devices (whose positions are 0..=F; extra positions follow).
+    fn positions(&self) -> Option<usize> {
+        None
+    }
+
+    /// True when the robot will never act again and the run should end now
+    /// (its program ended, or stopped at an error).
+    fn stopped(&self, s: &Self::S) -> bool {
+        let _ = s;
+        false
+    }
 }

@@ -1,0 +1,212 @@
+//! `torpl run FILE [--cell C] [--details N | --horizon S] [--criterion time|energy]
+//! [--format human|json] [--trace F.csv]`: the program against the simulated
+//! line, and the timing report (TORPL.md sections 3 and 5).
+
+use super::check::print_diagnostics;
+use super::input::{Cells, cell_path, load_program};
+use super::{Format, Outcome};
+use crate::cell::Criterion;
+use crate::check::{self, LineNames};
+use crate::diag::{Code, Diagnostic, Files, Span, render};
+use crate::interp::{self, Ending};
+use crate::line::Stop;
+use crate::plan::estimate::CellMoveTimes;
+use crate::report::trace::Trace;
+use crate::report::{RunEnd, RunReport};
+use std::path::{Path, PathBuf};
+
+/// What `torpl run` was asked.
+#[derive(Clone, Debug)]
+pub struct RunArgs {
+    pub file: PathBuf,
+    pub cell: Option<PathBuf>,
+    pub stop: Stop,
+    /// `--criterion`, else the cell's.
+    pub criterion: Option<Criterion>,
+    pub trace: Option<PathBuf>,
+}
+
+/// What `torpl run` did, without printing.
+pub struct RunResult {
+    pub files: Files,
+    pub diagnostics: Vec<Diagnostic>,
+    pub report: Option<RunReport>,
+    pub outcome: Outcome,
+}
+
+pub fn run(args: &RunArgs, format: Format) -> Outcome {
+    let r = execute(args);
+    match format {
+        Format::Json => println!("{}", json(&r)),
+        Format::Human => {
+            print_diagnostics(&r.files, &r.diagnostics, Format::Human);
+            if let Some(report) = &r.report {
+                print!("{}", report.human());
+            }
+        }
+    }
+    r.outcome
+}
+
+/// The JSON object of TORPL.md section 5, with the run's `diagnostics` (in
+/// the form of section 4) as its last key; only the diagnostics when the
+/// program did not run.
+pub fn json(r: &RunResult) -> String {
+    #[derive(serde::Serialize)]
+    struct Out<'a> {
+        #[serde(flatten)]
+        report: Option<&'a RunReport>,
+        diagnostics: serde_json::Value,
+    }
+    let mut all = render::json_value(&r.files, &r.diagnostics);
+    let out = Out {
+        report: r.report.as_ref(),
+        diagnostics: all["diagnostics"].take(),
+    };
+    // Plain data (numbers, strings, lists) always serialises.
+    serde_json::to_string(&out).unwrap_or_default()
+}
+
+/// Reads, checks and runs the program.
+pub fn execute(args: &RunArgs) -> RunResult {
+    let mut files = Files::new();
+    let mut diagnostics = Vec::new();
+    let done = |files, diagnostics, outcome| RunResult {
+        files,
+        diagnostics,
+        report: None,
+        outcome,
+    };
+    let loaded = match load_program(&mut files, &args.file) {
+        Ok(l) => l,
+        Err(d) => return done(files, vec![*d], Outcome::BadInput),
+    };
+    diagnostics.extend(loaded.parse.diagnostics.iter().cloned());
+    let Some(path) = cell_path(&args.file, &loaded.parse, args.cell.as_deref()) else {
+        diagnostics.push(
+            Diagnostic::new(
+                Code::E0811,
+                loaded.file,
+                Span::new(0, 0),
+                format!("`{}` names no cell", args.file.display()),
+            )
+            .help("give the cell with `--cell C`, or add a line `CELL \"file.cell.toml\"`"),
+        );
+        return done(files, diagnostics, Outcome::BadInput);
+    };
+    let mut cells = Cells::default();
+    let Some(cell) = cells.get(&mut files, &path, &mut diagnostics).cloned() else {
+        return done(files, diagnostics, Outcome::BadInput);
+    };
+    let names = LineNames::from(&cell);
+    diagnostics.extend(check::check(
+        loaded.file,
+        &loaded.parse.program,
+        Some(&names),
+    ));
+    diagnostics.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
+    if diagnostics.iter().any(Diagnostic::is_error) {
+        return done(files, diagnostics, Outcome::ProgramErrors);
+    }
+    let criterion = args.criterion.unwrap_or(cell.motion.criterion);
+    let moves = CellMoveTimes::new(&cell);
+    let interp =
+        match interp::interpreter(loaded.file, &loaded.parse.program, &cell, &moves, criterion) {
+            Ok(i) => i,
+            Err(d) => {
+                diagnostics.push(*d);
+                return done(files, diagnostics, Outcome::ProgramErrors);
+            }
+        };
+    let spec = interp::line_spec(&cell);
+    let positions: Vec<String> = cell.position_names().map(str::to_string).collect();
+    let parts: Vec<String> = cell.parts.iter().map(|p| p.name.clone()).collect();
+    let program_name = loaded
+        .parse
+        .program
+        .name
+        .as_ref()
+        .map(|n| n.text.to_string())
+        .unwrap_or_else(|| stem(&args.file));
+    let outcome = match &args.trace {
+        None => interp::run(interp, &spec, args.stop, ()).map(|o| (o.report, o.ending)),
+        Some(trace_path) => {
+            let file = match std::fs::File::create(trace_path) {
+                Ok(f) => f,
+                Err(e) => {
+                    diagnostics.push(unwritable(&mut files, trace_path, &e));
+                    return done(files, diagnostics, Outcome::BadInput);
+                }
+            };
+            let trace = Trace::new(
+                std::io::BufWriter::new(file),
+                positions.clone(),
+                parts,
+                cell.devices.len(),
+            );
+            match interp::run(interp, &spec, args.stop, trace) {
+                Ok(o) => {
+                    if let Err(e) = o.observer.finish() {
+                        diagnostics.push(unwritable(&mut files, trace_path, &e));
+                        return done(files, diagnostics, Outcome::BadInput);
+                    }
+                    Ok((o.report, o.ending))
+                }
+                Err(e) => Err(e),
+            }
+        }
+    };
+    let (report, ending) = match outcome {
+        Ok(r) => r,
+        Err(e) => {
+            // A validated cell gives a valid line; say so if it ever does not.
+            diagnostics.push(Diagnostic::new(
+                Code::E0803,
+                loaded.file,
+                Span::new(0, 0),
+                format!("the cell's line cannot be simulated: {e}"),
+            ));
+            return done(files, diagnostics, Outcome::BadInput);
+        }
+    };
+    let (end, outcome) = match ending {
+        Ending::Frame => (RunReport::frame_end(&report), Outcome::Ok),
+        Ending::Halted(_) => (RunEnd::Halted, Outcome::Ok),
+        Ending::Error(d) => {
+            diagnostics.push(*d);
+            (RunEnd::Error, Outcome::ProgramErrors)
+        }
+    };
+    let report = RunReport::new(
+        program_name,
+        cell.name.clone(),
+        criterion,
+        &positions,
+        &report,
+        &moves,
+        end,
+    );
+    RunResult {
+        files,
+        diagnostics,
+        report: Some(report),
+        outcome,
+    }
+}
+
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+fn unwritable(files: &mut Files, path: &Path, e: &std::io::Error) -> Diagnostic {
+    let shown = path.display().to_string();
+    let file = files.add(shown.clone(), "");
+    Diagnostic::new(
+        Code::E0007,
+        file,
+        Span::new(0, 0),
+        format!("cannot write `{shown}`: {e}"),
+    )
+}

@@ -1,0 +1,850 @@
+//! The robot driven by a TORPL program: an atomic DEVS model that takes the
+//! generator's place in the line's coupled model ([`crate::line::RobotModel`]).
+//!
+//! In one internal transition the interpreter finishes the operation under
+//! way (its effect on the device, the robot's position and hand: a device's
+//! state changes at the END of the operation, TORPL.md section 2), then runs
+//! the statements that take no time (conditions, loops, SELECT, START, calls)
+//! up to the next one that does: a MOVE (τ_m from the move-time source), a
+//! PICKUP (τ_u) or a PLACE (τ_p). A MOVE directly followed by the PICKUP or
+//! PLACE at its target is one time advance of τ_m + τ_u (or τ_p), as in the
+//! generator's eq. 29-30, so the two models add the same numbers in the same
+//! order and agree to the last bit.
+//!
+//! The robot waits, passive until a device finishes tooling, at a WAIT whose
+//! condition does not hold, at a SELECT without ELSE and without candidate,
+//! and at the end of a LOOP pass that spent no time and changed nothing. A
+//! device event wakes it after 0 s, so that every device change of that
+//! instant is seen first.
+//!
+//! A program error (TORPL.md section 3: a Failure, a wrong effector state, a
+//! PICKUP/PLACE away from the robot, a WAIT past its TIMEOUT) stops the robot
+//! with a [`RuntimeError`], and the run ends.
+
+use super::compile::{Code, Cond, CondId, Expr, ExprId, Instr, Pc, Pos};
+use crate::cell::Criterion;
+use crate::devs::Atomic;
+use crate::diag::{Code as DiagCode, Diagnostic, FileId, Span};
+use crate::line::{
+    DeviceEvent, DeviceKind, DeviceOp, DeviceState, LineView, Move, RobotInput, RobotModel,
+    RobotOutput, RobotTimes, device_start,
+};
+use crate::plan::{MoveQuery, MoveTimeSource};
+use crate::syntax::ast::BinOp;
+
+/// How many statements the program may run at one instant before it is
+/// stopped (E3006).
+pub const MAX_STEPS: u32 = 1_000_000;
+
+/// What the interpreter is doing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// About to run statements, after 0 s.
+    Run,
+    /// An operation is under way (see [`RobotState::pending`]).
+    Busy,
+    /// Waiting for a device event (SELECT without candidate, idle loop pass).
+    Blocked,
+    /// At a WAIT whose condition does not hold; σ is the time left to its
+    /// TIMEOUT.
+    Waiting,
+    /// The program ended (HALT, or the end of the program).
+    Halted,
+    /// Stopped at an error.
+    Stopped,
+}
+
+/// The operation under way and what it does when it ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pending {
+    pub out: RobotOutput,
+    /// The part a PICKUP takes.
+    pub part: u32,
+    /// The statement of the device operation, for a Failure.
+    pub span: Span,
+}
+
+/// A macro call's frame: where to return and the caller's slots.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Frame {
+    ret: Pc,
+    base: u32,
+}
+
+/// Where the robot and the devices were when something went wrong.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Simulated time, seconds.
+    pub time: f64,
+    pub devices: Vec<DeviceState>,
+    pub position: u32,
+    pub hand: Option<u32>,
+}
+
+/// A program error that stopped the run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RuntimeError {
+    pub diagnostic: Box<Diagnostic>,
+    pub at: Snapshot,
+}
+
+/// The interpreter's state (the robot's S_R).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotState {
+    pub phase: Phase,
+    pub sigma: f64,
+    /// The whole duration of the operation under way.
+    pub total: f64,
+    pub pc: Pc,
+    slots: Vec<i64>,
+    base: u32,
+    frames: Vec<Frame>,
+    /// Per LOOP: the progress count at the start of its current pass.
+    marks: Vec<u64>,
+    /// Counts every change: time spent, a device event, a START.
+    progress: u64,
+    /// The position the effector is at.
+    pub position: u32,
+    /// The device the robot stands at, else the last one it stood at, else 0
+    /// (SELECT's "robot index").
+    pub last_device: u32,
+    pub hand: Option<u32>,
+    /// The devices' states, kept with the functions the devices use.
+    pub view: LineView,
+    pub pending: Option<Pending>,
+    /// The WAIT being waited at and the time left to its TIMEOUT.
+    wait: Option<(Pc, f64)>,
+    /// The robot's clock: the sum of its elapsed times.
+    pub clock: f64,
+    /// When the robot last began to wait.
+    pub waiting_since: f64,
+    pub error: Option<RuntimeError>,
+}
+
+/// The interpreter: a compiled program and the line's times.
+#[derive(Clone, Debug)]
+pub struct Interpreter<M> {
+    pub(crate) file: FileId,
+    pub(crate) code: Code,
+    pub(crate) kinds: Vec<DeviceKind>,
+    pub(crate) tooling: Vec<f64>,
+    pub(crate) pickup: Vec<f64>,
+    pub(crate) place: Vec<f64>,
+    pub(crate) moves: M,
+    /// For MOVEs without MINIMIZE.
+    pub(crate) criterion: Criterion,
+    /// The position the robot starts at.
+    pub(crate) start: u32,
+    /// Every position's name, devices first.
+    pub(crate) position_names: Vec<String>,
+    pub(crate) part_names: Vec<String>,
+}
+
+/// Why statements stopped running: the state says what comes next.
+type Flow = Result<(), ()>;
+
+impl<M: MoveTimeSource> Interpreter<M> {
+    fn devices(&self) -> usize {
+        self.kinds.len()
+    }
+
+    fn name(&self, position: u32) -> &str {
+        self.position_names
+            .get(position as usize)
+            .map_or("?", String::as_str)
+    }
+
+    fn part_name(&self, part: u32) -> &str {
+        self.part_names
+            .get(part as usize)
+            .map_or("?", String::as_str)
+    }
+
+    /// Stops the robot with `diagnostic`.
+    fn fail(&self, s: &mut RobotState, diagnostic: Diagnostic) -> Flow {
+        s.error = Some(RuntimeError {
+            diagnostic: Box::new(diagnostic),
+            at: Snapshot {
+                time: s.clock,
+                devices: (0..s.view.len()).map(|j| s.view.state(j)).collect(),
+                position: s.position,
+                hand: s.hand,
+            },
+        });
+        s.phase = Phase::Stopped;
+        s.sigma = f64::INFINITY;
+        s.pending = None;
+        Err(())
+    }
+
+    fn error(&self, s: &mut RobotState, code: DiagCode, span: Span, message: String) -> Flow {
+        self.fail(s, Diagnostic::new(code, self.file, span, message))
+    }
+
+    fn eval(&self, s: &mut RobotState, e: ExprId) -> Result<i64, ()> {
+        match self.value(s, e) {
+            Ok(v) => Ok(v),
+            Err(at) => {
+                let span = self.code.exprs[at as usize].1;
+                self.error(
+                    s,
+                    DiagCode::E1012,
+                    span,
+                    "this expression's value does not fit in 64 bits".to_string(),
+                )?;
+                Err(())
+            }
+        }
+    }
+
+    /// The value of `e`, or the expression that overflowed.
+    fn value(&self, s: &RobotState, e: ExprId) -> Result<i64, ExprId> {
+        match self.code.exprs[e as usize].0 {
+            Expr::Const(v) => Ok(v),
+            Expr::Slot(slot) => Ok(s.slots[(s.base + slot) as usize]),
+            Expr::Neg(a) => self.value(s, a)?.checked_neg().ok_or(e),
+            Expr::Bin(op, a, b) => {
+                let (a, b) = (self.value(s, a)?, self.value(s, b)?);
+                match op {
+                    BinOp::Add => a.checked_add(b),
+                    BinOp::Sub => a.checked_sub(b),
+                    BinOp::Mul => a.checked_mul(b),
+                }
+                .ok_or(e)
+            }
+        }
+    }
+
+    /// A position's index; `M[e]` must lie in the line (E1006).
+    fn pos(&self, s: &mut RobotState, p: Pos) -> Result<u32, ()> {
+        match p {
+            Pos::Fixed(i) => Ok(i),
+            Pos::Device { index, span } => {
+                let v = self.eval(s, index)?;
+                if v < 0 || v as usize >= self.devices() {
+                    self.error(
+                        s,
+                        DiagCode::E1006,
+                        span,
+                        format!("device index {v} is outside the line"),
+                    )?;
+                }
+                Ok(v as u32)
+            }
+        }
+    }
+
+    /// A position's index without side effects, for looking ahead.
+    fn peek_pos(&self, s: &RobotState, p: Pos) -> Option<u32> {
+        match p {
+            Pos::Fixed(i) => Some(i),
+            Pos::Device { index, .. } => {
+                let v = self.value(s, index).ok()?;
+                (v >= 0 && (v as usize) < self.devices()).then_some(v as u32)
+            }
+        }
+    }
+
+    fn cond(&self, s: &mut RobotState, c: CondId) -> Result<bool, ()> {
+        Ok(match self.code.conds[c as usize] {
+            Cond::Or(a, b) => self.cond(s, a)? || self.cond(s, b)?,
+            Cond::And(a, b) => self.cond(s, a)? && self.cond(s, b)?,
+            Cond::Not(a) => !self.cond(s, a)?,
+            Cond::Is {
+                device,
+                equal,
+                state,
+            } => {
+                let d = self.pos(s, device)?;
+                (s.view.state(d as usize).sensed() == state) == equal
+            }
+            Cond::Holding => s.hand.is_some(),
+            Cond::Empty => s.hand.is_none(),
+        })
+    }
+
+    /// Waits passive for a device event.
+    fn block(&self, s: &mut RobotState) -> Flow {
+        s.phase = Phase::Blocked;
+        s.sigma = f64::INFINITY;
+        s.waiting_since = s.clock;
+        Err(())
+    }
+
+    /// Starts an operation that ends after `duration`.
+    fn begin(&self, s: &mut RobotState, pending: Pending) -> Flow {
+        s.phase = Phase::Busy;
+        s.total = pending.out.duration();
+        s.sigma = s.total;
+        s.pending = Some(pending);
+        Err(())
+    }
+
+    fn check_hand(&self, s: &mut RobotState, want: Option<u32>, what: &str, span: Span) -> Flow {
+        if s.hand == want {
+            return Ok(());
+        }
+        match (want, s.hand) {
+            (None, Some(held)) => {
+                let held = self.part_name(held).to_string();
+                self.error(
+                    s,
+                    DiagCode::E2001,
+                    span,
+                    format!("{what} while the robot holds `{held}`"),
+                )
+            }
+            (Some(want), held) => {
+                let want = self.part_name(want).to_string();
+                let holds = match held {
+                    None => "is empty".to_string(),
+                    Some(h) => format!("holds `{}`", self.part_name(h)),
+                };
+                self.error(
+                    s,
+                    DiagCode::E2002,
+                    span,
+                    format!("{what} `{want}`, but the robot {holds}"),
+                )
+            }
+            (None, None) => Ok(()),
+        }
+    }
+
+    /// The robot must stand at device `at` for a PICKUP or PLACE.
+    fn check_at(&self, s: &mut RobotState, at: u32, what: &str, span: Span) -> Flow {
+        if at as usize >= self.devices() {
+            let name = self.name(at).to_string();
+            return self.error(
+                s,
+                DiagCode::E2005,
+                span,
+                format!("{what} at `{name}`, which is not a device"),
+            );
+        }
+        if at != s.position {
+            let (want, here) = (self.name(at).to_string(), self.name(s.position).to_string());
+            return self.error(
+                s,
+                DiagCode::E2003,
+                span,
+                format!("{what} at `{want}`, but the robot is at `{here}`"),
+            );
+        }
+        Ok(())
+    }
+
+    /// Runs statements until one takes time or the robot must wait.
+    fn run(&self, s: &mut RobotState) {
+        let _ = self.steps(s);
+    }
+
+    fn steps(&self, s: &mut RobotState) -> Flow {
+        let mut budget = MAX_STEPS;
+        loop {
+            if budget == 0 {
+                let span = self.span_at(s.pc);
+                return self.error(
+                    s,
+                    DiagCode::E3006,
+                    span,
+                    "the program ran a million statements without spending time".to_string(),
+                );
+            }
+            budget -= 1;
+            let pc = s.pc;
+            match &self.code.instrs[pc as usize] {
+                &Instr::Move {
+                    holding,
+                    from,
+                    to,
+                    criterion,
+                    span,
+                } => {
+                    let to = self.pos(s, to)?;
+                    let what = if holding.is_some() {
+                        "MOVE HOLDING"
+                    } else {
+                        "MOVE EMPTY"
+                    };
+                    self.check_hand(s, holding, what, span)?;
+                    if let Some(from) = from {
+                        let from = self.pos(s, from)?;
+                        if from != s.position {
+                            let (f, here) = (
+                                self.name(from).to_string(),
+                                self.name(s.position).to_string(),
+                            );
+                            return self.error(
+                                s,
+                                DiagCode::E2004,
+                                span,
+                                format!("MOVE FROM `{f}`, but the robot is at `{here}`"),
+                            );
+                        }
+                    }
+                    let query = MoveQuery {
+                        from: s.position as usize,
+                        to: to as usize,
+                        holding: holding.is_some(),
+                        criterion: criterion.unwrap_or(self.criterion),
+                    };
+                    let duration = match self.moves.move_time(query) {
+                        Ok(t) => t.duration,
+                        Err(d) => return self.fail(s, *d),
+                    };
+                    s.pc += 1;
+                    if to == s.position && duration == 0.0 {
+                        continue;
+                    }
+                    let moved = Move {
+                        from: s.position as usize,
+                        to: to as usize,
+                        holding: holding.is_some(),
+                        duration,
+                    };
+                    let (op, part, op_span) = self.merged_op(s, to, holding);
+                    if op.is_some() {
+                        s.pc += 1;
+                    }
+                    return self.begin(
+                        s,
+                        Pending {
+                            out: RobotOutput {
+                                moved: Some(moved),
+                                op,
+                            },
+                            part,
+                            span: op_span.unwrap_or(span),
+                        },
+                    );
+                }
+                &Instr::Pickup { part, at, span } => {
+                    let at = self.pos(s, at)?;
+                    self.check_at(s, at, "PICKUP", span)?;
+                    self.check_hand(s, None, "PICKUP", span)?;
+                    s.pc += 1;
+                    let op = self.op(DeviceEvent::Pickup, at);
+                    return self.begin(
+                        s,
+                        Pending {
+                            out: RobotOutput {
+                                moved: None,
+                                op: Some(op),
+                            },
+                            part,
+                            span,
+                        },
+                    );
+                }
+                &Instr::Place { part, on, span } => {
+                    let on = self.pos(s, on)?;
+                    self.check_at(s, on, "PLACE", span)?;
+                    self.check_hand(s, Some(part), "PLACE", span)?;
+                    s.pc += 1;
+                    let op = self.op(DeviceEvent::Place, on);
+                    return self.begin(
+                        s,
+                        Pending {
+                            out: RobotOutput {
+                                moved: None,
+                                op: Some(op),
+                            },
+                            part,
+                            span,
+                        },
+                    );
+                }
+                &Instr::Start { device, span } => {
+                    let d = self.pos(s, device)? as usize;
+                    s.pc += 1;
+                    // A START that changes nothing (it accompanies a PLACE
+                    // that started the device already) is no event.
+                    if device_start(s.view.kind(d), s.view.state(d)) != s.view.state(d) {
+                        return self.begin(
+                            s,
+                            Pending {
+                                out: RobotOutput {
+                                    moved: None,
+                                    op: Some(self.op(DeviceEvent::Start, d as u32)),
+                                },
+                                part: 0,
+                                span,
+                            },
+                        );
+                    }
+                }
+                &Instr::Wait { cond, timeout, .. } => {
+                    if self.cond(s, cond)? {
+                        s.wait = None;
+                        s.pc += 1;
+                        continue;
+                    }
+                    let left = match s.wait {
+                        Some((at, left)) if at == pc => left,
+                        _ => {
+                            s.waiting_since = s.clock;
+                            timeout.unwrap_or(f64::INFINITY)
+                        }
+                    };
+                    s.wait = Some((pc, left));
+                    s.phase = Phase::Waiting;
+                    s.sigma = left;
+                    return Err(());
+                }
+                &Instr::Unless { cond, target } => {
+                    s.pc = if self.cond(s, cond)? { pc + 1 } else { target };
+                }
+                &Instr::Jump(target) => s.pc = target,
+                &Instr::ForInit {
+                    var,
+                    end,
+                    from,
+                    to,
+                    exit,
+                } => {
+                    let (a, b) = (self.eval(s, from)?, self.eval(s, to)?);
+                    s.slots[(s.base + var) as usize] = a;
+                    s.slots[(s.base + end) as usize] = b;
+                    s.pc = if a > b { exit } else { pc + 1 };
+                }
+                &Instr::ForNext { var, end, body } => {
+                    let (v, e) = ((s.base + var) as usize, (s.base + end) as usize);
+                    if s.slots[v] < s.slots[e] {
+                        s.slots[v] += 1;
+                        s.pc = body;
+                    } else {
+                        s.pc = pc + 1;
+                    }
+                }
+                &Instr::Select {
+                    var,
+                    from,
+                    to,
+                    cond,
+                    otherwise,
+                    span,
+                } => {
+                    let (a, b) = (self.eval(s, from)?, self.eval(s, to)?);
+                    let count = if b >= a {
+                        b.abs_diff(a).saturating_add(1)
+                    } else {
+                        0
+                    };
+                    if count > u64::from(budget) {
+                        return self.error(
+                            s,
+                            DiagCode::E3006,
+                            span,
+                            format!(
+                                "SELECT over {count} values: more than the million statements a program may run without spending time"
+                            ),
+                        );
+                    }
+                    budget -= count as u32;
+                    let slot = (s.base + var) as usize;
+                    let k = i64::from(s.last_device);
+                    let mut best: Option<(u64, i64)> = None;
+                    for j in (count > 0).then_some(a..=b).into_iter().flatten() {
+                        s.slots[slot] = j;
+                        if self.cond(s, cond)? {
+                            let d = k.abs_diff(j);
+                            if best.is_none_or(|(bd, _)| d < bd) {
+                                best = Some((d, j));
+                            }
+                        }
+                    }
+                    match (best, otherwise) {
+                        (Some((_, j)), _) => {
+                            s.slots[slot] = j;
+                            s.pc = pc + 1;
+                        }
+                        (None, Some(target)) => s.pc = target,
+                        (None, None) => return self.block(s),
+                    }
+                }
+                &Instr::LoopEnter { mark } => {
+                    s.marks[mark as usize] = s.progress;
+                    s.pc = pc + 1;
+                }
+                &Instr::LoopBack { mark, head, .. } => {
+                    if s.marks[mark as usize] == s.progress {
+                        return self.block(s);
+                    }
+                    s.marks[mark as usize] = s.progress;
+                    s.pc = head;
+                }
+                Instr::Call { target, args, .. } => {
+                    let (entry, size) = self.code.macros[*target as usize];
+                    // The callee's frame starts at `base`, above the caller's,
+                    // so the arguments are evaluated in the caller's frame and
+                    // stored in the callee's.
+                    let base = s.slots.len() as u32;
+                    s.slots.resize((base + size) as usize, 0);
+                    for (i, &a) in args.iter().enumerate() {
+                        s.slots[base as usize + i] = self.eval(s, a)?;
+                    }
+                    s.frames.push(Frame {
+                        ret: pc + 1,
+                        base: s.base,
+                    });
+                    s.base = base;
+                    s.pc = entry;
+                }
+                Instr::Return => {
+                    let Some(frame) = s.frames.pop() else {
+                        // A macro body is entered only by a call.
+                        s.phase = Phase::Halted;
+                        s.sigma = f64::INFINITY;
+                        return Err(());
+                    };
+                    s.slots.truncate(s.base as usize);
+                    s.base = frame.base;
+                    s.pc = frame.ret;
+                }
+                Instr::Halt { .. } => {
+                    s.phase = Phase::Halted;
+                    s.sigma = f64::INFINITY;
+                    return Err(());
+                }
+            }
+        }
+    }
+
+    fn op(&self, event: DeviceEvent, device: u32) -> DeviceOp {
+        let j = device as usize;
+        let duration = match event {
+            DeviceEvent::Pickup => self.pickup[j],
+            DeviceEvent::Place => self.place[j],
+            DeviceEvent::Start => 0.0,
+        };
+        DeviceOp {
+            event,
+            device: j,
+            duration,
+        }
+    }
+
+    /// The PICKUP or PLACE that directly follows a move to `to`, if it will
+    /// pass its checks there; it then joins the move's time advance.
+    fn merged_op(
+        &self,
+        s: &RobotState,
+        to: u32,
+        holding: Option<u32>,
+    ) -> (Option<DeviceOp>, u32, Option<Span>) {
+        let none = (None, 0, None);
+        if to as usize >= self.devices() {
+            return none;
+        }
+        match self.code.instrs.get(s.pc as usize) {
+            Some(&Instr::Pickup { part, at, span })
+                if holding.is_none() && self.peek_pos(s, at) == Some(to) =>
+            {
+                (Some(self.op(DeviceEvent::Pickup, to)), part, Some(span))
+            }
+            Some(&Instr::Place { part, on, span })
+                if holding == Some(part) && self.peek_pos(s, on) == Some(to) =>
+            {
+                (Some(self.op(DeviceEvent::Place, to)), part, Some(span))
+            }
+            _ => none,
+        }
+    }
+
+    fn span_at(&self, pc: Pc) -> Span {
+        self.code.span_at(pc)
+    }
+
+    /// The operation under way ends: its effects, then the next statements.
+    fn finish(&self, s: &mut RobotState) {
+        let Some(p) = s.pending.take() else {
+            self.run(s);
+            return;
+        };
+        s.progress += 1;
+        if let Some(m) = p.out.moved {
+            s.position = m.to as u32;
+            if m.to < self.devices() {
+                s.last_device = m.to as u32;
+            }
+        }
+        let Some(op) = p.out.op else {
+            self.run(s);
+            return;
+        };
+        let j = op.device;
+        match s.view.apply(j, op.event) {
+            Ok(_) => {}
+            Err(f) => {
+                let (code, what) = match (f.event, f.kind) {
+                    (DeviceEvent::Place, DeviceKind::Feeder) => {
+                        (DiagCode::E3003, "PLACE on the feeder".to_string())
+                    }
+                    (DeviceEvent::Pickup, DeviceKind::Output) => {
+                        (DiagCode::E3004, "PICKUP from the output".to_string())
+                    }
+                    (DeviceEvent::Place, _) => (
+                        DiagCode::E3001,
+                        format!("PLACE on `{}`, which is not FREE", self.name(j as u32)),
+                    ),
+                    _ => (
+                        DiagCode::E3002,
+                        format!("PICKUP from `{}`, which is not READY", self.name(j as u32)),
+                    ),
+                };
+                let state = match f.state {
+                    DeviceState::Loaded => {
+                        "READY, but its part was never STARTed (it is unprocessed)".to_string()
+                    }
+                    st => st.torpl_name().to_string(),
+                };
+                let d = Diagnostic::new(code, self.file, p.span, format!("Failure: {what}"))
+                    .primary(format!("`{}` is {state} here", self.name(j as u32)));
+                let _ = self.fail(s, d);
+                return;
+            }
+        }
+        match op.event {
+            DeviceEvent::Pickup => s.hand = Some(p.part),
+            DeviceEvent::Place => s.hand = None,
+            DeviceEvent::Start => {}
+        }
+        // A device that finishes at this very instant (zero tooling time) must
+        // be seen finished before the program decides.
+        if s.view.state(j) == DeviceState::Working && self.tooling[j] == 0.0 {
+            s.phase = Phase::Run;
+            s.sigma = 0.0;
+        } else {
+            self.run(s);
+        }
+    }
+
+    /// The robot's state at time 0, for a line `view`.
+    pub(crate) fn initial(&self) -> RobotState {
+        let start = self.start;
+        RobotState {
+            phase: Phase::Run,
+            sigma: 0.0,
+            total: 0.0,
+            pc: 0,
+            slots: vec![0; self.code.main_frame as usize],
+            base: 0,
+            frames: Vec::new(),
+            marks: vec![0; self.code.loops as usize],
+            progress: 0,
+            position: start,
+            last_device: if (start as usize) < self.devices() {
+                start
+            } else {
+                0
+            },
+            hand: None,
+            view: LineView::new(self.kinds.iter().copied()),
+            pending: None,
+            wait: None,
+            clock: 0.0,
+            waiting_since: 0.0,
+            error: None,
+        }
+    }
+}
+
+impl<M: MoveTimeSource> Atomic for Interpreter<M> {
+    type X = RobotInput;
+    type Y = RobotOutput;
+    /// Boxed: the line's component states share one enum, and the others are
+    /// a few bytes.
+    type S = Box<RobotState>;
+
+    fn initial_state(&self) -> Box<RobotState> {
+        Box::new(self.initial())
+    }
+
+    #[inline]
+    fn delta_int(&self, s: &mut Box<RobotState>) {
+        let s = &mut **s;
+        s.clock += s.sigma;
+        match s.phase {
+            Phase::Busy => self.finish(s),
+            Phase::Run => self.run(s),
+            Phase::Waiting => {
+                let span = self.span_at(s.pc);
+                let waited = s.clock - s.waiting_since;
+                let _ = self.error(
+                    s,
+                    DiagCode::E3007,
+                    span,
+                    format!("WAIT timed out: its condition did not hold for {waited} s"),
+                );
+            }
+            Phase::Blocked | Phase::Halted | Phase::Stopped => s.sigma = f64::INFINITY,
+        }
+    }
+
+    #[inline]
+    fn delta_ext(&self, s: &mut Box<RobotState>, elapsed: f64, x: &RobotInput) {
+        let s = &mut **s;
+        let RobotInput::Ready(j) = *x;
+        if j < s.view.len() {
+            s.view.complete(j);
+        }
+        s.progress += 1;
+        s.clock += elapsed;
+        match s.phase {
+            Phase::Blocked => {
+                s.phase = Phase::Run;
+                s.sigma = 0.0;
+            }
+            Phase::Waiting => {
+                if let Some((_, left)) = &mut s.wait {
+                    *left -= elapsed;
+                }
+                s.phase = Phase::Run;
+                s.sigma = 0.0;
+            }
+            Phase::Busy | Phase::Run => s.sigma -= elapsed,
+            Phase::Halted | Phase::Stopped => {}
+        }
+    }
+
+    #[inline]
+    fn lambda(&self, s: &Box<RobotState>) -> Option<RobotOutput> {
+        match s.phase {
+            Phase::Busy => s.pending.map(|p| p.out),
+            _ => None,
+        }
+    }
+
+    #[inline]
+    fn ta(&self, s: &Box<RobotState>) -> f64 {
+        s.sigma
+    }
+}
+
+impl<M: MoveTimeSource> RobotModel for Interpreter<M> {
+    fn unreported(&self, s: &Box<RobotState>, elapsed: f64) -> RobotTimes {
+        let mut t = RobotTimes::default();
+        let (Phase::Busy, Some(p)) = (s.phase, s.pending) else {
+            return t;
+        };
+        let done = (s.total - s.sigma + elapsed).clamp(0.0, s.total);
+        let moved = p.out.moved.map_or(0.0, |m| m.duration);
+        let in_move = done.min(moved);
+        if let Some(m) = p.out.moved {
+            t.add_move(m.holding, in_move);
+        }
+        if let Some(op) = p.out.op {
+            t.add_op(op.event, done - in_move);
+        }
+        t
+    }
+
+    fn positions(&self) -> Option<usize> {
+        Some(self.position_names.len())
+    }
+
+    fn stopped(&self, s: &Box<RobotState>) -> bool {
+        matches!(s.phase, Phase::Halted | Phase::Stopped)
+    }
+}

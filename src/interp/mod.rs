@@ -1,0 +1,204 @@
+//! The TORPL interpreter: a program run against the line's DEVS model, the
+//! robot as an atomic model in the generator's place (TORPL.md sections 2
+//! and 3, `torpl run`).
+//!
+//! - [`compile`]: the checked program as flat instructions.
+//! - [`machine`]: the [`Interpreter`] model and its state.
+//!
+//! [`interpreter`] builds the model for a program and its cell; [`run`] runs
+//! it in the experimental frame and turns a program error, or a robot that
+//! waits for ever, into a diagnostic at the statement, with the simulated time
+//! and every device's state as notes.
+
+pub mod compile;
+pub mod machine;
+
+use crate::cell::{Cell, Criterion, StartMode};
+use crate::check::LineNames;
+use crate::devs::Observer;
+use crate::diag::{Code, Diagnostic, FileId, Span};
+use crate::line::{self, LineComponent, LineSpec, Report, Stop};
+use crate::plan::MoveTimeSource;
+use crate::syntax::Program;
+pub use machine::{Interpreter, Phase, RobotState, RuntimeError, Snapshot};
+
+/// The line of `cell` in plain numbers.
+pub fn line_spec(cell: &Cell) -> LineSpec {
+    let mut spec = LineSpec::new(
+        cell.devices.iter().map(|d| d.tooling_time).collect(),
+        cell.devices.iter().map(|d| d.pickup_time).collect(),
+        cell.devices.iter().map(|d| d.place_time).collect(),
+    );
+    spec.start = cell
+        .devices
+        .iter()
+        .map(|d| match d.start {
+            StartMode::Place => line::StartMode::Place,
+            StartMode::Signal => line::StartMode::Signal,
+        })
+        .collect();
+    spec
+}
+
+/// The interpreter of `program` (which passed [`crate::check::check`] against
+/// `cell`) on `cell`'s line, with move times from `moves` and `criterion` for
+/// the MOVEs without MINIMIZE. The robot starts at the cell's parking
+/// position.
+pub fn interpreter<M: MoveTimeSource>(
+    file: FileId,
+    program: &Program,
+    cell: &Cell,
+    moves: M,
+    criterion: Criterion,
+) -> Result<Interpreter<M>, Box<Diagnostic>> {
+    let names = LineNames::from(cell);
+    let start = cell
+        .position_names()
+        .position(|n| n == cell.robot.parking)
+        .unwrap_or(0);
+    Interpreter::new(
+        file,
+        program,
+        &names,
+        &line_spec(cell),
+        moves,
+        criterion,
+        start,
+    )
+}
+
+impl<M: MoveTimeSource> Interpreter<M> {
+    /// The interpreter of `program` on the line `spec` whose devices and
+    /// positions are called `names` (positions are numbered devices first),
+    /// starting at position `start`.
+    pub fn new(
+        file: FileId,
+        program: &Program,
+        names: &LineNames,
+        spec: &LineSpec,
+        moves: M,
+        criterion: Criterion,
+        start: usize,
+    ) -> Result<Self, Box<Diagnostic>> {
+        let code = compile::compile(file, program, names)?;
+        let position_names: Vec<String> = names
+            .devices
+            .iter()
+            .chain(&names.positions)
+            .cloned()
+            .collect();
+        Ok(Interpreter {
+            file,
+            code,
+            kinds: spec.kinds().collect(),
+            tooling: spec.tooling.clone(),
+            pickup: spec.pickup.clone(),
+            place: spec.place.clone(),
+            moves,
+            criterion,
+            start: start.min(position_names.len().saturating_sub(1)) as u32,
+            position_names,
+            part_names: names.parts.clone(),
+        })
+    }
+}
+
+/// How a program's run ended, besides its report.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ending {
+    /// The experiment ended it (`--details`, `--horizon`).
+    Frame,
+    /// The program ended: HALT at this span, or the end of the program.
+    Halted(Span),
+    /// A program error or a deadlock, as a diagnostic with its notes.
+    Error(Box<Diagnostic>),
+}
+
+/// A finished run of a program.
+#[derive(Clone, Debug)]
+pub struct Outcome<O> {
+    pub report: Report,
+    pub ending: Ending,
+    pub observer: O,
+}
+
+/// Runs `interp` on `spec` until `stop`, reporting every transition to
+/// `observer`.
+pub fn run<M: MoveTimeSource, O: Observer<LineComponent<Interpreter<M>>>>(
+    interp: Interpreter<M>,
+    spec: &LineSpec,
+    stop: Stop,
+    observer: O,
+) -> Result<Outcome<O>, line::SpecError> {
+    let names = interp.position_names.clone();
+    let parts = interp.part_names.clone();
+    let file = interp.file;
+    let code = interp.code.clone();
+    let span_at = |pc| code.span_at(pc);
+    let run = line::simulate_run(spec, interp, stop, observer)?;
+    let robot = &run.robot;
+    let ending = match (&robot.error, robot.phase) {
+        (Some(e), _) => Ending::Error(Box::new(with_snapshot(
+            (*e.diagnostic).clone(),
+            &e.at,
+            &names,
+            &parts,
+        ))),
+        (None, Phase::Halted) => Ending::Halted(span_at(robot.pc)),
+        (None, Phase::Blocked | Phase::Waiting) if run.quiescent => {
+            let what = match robot.phase {
+                Phase::Waiting => "at this WAIT",
+                _ => "for a device event here",
+            };
+            let d = Diagnostic::new(
+                Code::E3005,
+                file,
+                span_at(robot.pc),
+                "deadlock: the robot waits for ever".to_string(),
+            )
+            .primary(format!("the robot waits {what}, but no device is working"));
+            let at = Snapshot {
+                time: robot.waiting_since,
+                devices: (0..robot.view.len()).map(|j| robot.view.state(j)).collect(),
+                position: robot.position,
+                hand: robot.hand,
+            };
+            Ending::Error(Box::new(with_snapshot(d, &at, &names, &parts)))
+        }
+        _ => Ending::Frame,
+    };
+    Ok(Outcome {
+        report: run.report,
+        ending,
+        observer: run.observer,
+    })
+}
+
+/// Adds the simulated time and the states of the devices and the robot to a
+/// runtime diagnostic.
+fn with_snapshot(d: Diagnostic, at: &Snapshot, names: &[String], parts: &[String]) -> Diagnostic {
+    let devices: Vec<String> = at
+        .devices
+        .iter()
+        .enumerate()
+        .map(|(j, s)| {
+            let name = names.get(j).map_or("?", String::as_str);
+            let state = match s {
+                line::DeviceState::Loaded => "READY (unprocessed)",
+                s => s.torpl_name(),
+            };
+            format!("{name} {state}")
+        })
+        .collect();
+    let here = names.get(at.position as usize).map_or("?", String::as_str);
+    let hand = match at.hand {
+        None => "empty".to_string(),
+        Some(p) => format!(
+            "holding `{}`",
+            parts.get(p as usize).map_or("?", String::as_str)
+        ),
+    };
+    d.note(format!("at simulated time {:.3} s", at.time))
+        .note(format!("devices: {}", devices.join(", ")))
+        .note(format!("robot: at `{here}`, {hand}"))
+}

@@ -1,0 +1,81 @@
+//! Layer 2 of the paper: the robot's moves between positions (section 4).
+//! Planners know nothing of TORPL: they answer one question, how long the
+//! move from one of the cell's positions to another takes, and how the time
+//! was found ([`MoveTimeSource`]).
+//!
+//! Positions are numbered in the cell's order: the devices in line order
+//! (index j is `M[j]`), then the extra positions (`parking`, ...).
+//!
+//! - [`estimate`]: the cell's override table τ_m(i, j) and, for the other
+//!   pairs, a trapezoidal-profile estimate from the straight-line distance.
+//!   The geometric and dynamic planners replace the estimate when they land;
+//!   the override table stays.
+
+pub mod estimate;
+
+pub use crate::cell::Criterion;
+use crate::diag::Diagnostic;
+use serde::Serialize;
+
+/// Where a move's time came from (the report's `source`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MoveSource {
+    /// The cell's `[[motion.override]]` table: a hand-given τ_m(i, j).
+    Override,
+    /// The trapezoidal estimate from the effector's straight-line distance
+    /// and the cell's `max_speed` and `max_acceleration`.
+    Estimate,
+    /// A fixed table given by the caller (benchmarks, tests).
+    Table,
+}
+
+impl MoveSource {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MoveSource::Override => "override",
+            MoveSource::Estimate => "estimate",
+            MoveSource::Table => "table",
+        }
+    }
+}
+
+/// One move a program asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MoveQuery {
+    /// Position indices (see the module documentation).
+    pub from: usize,
+    pub to: usize,
+    pub holding: bool,
+    pub criterion: Criterion,
+}
+
+/// The answer to a [`MoveQuery`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MoveTime {
+    /// τ_m, seconds.
+    pub duration: f64,
+    /// The effector's path length (m): the planned path, else the straight line.
+    pub path_length: f64,
+    pub source: MoveSource,
+}
+
+/// A source of move times τ_m(i, j) over a cell's positions. The interpreter
+/// asks it for every MOVE it runs; an `Err` (a move that cannot be made) stops
+/// the run with that diagnostic at the MOVE.
+pub trait MoveTimeSource {
+    /// The number of positions the source knows.
+    fn positions(&self) -> usize;
+
+    fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>>;
+}
+
+impl<T: MoveTimeSource + ?Sized> MoveTimeSource for &T {
+    fn positions(&self) -> usize {
+        (**self).positions()
+    }
+
+    fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
+        (**self).move_time(q)
+    }
+}

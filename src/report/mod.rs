@@ -1,0 +1,262 @@
+//! The timing report of `torpl run` (TORPL.md section 5): the line's figures
+//! with the names of the program, the cell, its devices and positions, as a
+//! human table and as the JSON object; and the `--trace` CSV ([`trace`]).
+
+pub mod trace;
+
+use crate::cell::Criterion;
+use crate::line::{End, FlowTime, Report, RobotTimes};
+use crate::plan::{MoveQuery, MoveSource, MoveTimeSource};
+use serde::Serialize;
+use std::fmt::Write;
+
+/// One device's share of sim_time in each state.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DeviceRow {
+    pub name: String,
+    pub index: usize,
+    pub free: f64,
+    pub ready: f64,
+    pub working: f64,
+}
+
+/// One kind of move: from, to, EMPTY or HOLDING.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MoveRow {
+    pub from: String,
+    pub to: String,
+    pub holding: bool,
+    pub count: u64,
+    /// Mean seconds per move.
+    pub duration: f64,
+    /// The effector's path length (m): planned, else the straight line.
+    pub path_length: f64,
+    /// Where the move time came from: `override`, `estimate` (or `table`).
+    pub source: MoveSource,
+}
+
+/// Why the run ended (the report's `end`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunEnd {
+    /// `--details N` parts were delivered.
+    Details,
+    /// The `--horizon` was reached.
+    Horizon,
+    /// The program ended (HALT or its last statement).
+    Halted,
+    /// A program error or a deadlock stopped the run (see the diagnostics).
+    Error,
+}
+
+/// The JSON object of TORPL.md section 5, with `end` and `diagnostics`
+/// added (the latter filled in by the caller).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunReport {
+    pub program: String,
+    pub cell: String,
+    pub criterion: Criterion,
+    pub details_completed: u64,
+    pub sim_time: f64,
+    pub cycle_time: Option<f64>,
+    pub throughput_per_hour: Option<f64>,
+    pub devices: Vec<DeviceRow>,
+    pub robot: RobotTimes,
+    pub flow_time: Option<FlowTime>,
+    pub moves: Vec<MoveRow>,
+    pub events: u64,
+    pub end: RunEnd,
+}
+
+impl RunReport {
+    /// Names the line's report: `positions` are the cell's position names,
+    /// devices first; `moves` answers again for each move kind's path length
+    /// and source.
+    pub fn new(
+        program: String,
+        cell: String,
+        criterion: Criterion,
+        positions: &[String],
+        report: &Report,
+        moves: &impl MoveTimeSource,
+        end: RunEnd,
+    ) -> RunReport {
+        let name = |i: usize| positions.get(i).cloned().unwrap_or_else(|| format!("#{i}"));
+        let devices = report
+            .devices
+            .iter()
+            .map(|d| DeviceRow {
+                name: name(d.index),
+                index: d.index,
+                free: d.free,
+                ready: d.ready,
+                working: d.working,
+            })
+            .collect();
+        let moves = report
+            .moves
+            .iter()
+            .map(|m| {
+                let answer = moves.move_time(MoveQuery {
+                    from: m.from,
+                    to: m.to,
+                    holding: m.holding,
+                    criterion,
+                });
+                let (path_length, source) = match answer {
+                    Ok(t) => (t.path_length, t.source),
+                    // The run made this move, so the source answered before.
+                    Err(_) => (0.0, MoveSource::Estimate),
+                };
+                MoveRow {
+                    from: name(m.from),
+                    to: name(m.to),
+                    holding: m.holding,
+                    count: m.count,
+                    duration: m.duration,
+                    path_length,
+                    source,
+                }
+            })
+            .collect();
+        RunReport {
+            program,
+            cell,
+            criterion,
+            details_completed: report.details_completed,
+            sim_time: report.sim_time,
+            cycle_time: report.cycle_time,
+            throughput_per_hour: report.throughput_per_hour,
+            devices,
+            robot: report.robot,
+            flow_time: report.flow_time,
+            moves,
+            events: report.events,
+            end,
+        }
+    }
+
+    /// The end a frame's report states, for a run the frame ended.
+    pub fn frame_end(report: &Report) -> RunEnd {
+        match report.end {
+            End::Horizon => RunEnd::Horizon,
+            End::Parts => RunEnd::Details,
+            End::Failure | End::Stalled | End::Stopped => RunEnd::Error,
+        }
+    }
+
+    /// The human table.
+    pub fn human(&self) -> String {
+        let mut o = String::new();
+        let criterion = match self.criterion {
+            Criterion::Time => "time",
+            Criterion::Energy => "energy",
+        };
+        // Writing to a String cannot fail.
+        let _ = writeln!(
+            o,
+            "{} on {} (criterion {criterion})",
+            self.program, self.cell
+        );
+        let ended = match self.end {
+            RunEnd::Details => "details delivered",
+            RunEnd::Horizon => "horizon reached",
+            RunEnd::Halted => "the program ended",
+            RunEnd::Error => "stopped by an error",
+        };
+        let _ = writeln!(
+            o,
+            "  {} details in {:.3} s ({ended}), {} events",
+            self.details_completed, self.sim_time, self.events
+        );
+        match (self.cycle_time, self.throughput_per_hour) {
+            (Some(c), Some(t)) => {
+                let _ = writeln!(o, "  cycle time {c:.3} s, {t:.3} details per hour");
+            }
+            (Some(c), None) => {
+                let _ = writeln!(o, "  cycle time {c:.3} s");
+            }
+            _ => {
+                let _ = writeln!(
+                    o,
+                    "  cycle time: too few deliveries in the second half of the run"
+                );
+            }
+        }
+        if let Some(f) = self.flow_time {
+            let _ = writeln!(
+                o,
+                "  flow time {:.3} s per detail = processing {:.3} + transfer {:.3} + waiting {:.3}",
+                f.mean, f.processing, f.transfer, f.waiting
+            );
+        }
+        let width = self
+            .devices
+            .iter()
+            .map(|d| d.name.chars().count() + 5 + d.index.to_string().len())
+            .max()
+            .unwrap_or(0)
+            .max(6);
+        let _ = writeln!(
+            o,
+            "\n  {:<width$}  {:>7}  {:>7}  {:>7}",
+            "device", "free", "ready", "working"
+        );
+        let pct = |x: f64| format!("{:.1}%", 100.0 * x);
+        for d in &self.devices {
+            let label = format!("{} M[{}]", d.name, d.index);
+            let _ = writeln!(
+                o,
+                "  {label:<width$}  {:>7}  {:>7}  {:>7}",
+                pct(d.free),
+                pct(d.ready),
+                pct(d.working)
+            );
+        }
+        let r = &self.robot;
+        let share = |x: f64| {
+            if self.sim_time > 0.0 {
+                pct(x / self.sim_time)
+            } else {
+                "-".to_string()
+            }
+        };
+        let _ = writeln!(o, "\n  robot          seconds    share");
+        for (what, secs) in [
+            ("move empty", r.move_empty),
+            ("move holding", r.move_holding),
+            ("pickup", r.pickup),
+            ("place", r.place),
+            ("idle", r.idle),
+        ] {
+            let _ = writeln!(o, "  {what:<12} {secs:>9.3}  {:>7}", share(secs));
+        }
+        if !self.moves.is_empty() {
+            let w = self
+                .moves
+                .iter()
+                .map(|m| m.from.chars().count() + m.to.chars().count() + 4)
+                .max()
+                .unwrap_or(0)
+                .max(4);
+            let _ = writeln!(
+                o,
+                "\n  {:<w$}  {:<7}  {:>7}  {:>8}  {:>7}  source",
+                "move", "", "count", "mean s", "path m"
+            );
+            for m in &self.moves {
+                let label = format!("{} -> {}", m.from, m.to);
+                let how = if m.holding { "holding" } else { "empty" };
+                let _ = writeln!(
+                    o,
+                    "  {label:<w$}  {how:<7}  {:>7}  {:>8.3}  {:>7.3}  {}",
+                    m.count,
+                    m.duration,
+                    m.path_length,
+                    m.source.as_str()
+                );
+            }
+        }
+        o
+    }
+}
