@@ -46,3 +46,59 @@ fn the_trace_has_every_delivery_and_device_change_in_time_order() {
     assert!(robot_rows > 0 && robot_rows <= report.events);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every key of TORPL.md section 5's JSON object, nested ones included.
+#[test]
+fn the_json_report_has_every_key_of_the_contract() {
+    let r = execute(&RunArgs {
+        file: "programs/five-machine/line_service.torpl".into(),
+        cell: None,
+        stop: Stop::Parts(50),
+        criterion: None,
+        trace: None,
+    });
+    let v: serde_json::Value =
+        serde_json::from_str(&torpl::cli::run::json(&r)).expect("one JSON object");
+    for key in [
+        "program",
+        "cell",
+        "criterion",
+        "details_completed",
+        "sim_time",
+        "cycle_time",
+        "throughput_per_hour",
+        "devices",
+        "robot",
+        "flow_time",
+        "moves",
+        "events",
+    ] {
+        assert!(v.get(key).is_some(), "missing `{key}`");
+    }
+    assert_eq!(v["details_completed"], 50);
+    assert!(v["cycle_time"].as_f64().is_some_and(|c| c > 0.0));
+    let devices = v["devices"].as_array().expect("a list");
+    assert_eq!(devices.len(), 7, "feeder, five machines, output");
+    for d in devices {
+        for key in ["name", "index", "free", "ready", "working"] {
+            assert!(d.get(key).is_some(), "device without `{key}`");
+        }
+    }
+    for key in ["move_empty", "move_holding", "pickup", "place", "idle"] {
+        assert!(v["robot"][key].as_f64().is_some(), "robot without `{key}`");
+    }
+    for key in ["mean", "processing", "transfer", "waiting"] {
+        assert!(
+            v["flow_time"][key].as_f64().is_some(),
+            "flow_time without `{key}`"
+        );
+    }
+    let moves = v["moves"].as_array().expect("a list");
+    assert!(!moves.is_empty());
+    for m in moves {
+        for key in ["from", "to", "holding", "count", "duration", "path_length"] {
+            assert!(m.get(key).is_some(), "move without `{key}`");
+        }
+    }
+    assert_eq!(v["diagnostics"], serde_json::json!([]));
+}
