@@ -17,6 +17,7 @@
 //! The format is documented key by key in `book/src/cell-file.md`.
 
 mod raw;
+pub mod ring;
 mod validate;
 
 #[cfg(test)]
