@@ -18,3 +18,4 @@ pub mod line;
 pub mod plan;
 pub mod report;
 pub mod syntax;
+pub mod verify;

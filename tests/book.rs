@@ -2,8 +2,8 @@
 //!
 //! - `book/src/diagnostics.md` is generated from [`Code::ALL`]; with
 //!   `TORPL_BLESS=1` the test writes it instead of comparing;
-//! - every ```` ```torpl ```` block parses and checks against the mill-lathe cell
-//!   with no error, unless its info string lists the codes it must fail with
+//! - every ```` ```torpl ```` block parses, checks and verifies against the
+//!   mill-lathe cell with no error, unless its info string lists the codes it must fail with
 //!   (```` ```torpl,fails=E1001 ````, one `fails=` per code; the block's error
 //!   codes must be exactly those); a clean block is in the canonical layout of
 //!   `torpl fmt` unless marked `unformatted`, and a block marked `formats=NAME`
@@ -211,10 +211,10 @@ fn chapters() -> Vec<Chapter> {
     paths.iter().map(|p| Chapter::read(p)).collect()
 }
 
-fn line_names() -> LineNames {
+fn mill_lathe() -> torpl::cell::Cell {
     let mut files = Files::new();
     let (cell, _) = torpl::cell::load(&mut files, CELL).expect("the mill-lathe cell is valid");
-    LineNames::from(&cell)
+    cell
 }
 
 // ---- the diagnostics index ---------------------------------------------------
@@ -293,11 +293,23 @@ fn the_diagnostics_page_is_generated_from_the_codes() {
 
 // ---- TORPL blocks ------------------------------------------------------------
 
-/// The error codes of a program, and its canonical layout if it has no syntax error.
-fn check_block(text: &str, names: &LineNames) -> (BTreeSet<String>, Option<String>) {
+/// The error codes of a program, as `torpl check` with the cell finds them
+/// (verification included for whole programs), and its canonical layout if it has no syntax error.
+fn check_block(text: &str, cell: &torpl::cell::Cell) -> (BTreeSet<String>, Option<String>) {
     let parse = torpl::syntax::parse(FileId(0), text);
     let mut diags = parse.diagnostics.clone();
-    diags.extend(torpl::check::check(FileId(0), &parse.program, Some(names)));
+    diags.extend(torpl::check::check(
+        FileId(0),
+        &parse.program,
+        Some(&LineNames::from(cell)),
+    ));
+    // Whole programs (those with a PROGRAM line) are verified too; snippets
+    // that show one statement deliver nothing, and need not.
+    if parse.program.name.is_some() && !diags.iter().any(|d| d.is_error()) {
+        let budget = torpl::verify::Budget::default();
+        let v = torpl::verify::verify(FileId(0), text, &parse.program, cell, budget);
+        diags.extend(v.diagnostics);
+    }
     let errors = diags
         .iter()
         .filter(|d| d.is_error())
@@ -308,13 +320,13 @@ fn check_block(text: &str, names: &LineNames) -> (BTreeSet<String>, Option<Strin
 
 #[test]
 fn every_torpl_block_checks_as_its_info_string_says() {
-    let names = line_names();
+    let cell = mill_lathe();
     let mut count = 0;
     for chapter in chapters() {
         for block in chapter.blocks.iter().filter(|b| b.lang() == "torpl") {
             count += 1;
             let at = chapter.at(block);
-            let (errors, formatted) = check_block(&block.text, &names);
+            let (errors, formatted) = check_block(&block.text, &cell);
             let want: BTreeSet<String> = block.values("fails").map(str::to_string).collect();
             for code in &want {
                 assert!(
@@ -339,7 +351,7 @@ fn every_torpl_block_checks_as_its_info_string_says() {
                     .iter()
                     .find(|b| b.value("file") == Some(source))
                     .unwrap_or_else(|| panic!("{at}: no block of this chapter is `file={source}`"));
-                let (_, formatted) = check_block(&original.text, &names);
+                let (_, formatted) = check_block(&original.text, &cell);
                 assert_eq!(
                     formatted.as_deref(),
                     Some(block.text.as_str()),

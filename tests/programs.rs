@@ -1,5 +1,5 @@
 //! Programs as test data: every file of `programs/errors/` with its expected
-//! diagnostics (insta snapshots in `tests/snapshots/`), and every other program
+//! diagnostics (errors and warnings, verification traces included) (insta snapshots in `tests/snapshots/`), and every other program
 //! of `programs/` clean and already formatted. Adding a case is adding a file.
 
 use std::path::{Path, PathBuf};
@@ -57,7 +57,11 @@ fn every_error_program_reports_its_code_and_matches_its_snapshot() {
         } else {
             Outcome::ProgramErrors
         };
-        assert_eq!(outcome, want, "{}: exit code", path.display());
+        // A warning's program may have errors besides (W0005's line cannot
+        // deliver without the START it lacks); an error's exits as stated.
+        if !code.starts_with('W') {
+            assert_eq!(outcome, want, "{}: exit code", path.display());
+        }
         let human = render::human(&sources, &diags, false);
         let json = render::json(&sources, &diags);
         let name = path

@@ -78,3 +78,39 @@ fn a_program_without_a_cell_is_bad_input() {
     assert_eq!(r.diagnostics[0].code.as_str(), "E0811");
     assert!(r.report.is_none());
 }
+
+/// `torpl check` finds each runtime error before the run, as a reachable
+/// state with its trace (snapshots `verify-*.snap`). A WAIT's TIMEOUT is the
+/// one exception: verification covers every timing, so it does not report
+/// timeouts; that program never delivers a part (E3008) instead.
+#[test]
+fn every_runtime_error_is_found_by_check_with_its_trace() {
+    for path in cases() {
+        let name = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .expect("an ASCII file name")
+            .to_string();
+        let code = match name
+            .split('-')
+            .next()
+            .expect("a code before the first dash")
+        {
+            "E3007" => "E3008",
+            c => c,
+        };
+        let (files, diags, outcome) =
+            torpl::cli::check::check_files(std::slice::from_ref(&path), None);
+        let codes: Vec<&str> = diags
+            .iter()
+            .filter(|d| d.is_error())
+            .map(|d| d.code.as_str())
+            .collect();
+        assert_eq!(codes, [code], "{}", path.display());
+        assert_eq!(outcome, Outcome::ProgramErrors);
+        let human = render::human(&files, &diags, false);
+        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true }, {
+            insta::assert_snapshot!(format!("verify-{name}"), human);
+        });
+    }
+}

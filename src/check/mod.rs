@@ -1,7 +1,10 @@
 //! Semantic checks of a parsed program: name resolution against the cell,
-//! arity, index bounds ([`names`]); the expansion of PICK-AND-PLACE ([`expand`]).
+//! arity, index bounds ([`names`]); the expansion of PICK-AND-PLACE ([`expand`]);
+//! warnings that need no exploration ([`lints`]). Verification against the
+//! line's model is [`crate::verify`].
 
 pub mod expand;
+pub mod lints;
 pub mod names;
 
 use crate::diag::{Diagnostic, FileId};

@@ -4,6 +4,7 @@ use super::input::{Cells, cell_path, load_program};
 use super::{Format, Outcome};
 use crate::check::{self, LineNames};
 use crate::diag::{Diagnostic, Files, Severity, render};
+use crate::verify;
 use std::io::IsTerminal;
 use std::path::Path;
 
@@ -33,11 +34,11 @@ pub fn check_files(
             }
         };
         let mut file_diags = loaded.parse.diagnostics.clone();
-        let names = match cell_path(path, &loaded.parse, cell_flag) {
+        let cell = match cell_path(path, &loaded.parse, cell_flag) {
             // An invalid cell is reported once (by `cells`) and makes the run exit 2;
             // the program is still checked for what needs no cell.
             Some(cell_path) => match cells.get(&mut files, &cell_path, &mut diags) {
-                Some(cell) => Some(LineNames::from(cell)),
+                Some(cell) => Some(cell.clone()),
                 None => {
                     outcome = Outcome::BadInput;
                     None
@@ -45,11 +46,34 @@ pub fn check_files(
             },
             None => None,
         };
+        let names = cell.as_ref().map(LineNames::from);
         file_diags.extend(check::check(
             loaded.file,
             &loaded.parse.program,
             names.as_ref(),
         ));
+        // Warnings are for programs that parse.
+        if !loaded.parse.has_errors() {
+            file_diags.extend(check::lints::lint(
+                loaded.file,
+                &loaded.parse.program,
+                cell.as_ref(),
+            ));
+        }
+        // Verification needs a program whose every name resolves.
+        if let Some(cell) = &cell {
+            if !file_diags.iter().any(Diagnostic::is_error) {
+                let text = &files.get(loaded.file).text;
+                let v = verify::verify(
+                    loaded.file,
+                    text,
+                    &loaded.parse.program,
+                    cell,
+                    verify::Budget::default(),
+                );
+                file_diags.extend(v.diagnostics);
+            }
+        }
         file_diags.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
         if file_diags.iter().any(Diagnostic::is_error) {
             outcome = outcome.max(Outcome::ProgramErrors);

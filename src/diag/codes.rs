@@ -274,4 +274,42 @@ codes! {
 
     /// `WAIT FOR c TIMEOUT t`: the condition did not hold within t seconds.
     E3007 "wait-timeout" Error "WAIT timed out";
+
+    /// `torpl check` explored every state the program and the line can reach
+    /// and none delivers a part to the output `M[F]`: the line never produces
+    /// anything.
+    E3008 "never-delivers" Error "the program never delivers a part";
+
+    // ---- Wxxxx: warnings ---------------------------------------------------------
+
+    /// A macro that no statement calls.
+    W0001 "unused-macro" Warning "macro never called";
+
+    /// An extra position of the cell (`[[position]]`) that the program never
+    /// names. Devices are not reported: the line needs them all.
+    W0002 "unused-position" Warning "position never used";
+
+    /// A statement that no run can reach: it follows a `HALT`, or a `LOOP`
+    /// (which only the end of the experiment ends), in the same block.
+    W0003 "unreachable-statement" Warning "unreachable statement";
+
+    /// `START d` where the statement before it is not a `PLACE` on `d`: under
+    /// the paper's model the start signal accompanies the `PLACE`.
+    W0004 "start-without-place" Warning "START does not follow a PLACE";
+
+    /// A `PLACE` on a device whose cell says `start = "signal"`, where the
+    /// program has no `START` of that device: the part would never be
+    /// processed.
+    W0005 "never-started" Warning "device never started";
+
+    /// A `LOOP` whose body has no statement that takes time or waits (no
+    /// MOVE, PICKUP, PLACE, WAIT, or SELECT without ELSE, also in the macros it
+    /// calls): every pass spends no time, and the run waits for a device event
+    /// between passes.
+    W0006 "busy-loop" Warning "loop that never spends time";
+
+    /// The verifier's state or time budget ended the search before every
+    /// reachable state was explored: what it reports holds for the states it
+    /// saw, but the program is not proved safe.
+    W0010 "verification-incomplete" Warning "verification incomplete";
 }

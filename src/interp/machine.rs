@@ -750,6 +750,105 @@ impl<M: MoveTimeSource> Interpreter<M> {
     }
 }
 
+/// The robot's state with time taken out, for a model checker that treats
+/// every timing at once ([`crate::verify`]).
+impl RobotState {
+    /// Forgets the clock, the time left and the history that only time
+    /// tells apart: afterwards two states that differ only in when things
+    /// happen are equal. A LOOP's progress mark keeps only whether the loop's
+    /// pass has made progress, the one thing the interpreter asks of it.
+    pub fn forget_time(&mut self) {
+        self.clock = 0.0;
+        self.waiting_since = 0.0;
+        self.total = 0.0;
+        if self.phase == Phase::Busy {
+            self.sigma = 0.0;
+        }
+        if let Some((_, left)) = &mut self.wait {
+            *left = f64::INFINITY;
+        }
+        let now = self.progress;
+        for m in &mut self.marks {
+            *m = u64::from(*m == now);
+        }
+        self.progress = 1;
+    }
+
+    /// Appends the state (after [`RobotState::forget_time`]) as numbers: equal
+    /// keys for equal states.
+    pub fn key(&self, out: &mut Vec<u32>) {
+        out.push(self.phase as u32);
+        out.push(self.pc);
+        out.push(self.position);
+        out.push(self.last_device);
+        out.push(self.hand.map_or(u32::MAX, |p| p));
+        for j in 0..self.view.len() {
+            out.push(self.view.state(j) as u32);
+        }
+        match self.pending {
+            None => out.push(u32::MAX),
+            Some(p) => {
+                out.push(p.span.start);
+                out.push(p.part);
+                match p.out.moved {
+                    None => out.push(u32::MAX),
+                    Some(m) => {
+                        out.push(m.to as u32);
+                        out.push(u32::from(m.holding));
+                    }
+                }
+                match p.out.op {
+                    None => out.push(u32::MAX),
+                    Some(op) => {
+                        out.push(op.event as u32);
+                        out.push(op.device as u32);
+                    }
+                }
+            }
+        }
+        out.push(self.wait.map_or(u32::MAX, |(pc, _)| pc));
+        for m in &self.marks {
+            out.push(*m as u32);
+        }
+        out.push(self.frames.len() as u32);
+        for f in &self.frames {
+            out.push(f.ret);
+            out.push(f.base);
+        }
+        for &v in &self.slots {
+            out.push(v as u32);
+            out.push((v >> 32) as u32);
+        }
+    }
+
+    /// The operation under way: its device operation (event, device), if any.
+    pub fn pending_op(&self) -> Option<DeviceOp> {
+        self.pending.and_then(|p| p.out.op)
+    }
+
+    /// The operation under way, as the robot will report it.
+    pub fn pending_output(&self) -> Option<RobotOutput> {
+        self.pending.map(|p| p.out)
+    }
+
+    /// The span of the statement whose operation is under way.
+    pub fn pending_span(&self) -> Option<Span> {
+        self.pending.map(|p| p.span)
+    }
+}
+
+impl<M: MoveTimeSource> Interpreter<M> {
+    /// The span of the statement at `pc`.
+    pub fn statement_span(&self, pc: Pc) -> Span {
+        self.code.span_at(pc)
+    }
+
+    /// The names of the positions (devices first) and of the parts.
+    pub fn names(&self) -> (&[String], &[String]) {
+        (&self.position_names, &self.part_names)
+    }
+}
+
 impl<M: MoveTimeSource> Atomic for Interpreter<M> {
     type X = RobotInput;
     type Y = RobotOutput;

@@ -1,0 +1,62 @@
+//! Verification speed: the paper's loop program (TORPL.md section 2) proved
+//! safe on lines of 2, 5, 8 and 10 machines, with states explored per second.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::time::Instant;
+use torpl::cell::ring::ring_cell_text;
+use torpl::diag::FileId;
+use torpl::verify::{Budget, verify};
+
+const PAPER: &str = "\
+PROGRAM line_service
+MOVE EMPTY FROM parking TO M[0]
+LOOP
+  FOR i = 0 TO N
+    IF M[i] EQ READY AND M[i+1] EQ FREE THEN
+      MOVE EMPTY TO M[i]
+      PICKUP part AT M[i]
+      MOVE HOLDING part TO M[i+1]
+      PLACE part ON M[i+1]
+      START M[i+1]
+    END IF
+  END FOR
+END LOOP
+";
+
+fn bench(c: &mut Criterion) {
+    let parsed = torpl::syntax::parse(FileId(0), PAPER);
+    let mut group = c.benchmark_group("verify/paper-loop");
+    group.sample_size(10);
+    for n in [2usize, 5, 8, 10] {
+        let tooling: Vec<f64> = (0..n).map(|i| 30.0 + 7.0 * i as f64).collect();
+        let cell = torpl::cell::parse(FileId(1), &ring_cell_text("ring", &tooling, &[]))
+            .expect("a valid cell");
+        let start = Instant::now();
+        let v = verify(FileId(0), PAPER, &parsed.program, &cell, Budget::default());
+        let secs = start.elapsed().as_secs_f64();
+        assert!(
+            v.complete && v.diagnostics.is_empty(),
+            "{:?}",
+            v.diagnostics
+        );
+        println!(
+            "{n} machines: {} states, {} transitions in {secs:.3} s ({:.2} M states/s)",
+            v.states,
+            v.transitions,
+            v.states as f64 / secs / 1e6
+        );
+        group.throughput(Throughput::Elements(v.states as u64));
+        group.bench_function(format!("{n} machines"), |b| {
+            b.iter(|| {
+                black_box(
+                    verify(FileId(0), PAPER, &parsed.program, &cell, Budget::default()).states,
+                )
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

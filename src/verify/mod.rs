@@ -1,0 +1,405 @@
+//! Verification of a program against its line, for every timing (TORPL.md
+//! section 4): the states that the program, the robot and the devices can
+//! reach, explored breadth-first, with every WORKING device free to finish at
+//! any moment.
+//!
+//! The transitions are the interpreter's own ([`crate::interp::machine`]):
+//! the robot's internal transition (an operation ends, the program runs to
+//! its next operation or wait) and its external transition on a device's
+//! completion, which drive the devices' transition functions (eq. 15-21)
+//! through the robot's view of the line. Time is taken out of the states
+//! ([`RobotState::forget_time`]): two states that differ only in when things
+//! happen are one. So whatever `torpl run` can meet with some tooling and move
+//! times, a Failure, a wrong effector state, a PICKUP or PLACE away from the
+//! robot, a deadlock, is a reachable state here, and the first one found of
+//! each kind comes with the shortest trace that reaches it.
+//!
+//! A state budget and a time budget bound the search; past them it reports
+//! what it found and warns (W0010) that the program is not proved safe.
+
+use crate::cell::Cell;
+use crate::devs::Atomic;
+use crate::diag::{Code, Diagnostic, FileId, Span};
+use crate::interp::{self, Interpreter, Phase, RobotState};
+use crate::line::{DeviceEvent, DeviceState, RobotInput};
+use crate::plan::estimate::CellMoveTimes;
+use crate::syntax::Program;
+use std::collections::{HashMap, VecDeque};
+use std::time::{Duration, Instant};
+
+/// How far the search may go.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// Distinct states stored.
+    pub states: usize,
+    pub time: Duration,
+}
+
+impl Default for Budget {
+    /// Two million states (a few hundred MB at most) or 10 s.
+    fn default() -> Self {
+        Budget {
+            states: 2_000_000,
+            time: Duration::from_secs(10),
+        }
+    }
+}
+
+/// What the search found.
+#[derive(Clone, Debug, Default)]
+pub struct Verification {
+    pub diagnostics: Vec<Diagnostic>,
+    /// Distinct states reached.
+    pub states: usize,
+    /// Transitions taken.
+    pub transitions: usize,
+    /// True when every reachable state was explored.
+    pub complete: bool,
+}
+
+/// One transition: the robot's internal one, or device j finishing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Step {
+    Robot,
+    Finish(u32),
+}
+
+/// Where a state came from.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    parent: u32,
+    step: Step,
+}
+
+struct Search<'a> {
+    interp: Interpreter<&'a CellMoveTimes>,
+    text: &'a str,
+    nodes: Vec<Node>,
+    seen: HashMap<Box<[u32]>, u32>,
+    /// One diagnostic per (code, span), the first (shortest) found.
+    found: HashMap<(Code, Span), Diagnostic>,
+    order: Vec<(Code, Span)>,
+}
+
+/// Verifies `program` (which passed the name checks against `cell`) on
+/// `cell`'s line; `text` is the program's source, for the traces.
+pub fn verify(
+    file: FileId,
+    text: &str,
+    program: &Program,
+    cell: &Cell,
+    budget: Budget,
+) -> Verification {
+    let moves = CellMoveTimes::new(cell);
+    let interp = match interp::interpreter(file, program, cell, &moves, cell.motion.criterion) {
+        Ok(i) => i,
+        Err(d) => {
+            return Verification {
+                diagnostics: vec![*d],
+                ..Verification::default()
+            };
+        }
+    };
+    let output = cell.devices.len() - 1;
+    let mut search = Search {
+        interp,
+        text,
+        nodes: Vec::new(),
+        seen: HashMap::new(),
+        found: HashMap::new(),
+        order: Vec::new(),
+    };
+    let started = Instant::now();
+    let mut start = search.interp.initial_state();
+    start.forget_time();
+    let mut key = Vec::new();
+    start.key(&mut key);
+    search.seen.insert(key.clone().into_boxed_slice(), 0);
+    search.nodes.push(Node {
+        parent: u32::MAX,
+        step: Step::Robot,
+    });
+    let mut queue: VecDeque<(u32, Box<RobotState>)> = VecDeque::from([(0, start)]);
+    let mut delivered = false;
+    let mut transitions = 0usize;
+    let mut complete = true;
+    while let Some((id, s)) = queue.pop_front() {
+        if search.nodes.len() >= budget.states
+            || (search.nodes.len() % 4096 == 0 && started.elapsed() > budget.time)
+        {
+            complete = false;
+            break;
+        }
+        let mut moved = false;
+        for j in 0..s.view.len() {
+            if s.view.state(j) != DeviceState::Working {
+                continue;
+            }
+            moved = true;
+            let mut t = s.clone();
+            search.interp.delta_ext(&mut t, 0.0, &RobotInput::Ready(j));
+            t.forget_time();
+            transitions += 1;
+            if let Some(next) = search.add(&t, id, Step::Finish(j as u32), &mut key) {
+                queue.push_back((next, t));
+            }
+        }
+        if matches!(s.phase, Phase::Busy | Phase::Run) {
+            moved = true;
+            let op = s.pending_op();
+            let mut t = s.clone();
+            search.interp.delta_int(&mut t);
+            transitions += 1;
+            if let Some(e) = &t.error {
+                let d = (*e.diagnostic).clone();
+                search.report(d, id, Step::Robot);
+                continue;
+            }
+            if op.is_some_and(|o| o.event == DeviceEvent::Place && o.device == output) {
+                delivered = true;
+            }
+            t.forget_time();
+            if let Some(next) = search.add(&t, id, Step::Robot, &mut key) {
+                queue.push_back((next, t));
+            }
+        }
+        if !moved && matches!(s.phase, Phase::Blocked | Phase::Waiting) {
+            let span = search.interp.statement_span(s.pc);
+            let d = Diagnostic::new(
+                Code::E3005,
+                file,
+                span,
+                "deadlock: the robot can wait here for ever".to_string(),
+            )
+            .primary("no device is working, so nothing can change");
+            search.report_at(d, id);
+        }
+    }
+    let mut diagnostics: Vec<Diagnostic> = search
+        .order
+        .iter()
+        .filter_map(|k| search.found.remove(k))
+        .collect();
+    if complete && !delivered && diagnostics.is_empty() {
+        let span = program.name.as_ref().map_or(Span::new(0, 0), |n| n.span);
+        diagnostics.push(
+            Diagnostic::new(
+                Code::E3008,
+                file,
+                span,
+                "no run of this program delivers a part to the output".to_string(),
+            )
+            .note(format!(
+                "explored all {} states the program and the line can reach",
+                search.nodes.len()
+            )),
+        );
+    }
+    if !complete {
+        let span = program.name.as_ref().map_or(Span::new(0, 0), |n| n.span);
+        diagnostics.push(
+            Diagnostic::new(
+                Code::W0010,
+                file,
+                span,
+                format!(
+                    "verification stopped after {} states and {:.1} s: the program is not proved safe",
+                    search.nodes.len(),
+                    started.elapsed().as_secs_f64()
+                ),
+            )
+            .note("what is reported above holds; states beyond the budget were not explored"),
+        );
+    }
+    Verification {
+        diagnostics,
+        states: search.nodes.len(),
+        transitions,
+        complete,
+    }
+}
+
+impl Search<'_> {
+    /// Records state `s`, reached from `parent` by `step`; its id if it is new.
+    fn add(&mut self, s: &RobotState, parent: u32, step: Step, key: &mut Vec<u32>) -> Option<u32> {
+        key.clear();
+        s.key(key);
+        if self.seen.contains_key(key.as_slice()) {
+            return None;
+        }
+        let id = self.nodes.len() as u32;
+        self.seen.insert(key.clone().into_boxed_slice(), id);
+        self.nodes.push(Node { parent, step });
+        Some(id)
+    }
+
+    /// The steps from the start to state `id`.
+    fn path(&self, mut id: u32) -> Vec<Step> {
+        let mut steps = Vec::new();
+        while id != 0 {
+            let n = self.nodes[id as usize];
+            steps.push(n.step);
+            id = n.parent;
+        }
+        steps.reverse();
+        steps
+    }
+
+    /// A problem met by taking `last` from state `id`.
+    fn report(&mut self, d: Diagnostic, id: u32, last: Step) {
+        let key = (d.code, d.loc.span);
+        if self.found.contains_key(&key) {
+            return;
+        }
+        let mut steps = self.path(id);
+        steps.push(last);
+        let d = self.with_trace(d, &steps);
+        self.order.push(key);
+        self.found.insert(key, d);
+    }
+
+    /// A problem in state `id` itself.
+    fn report_at(&mut self, d: Diagnostic, id: u32) {
+        let key = (d.code, d.loc.span);
+        if self.found.contains_key(&key) {
+            return;
+        }
+        let steps = self.path(id);
+        let d = self.with_trace(d, &steps);
+        self.order.push(key);
+        self.found.insert(key, d);
+    }
+
+    /// Replays `steps` from the start and adds one note per step that
+    /// changes something (a robot operation ending, a device finishing).
+    fn with_trace(&self, d: Diagnostic, steps: &[Step]) -> Diagnostic {
+        let mut d =
+            d.note("a run reaches this with some tooling and move times; the shortest such run:");
+        let mut s = self.interp.initial_state();
+        let mut k = 0;
+        let mut last_op = None;
+        for &step in steps {
+            let what = match step {
+                Step::Finish(j) => {
+                    self.interp
+                        .delta_ext(&mut s, 0.0, &RobotInput::Ready(j as usize));
+                    Some(format!("`{}` finishes tooling", self.position(j)))
+                }
+                Step::Robot => {
+                    last_op = s.pending_span();
+                    let what = match (s.phase, s.pending_span(), s.pending_output()) {
+                        (Phase::Busy, Some(span), Some(out)) => Some(format!(
+                            "{}: {}",
+                            self.statement(span),
+                            self.operation(&out)
+                        )),
+                        _ => None,
+                    };
+                    self.interp.delta_int(&mut s);
+                    what
+                }
+            };
+            if let Some(e) = &s.error {
+                // The step ended in the error: the operation itself failed,
+                // or it ended and the next statement could not go on.
+                let at = e.diagnostic.loc.span;
+                match what {
+                    Some(what) if s.pending_span().is_none() && Some(at) == last_op => {
+                        d = d.note(format!("{}. {what}: the error above", k + 1));
+                    }
+                    Some(what) => {
+                        let now = self.describe_parts(&e.at.devices, e.at.position, e.at.hand);
+                        d = d.note(format!("{}. {what}; now {now}", k + 1));
+                        d = d.note(format!(
+                            "{}. {}: the error above",
+                            k + 2,
+                            self.statement(at)
+                        ));
+                    }
+                    None => {
+                        d = d.note(format!(
+                            "{}. {}: the error above",
+                            k + 1,
+                            self.statement(at)
+                        ));
+                    }
+                }
+                break;
+            }
+            let Some(what) = what else { continue };
+            k += 1;
+            d = d.note(format!("{k}. {what}; now {}", self.describe(&s)));
+        }
+        d
+    }
+
+    /// What a robot operation does, in words.
+    fn operation(&self, out: &crate::line::RobotOutput) -> String {
+        let mut parts = Vec::new();
+        if let Some(m) = out.moved {
+            let how = if m.holding { "holding" } else { "empty" };
+            parts.push(format!(
+                "moves {how} from {} to {}",
+                self.position(m.from as u32),
+                self.position(m.to as u32)
+            ));
+        }
+        if let Some(op) = out.op {
+            let device = self.position(op.device as u32);
+            parts.push(match op.event {
+                DeviceEvent::Pickup => format!("picks up at {device}"),
+                DeviceEvent::Place => format!("places on {device}"),
+                DeviceEvent::Start => format!("starts {device}"),
+            });
+        }
+        format!("the robot {}", parts.join(" and "))
+    }
+
+    fn position(&self, j: u32) -> &str {
+        self.interp
+            .names()
+            .0
+            .get(j as usize)
+            .map_or("?", String::as_str)
+    }
+
+    /// `line L `text``, the statement at `span`.
+    fn statement(&self, span: Span) -> String {
+        let start = (span.start as usize).min(self.text.len());
+        let end = (span.end as usize).clamp(start, self.text.len());
+        let line = self.text[..start].matches('\n').count() + 1;
+        let first = self.text[start..end].lines().next().unwrap_or("").trim();
+        let shown: String = first.chars().take(60).collect();
+        format!("line {line} `{shown}`")
+    }
+
+    /// The devices' and the robot's states.
+    fn describe(&self, s: &RobotState) -> String {
+        let devices: Vec<DeviceState> = (0..s.view.len()).map(|j| s.view.state(j)).collect();
+        self.describe_parts(&devices, s.position, s.hand)
+    }
+
+    fn describe_parts(&self, states: &[DeviceState], position: u32, held: Option<u32>) -> String {
+        let (positions, parts) = self.interp.names();
+        let devices: Vec<String> = states
+            .iter()
+            .enumerate()
+            .map(|(j, &st)| {
+                let state = match st {
+                    DeviceState::Loaded => "READY (unprocessed)",
+                    st => st.torpl_name(),
+                };
+                format!("{} {state}", positions.get(j).map_or("?", String::as_str))
+            })
+            .collect();
+        let at = positions.get(position as usize).map_or("?", String::as_str);
+        let hand = match held {
+            None => "empty".to_string(),
+            Some(p) => format!(
+                "holding {}",
+                parts.get(p as usize).map_or("?", String::as_str)
+            ),
+        };
+        format!("{}; robot at {at}, {hand}", devices.join(", "))
+    }
+}
