@@ -1,8 +1,10 @@
 //! Semantic checks of a parsed program: name resolution against the cell,
 //! arity, index bounds ([`names`]); the expansion of PICK-AND-PLACE ([`expand`]);
-//! warnings that need no exploration ([`lints`]). Verification against the
+//! warnings that need no exploration ([`lints`]); the effector's state over
+//! every control path ([`effector`]). Verification against the
 //! line's model is [`crate::verify`].
 
+pub mod effector;
 pub mod expand;
 pub mod lints;
 pub mod names;

@@ -2,7 +2,6 @@
 
 use super::input::{Cells, cell_path, load_program};
 use super::{Format, Outcome};
-use crate::check::{self, LineNames};
 use crate::diag::{Diagnostic, Files, Severity, render};
 use crate::verify;
 use std::io::IsTerminal;
@@ -46,34 +45,14 @@ pub fn check_files(
             },
             None => None,
         };
-        let names = cell.as_ref().map(LineNames::from);
-        file_diags.extend(check::check(
+        let text = &files.get(loaded.file).text;
+        file_diags.extend(verify::check_file(
             loaded.file,
-            &loaded.parse.program,
-            names.as_ref(),
+            text,
+            &loaded.parse,
+            cell.as_ref(),
+            verify::Budget::default(),
         ));
-        // Warnings are for programs that parse.
-        if !loaded.parse.has_errors() {
-            file_diags.extend(check::lints::lint(
-                loaded.file,
-                &loaded.parse.program,
-                cell.as_ref(),
-            ));
-        }
-        // Verification needs a program whose every name resolves.
-        if let Some(cell) = &cell {
-            if !file_diags.iter().any(Diagnostic::is_error) {
-                let text = &files.get(loaded.file).text;
-                let v = verify::verify(
-                    loaded.file,
-                    text,
-                    &loaded.parse.program,
-                    cell,
-                    verify::Budget::default(),
-                );
-                file_diags.extend(v.diagnostics);
-            }
-        }
         file_diags.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
         if file_diags.iter().any(Diagnostic::is_error) {
             outcome = outcome.max(Outcome::ProgramErrors);

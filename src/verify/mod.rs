@@ -81,6 +81,54 @@ struct Search<'a> {
     order: Vec<(Code, Span)>,
 }
 
+/// Everything `torpl check` reports for one parsed file beyond its syntax
+/// errors: names and indices, warnings (for a file that parses), the
+/// effector's state over every control path, and with a cell, verification.
+///
+/// With a cell and a complete search, verification decides: an effector
+/// diagnostic of the dataflow analysis stays only where verification found
+/// the same error, to which it adds its explanation of the paths (which
+/// branch brings which state); without one, the analysis's findings stand.
+pub fn check_file(
+    file: FileId,
+    text: &str,
+    parse: &crate::syntax::Parse,
+    cell: Option<&Cell>,
+    budget: Budget,
+) -> Vec<Diagnostic> {
+    use crate::check::{self, LineNames};
+    let program = &parse.program;
+    let names = cell.map(LineNames::from);
+    let mut out = check::check(file, program, names.as_ref());
+    if parse.has_errors() {
+        return out;
+    }
+    out.extend(check::lints::lint(file, program, cell));
+    let effector = check::effector::check_effector(file, program);
+    let named = !out.iter().any(Diagnostic::is_error);
+    match cell {
+        Some(cell) if named => {
+            let v = verify(file, text, program, cell, budget);
+            let mut found = v.diagnostics;
+            if v.complete {
+                for d in &mut found {
+                    let why = effector
+                        .iter()
+                        .find(|e| e.code == d.code && e.loc.span == d.loc.span);
+                    if let Some(e) = why {
+                        d.labels.extend(e.labels.iter().cloned());
+                    }
+                }
+            } else {
+                found.extend(effector);
+            }
+            out.extend(found);
+        }
+        _ => out.extend(effector),
+    }
+    out
+}
+
 /// Verifies `program` (which passed the name checks against `cell`) on
 /// `cell`'s line; `text` is the program's source, for the traces.
 pub fn verify(
