@@ -11,6 +11,7 @@
 //!   The geometric and dynamic planners replace the estimate when they land;
 //!   the override table stays.
 
+pub mod dynamics;
 pub mod estimate;
 
 pub use crate::cell::Criterion;
