@@ -8,14 +8,14 @@
 //! link (a slender link; none about its own axis); every joint has a rotor
 //! inertia about its axis; the payload is a point mass at the effector.
 //!
-//! The kinetic energy is ½ q'ᵀ M(q) q' with
-//! M = Σ_i m_i J_iᵀ J_i (the centres of mass, J_i their Jacobians)
-//!   + Σ_i I_i (a_i a_iᵀ + cos²φ_i e_1 e_1ᵀ) (the links turning in and with the
-//!     arm plane; φ_i link i's elevation, a_i the joints that turn it in the plane)
-//!   + diag(rotor inertias) + m_p J_pᵀ J_p (the payload);
-//! N(q, q') q' = Ṁ q' − ½ ∂(q'ᵀ M q')/∂q (Coriolis and centrifugal terms,
-//! from M by central differences); R = diag(viscous friction); G = ∂V/∂q
-//! with V the potential energy in gravity 9.81 m/s² along −z.
+//! The kinetic energy is ½ q'ᵀ M(q) q', where M sums four parts: the centres
+//! of mass, Σ_i m_i J_iᵀ J_i (J_i their Jacobians); the links turning in and
+//! with the arm plane, Σ_i I_i (a_i a_iᵀ + cos²φ_i e_1 e_1ᵀ) (φ_i link i's
+//! elevation, a_i the joints that turn it in the plane); the rotors,
+//! diag(rotor inertias); and the payload, m_p J_pᵀ J_p. The Coriolis and
+//! centrifugal torques are N(q, q') q' = Ṁ q' − ½ ∂(q'ᵀ M q')/∂q, from M by
+//! central differences; R = diag(viscous friction); G = ∂V/∂q with V the
+//! potential energy in gravity 9.81 m/s² along −z.
 
 use crate::cell::Robot;
 use nalgebra::{DMatrix, DVector};
@@ -69,13 +69,14 @@ impl Arm {
 
     /// Link i's elevation φ_i (i = 0 for link 1): q2 + ... + q_{i+2}.
     fn elevations(&self, q: &[f64]) -> Vec<f64> {
-        let mut phi = Vec::with_capacity(self.lengths.len());
         let mut acc = 0.0;
-        for k in 1..q.len() {
-            acc += q[k];
-            phi.push(acc);
-        }
-        phi
+        q.iter()
+            .skip(1)
+            .map(|v| {
+                acc += v;
+                acc
+            })
+            .collect()
     }
 
     /// The Jacobian (3 × n) of a point on link `link` (0-based) at `along`

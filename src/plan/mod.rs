@@ -13,6 +13,7 @@
 
 pub mod dynamics;
 pub mod estimate;
+pub mod trajectory;
 
 pub use crate::cell::Criterion;
 use crate::diag::Diagnostic;

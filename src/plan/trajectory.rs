@@ -1,0 +1,621 @@
+//! Trajectories along a planned path (section 4.3, eq. 54-59): the path as a
+//! C2 cubic spline q(s) (eq. 54), the dynamics reduced to the phase plane
+//! (eq. 56), and the time-optimal and energy-optimal motions in it under the
+//! joints' torque (and velocity) limits.
+//!
+//! Along q(s), with μ = ṡ and x = μ², q' = q_s μ and q'' = q_s ṡ̇ + q_ss μ², so
+//! each joint's torque is (eq. 56)
+//!   u_i = a_i(s) s̈ + b_i(s) x + r_i(s) √x + g_i(s),
+//! a = M q_s, b = M q_ss + N(q, q_s) q_s, r = R q_s, g = G(q), and
+//! |u_i| ≤ u_max,i bounds s̈ at every (s, x) to an interval [α, β].
+//!
+//! - `time`: the phase-plane method of Bobrow (1985) and Shin and McKay
+//!   (1985) on a grid of `K` segments of s, with s̈ constant on each: the
+//!   maximum velocity curve x ≤ MVC(s) (where α ≤ β, and the joint velocity
+//!   limits), then maximal deceleration backward from rest at the end, then
+//!   maximal acceleration forward from rest at the start, each bounded by the
+//!   one before. The torques are met at each segment's start.
+//! - `energy`: dynamic programming over (s, μ) (eq. 58-59) minimising
+//!   ∫ (Σ_i (u_i/u_max,i)² + w) dt, with the time weight w =
+//!   [`ENERGY_TIME_WEIGHT`] so that the optimum is finite.
+
+use super::dynamics::Arm;
+use crate::cell::Criterion;
+
+/// Segments of s in the time-optimal grid.
+pub const TIME_GRID: usize = 400;
+/// Segments of s and levels of μ in the energy-optimal grid.
+pub const ENERGY_GRID: (usize, usize) = (100, 60);
+/// The time weight w of the energy criterion: a second of motion costs as
+/// much as one joint at its full torque for that second.
+pub const ENERGY_TIME_WEIGHT: f64 = 1.0;
+
+/// q(s): a natural cubic spline per joint through the path's configurations,
+/// s the cumulative joint-space distance between them (eq. 54).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spline {
+    knots: Vec<f64>,
+    /// Per joint, the values and second derivatives at the knots.
+    values: Vec<Vec<f64>>,
+    second: Vec<Vec<f64>>,
+}
+
+impl Spline {
+    /// Through `points` (each a configuration); repeated points are skipped.
+    /// `None` for fewer than two distinct points.
+    pub fn through(points: &[Vec<f64>]) -> Option<Spline> {
+        let mut pts: Vec<&Vec<f64>> = Vec::new();
+        for p in points {
+            if pts.last().is_none_or(|l| dist(l, p) > 1e-12) {
+                pts.push(p);
+            }
+        }
+        if pts.len() < 2 {
+            return None;
+        }
+        let n = pts[0].len();
+        let mut knots = vec![0.0];
+        for w in pts.windows(2) {
+            let last = knots[knots.len() - 1];
+            knots.push(last + dist(w[0], w[1]));
+        }
+        let values: Vec<Vec<f64>> = (0..n).map(|j| pts.iter().map(|p| p[j]).collect()).collect();
+        let second = values.iter().map(|v| natural_second(&knots, v)).collect();
+        Some(Spline {
+            knots,
+            values,
+            second,
+        })
+    }
+
+    /// s_max, the path's length in joint space.
+    pub fn length(&self) -> f64 {
+        self.knots[self.knots.len() - 1]
+    }
+
+    /// q(s), q_s(s), q_ss(s).
+    pub fn eval(&self, s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let s = s.clamp(0.0, self.length());
+        let k = match self.knots.binary_search_by(|x| x.total_cmp(&s)) {
+            Ok(i) => i.min(self.knots.len() - 2),
+            Err(i) => i.saturating_sub(1).min(self.knots.len() - 2),
+        };
+        let (x0, x1) = (self.knots[k], self.knots[k + 1]);
+        let h = x1 - x0;
+        let (a, b) = ((x1 - s) / h, (s - x0) / h);
+        let mut q = Vec::with_capacity(self.values.len());
+        let mut qs = Vec::with_capacity(self.values.len());
+        let mut qss = Vec::with_capacity(self.values.len());
+        for (v, m) in self.values.iter().zip(&self.second) {
+            let (y0, y1, m0, m1) = (v[k], v[k + 1], m[k], m[k + 1]);
+            q.push(a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0);
+            qs.push(
+                (y1 - y0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0
+                    + (3.0 * b * b - 1.0) / 6.0 * h * m1,
+            );
+            qss.push(a * m0 + b * m1);
+        }
+        (q, qs, qss)
+    }
+}
+
+fn dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The second derivatives of the natural cubic spline through (t, y): the
+/// tridiagonal system, by the Thomas algorithm.
+fn natural_second(t: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    let mut m = vec![0.0; n];
+    if n < 3 {
+        return m;
+    }
+    let mut c = vec![0.0; n];
+    let mut d = vec![0.0; n];
+    for i in 1..n - 1 {
+        let (h0, h1) = (t[i] - t[i - 1], t[i + 1] - t[i]);
+        let rhs = 6.0 * ((y[i + 1] - y[i]) / h1 - (y[i] - y[i - 1]) / h0);
+        let diag = 2.0 * (h0 + h1) - h0 * c[i - 1];
+        c[i] = h1 / diag;
+        d[i] = (rhs - h0 * d[i - 1]) / diag;
+    }
+    for i in (1..n - 1).rev() {
+        m[i] = d[i] - c[i] * m[i + 1];
+    }
+    m
+}
+
+/// The phase-plane coefficients of eq. 56 at one s, per joint.
+#[derive(Clone, Debug, PartialEq)]
+struct Point {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    r: Vec<f64>,
+    g: Vec<f64>,
+    /// The largest x the joint velocity limits allow.
+    x_velocity: f64,
+}
+
+/// A path the arm cannot follow within its torque limits (E5001).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Infeasible {
+    /// 0-based joint index.
+    pub joint: usize,
+    pub s: f64,
+    pub q: Vec<f64>,
+    /// The torque the joint would need at rest there (N m) and its limit.
+    pub needed: f64,
+    pub limit: f64,
+}
+
+/// One sample of a trajectory's time history.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Sample {
+    pub t: f64,
+    pub s: f64,
+    pub sdot: f64,
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    pub torque: Vec<f64>,
+}
+
+/// A motion along a path.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Trajectory {
+    pub criterion: Criterion,
+    /// Seconds.
+    pub duration: f64,
+    /// ∫ Σ_i (u_i / u_max,i)² dt (s): the effort, without the time weight.
+    pub energy: f64,
+    pub samples: Vec<Sample>,
+}
+
+struct Plane<'a> {
+    arm: &'a Arm,
+    spline: &'a Spline,
+    ds: f64,
+    points: Vec<Point>,
+}
+
+impl<'a> Plane<'a> {
+    fn new(arm: &'a Arm, spline: &'a Spline, segments: usize) -> Plane<'a> {
+        let ds = spline.length() / segments as f64;
+        let points = (0..=segments)
+            .map(|k| {
+                let (q, qs, qss) = spline.eval(k as f64 * ds);
+                let m = arm.mass_matrix(&q);
+                let a: Vec<f64> = (&m * nalgebra::DVector::from_column_slice(&qs))
+                    .iter()
+                    .copied()
+                    .collect();
+                let mq = &m * nalgebra::DVector::from_column_slice(&qss);
+                let c = arm.coriolis(&q, &qs);
+                let b: Vec<f64> = (0..qs.len()).map(|i| mq[i] + c[i]).collect();
+                let r: Vec<f64> = qs.iter().zip(&arm.friction).map(|(v, f)| v * f).collect();
+                let g: Vec<f64> = arm.gravity(&q).iter().copied().collect();
+                let mut x_velocity = f64::INFINITY;
+                for (v, limit) in qs.iter().zip(&arm.velocity_max) {
+                    if let Some(limit) = limit {
+                        if v.abs() > 1e-12 {
+                            x_velocity = x_velocity.min((limit / v).powi(2));
+                        }
+                    }
+                }
+                Point {
+                    a,
+                    b,
+                    r,
+                    g,
+                    x_velocity,
+                }
+            })
+            .collect();
+        Plane {
+            arm,
+            spline,
+            ds,
+            points,
+        }
+    }
+
+    /// The admissible s̈ at grid point k and x, or `None` if there is none;
+    /// the joint that cannot be satisfied, if one alone cannot.
+    fn bounds(&self, k: usize, x: f64) -> Result<(f64, f64), Option<usize>> {
+        let p = &self.points[k];
+        if x > p.x_velocity * (1.0 + 1e-9) {
+            return Err(None);
+        }
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in 0..p.a.len() {
+            let u = self.arm.torque_max[i];
+            let rest = p.b[i] * x + p.r[i] * x.max(0.0).sqrt() + p.g[i];
+            let a = p.a[i];
+            if a.abs() < 1e-9 {
+                if rest.abs() > u {
+                    return Err(Some(i));
+                }
+                continue;
+            }
+            let (l, h) = ((-u - rest) / a, (u - rest) / a);
+            let (l, h) = if a > 0.0 { (l, h) } else { (h, l) };
+            lo = lo.max(l);
+            hi = hi.min(h);
+        }
+        if lo <= hi { Ok((lo, hi)) } else { Err(None) }
+    }
+
+    /// The largest x ≤ `cap` at point k for which `ok` holds, assuming it
+    /// holds below and not above some x (bisection); `None` if not even at 0.
+    fn largest(&self, cap: f64, ok: impl Fn(f64) -> bool) -> Option<f64> {
+        if !ok(0.0) {
+            return None;
+        }
+        if ok(cap) {
+            return Some(cap);
+        }
+        let (mut lo, mut hi) = (0.0, cap);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if ok(mid) { lo = mid } else { hi = mid }
+        }
+        Some(lo)
+    }
+
+    fn infeasible(&self, k: usize, joint: Option<usize>) -> Infeasible {
+        let p = &self.points[k];
+        // The joint whose gravity torque is nearest its limit, if none alone failed.
+        let joint = joint.unwrap_or_else(|| {
+            (0..p.g.len())
+                .max_by(|&i, &j| {
+                    (p.g[i].abs() / self.arm.torque_max[i])
+                        .total_cmp(&(p.g[j].abs() / self.arm.torque_max[j]))
+                })
+                .unwrap_or(0)
+        });
+        let s = k as f64 * self.ds;
+        Infeasible {
+            joint,
+            s,
+            q: self.spline.eval(s).0,
+            needed: p.g[joint].abs(),
+            limit: self.arm.torque_max[joint],
+        }
+    }
+
+    /// The maximum velocity curve: the largest x at each point.
+    fn mvc(&self) -> Result<Vec<f64>, Infeasible> {
+        // Above any speed the arm can reach in reality: 100 rad/s along s.
+        let cap: f64 = 1e4;
+        (0..self.points.len())
+            .map(|k| {
+                if let Err(joint) = self.bounds(k, 0.0) {
+                    return Err(self.infeasible(k, joint));
+                }
+                let cap = cap.min(self.points[k].x_velocity);
+                self.largest(cap, |x| self.bounds(k, x).is_ok())
+                    .ok_or_else(|| self.infeasible(k, None))
+            })
+            .collect()
+    }
+
+    /// Time-optimal x at every grid point.
+    fn time_optimal(&self) -> Result<Vec<f64>, Infeasible> {
+        let mvc = self.mvc()?;
+        let last = self.points.len() - 1;
+        let two_ds = 2.0 * self.ds;
+        // Backward: the fastest x from which the rest of the path can stop.
+        let mut back = vec![0.0; last + 1];
+        for k in (0..last).rev() {
+            let next = back[k + 1];
+            let fits = |x: f64| match self.bounds(k, x) {
+                Ok((lo, hi)) => {
+                    x + two_ds * lo <= next * (1.0 + 1e-12) + 1e-15 && x + two_ds * hi >= 0.0
+                }
+                Err(_) => false,
+            };
+            back[k] = self
+                .largest(mvc[k], fits)
+                .ok_or_else(|| self.infeasible(k, None))?;
+        }
+        // Forward: accelerate as hard as allowed, below the backward curve.
+        let mut x = vec![0.0; last + 1];
+        for k in 0..last {
+            let (lo, hi) = self.bounds(k, x[k]).map_err(|j| self.infeasible(k, j))?;
+            let next = (x[k] + two_ds * hi).min(back[k + 1]);
+            x[k + 1] = next.max((x[k] + two_ds * lo).max(0.0));
+        }
+        x[last] = 0.0;
+        Ok(x)
+    }
+
+    /// The effort rate Σ (u_i / u_max,i)² and feasibility at point k with
+    /// x and s̈.
+    fn effort(&self, k: usize, x: f64, sdd: f64) -> Option<f64> {
+        let p = &self.points[k];
+        if x > p.x_velocity * (1.0 + 1e-9) {
+            return None;
+        }
+        let mut e = 0.0;
+        for i in 0..p.a.len() {
+            let u = p.a[i] * sdd + p.b[i] * x + p.r[i] * x.max(0.0).sqrt() + p.g[i];
+            let limit = self.arm.torque_max[i];
+            if u.abs() > limit * (1.0 + 1e-9) {
+                return None;
+            }
+            e += (u / limit).powi(2);
+        }
+        Some(e)
+    }
+
+    /// Energy-optimal x at every grid point: dynamic programming over μ.
+    fn energy_optimal(&self, levels: usize) -> Result<Vec<f64>, Infeasible> {
+        let mvc = self.mvc()?;
+        let last = self.points.len() - 1;
+        let top = mvc.iter().fold(0.0f64, |m, &x| m.max(x)).sqrt();
+        let mu: Vec<f64> = (0..=levels)
+            .map(|l| top * l as f64 / levels as f64)
+            .collect();
+        let inf = f64::INFINITY;
+        // cost[k][l]: the least cost from (s_k, μ_l) to rest at the end.
+        let mut cost = vec![vec![inf; levels + 1]; last + 1];
+        let mut choice = vec![vec![0usize; levels + 1]; last + 1];
+        cost[last][0] = 0.0;
+        for k in (0..last).rev() {
+            for (la, &ma) in mu.iter().enumerate() {
+                if ma * ma > mvc[k] * (1.0 + 1e-9) || (k == 0 && la != 0) {
+                    continue;
+                }
+                for (lb, &mb) in mu.iter().enumerate() {
+                    let rest = cost[k + 1][lb];
+                    if !rest.is_finite() || ma + mb <= 0.0 {
+                        continue;
+                    }
+                    let dt = 2.0 * self.ds / (ma + mb);
+                    let sdd = (mb * mb - ma * ma) / (2.0 * self.ds);
+                    let Some(e) = self.effort(k, ma * ma, sdd) else {
+                        continue;
+                    };
+                    let c = rest + (e + ENERGY_TIME_WEIGHT) * dt;
+                    if c < cost[k][la] {
+                        cost[k][la] = c;
+                        choice[k][la] = lb;
+                    }
+                }
+            }
+        }
+        if !cost[0][0].is_finite() {
+            // The grid is too coarse to follow the path: the time-optimal
+            // motion is the one that exists.
+            return self.time_optimal();
+        }
+        let mut x = vec![0.0; last + 1];
+        let mut l = 0;
+        for k in 0..last {
+            l = choice[k][l];
+            x[k + 1] = mu[l] * mu[l];
+        }
+        Ok(x)
+    }
+
+    /// The trajectory through the grid's x values.
+    fn trajectory(&self, x: &[f64], criterion: Criterion) -> Trajectory {
+        let mut t = 0.0;
+        let mut energy = 0.0;
+        let mut samples = Vec::with_capacity(x.len());
+        for k in 0..x.len() {
+            let sdd = if k + 1 < x.len() {
+                (x[k + 1] - x[k]) / (2.0 * self.ds)
+            } else {
+                (x[k] - x[k - 1]) / (2.0 * self.ds)
+            };
+            let s = k as f64 * self.ds;
+            let (q, qs, qss) = self.spline.eval(s);
+            let mu = x[k].max(0.0).sqrt();
+            let qd: Vec<f64> = qs.iter().map(|v| v * mu).collect();
+            let qdd: Vec<f64> = qs
+                .iter()
+                .zip(&qss)
+                .map(|(a, b)| a * sdd + b * mu * mu)
+                .collect();
+            let torque: Vec<f64> = self.arm.inverse(&q, &qd, &qdd).iter().copied().collect();
+            if k + 1 < x.len() {
+                let dt = 2.0 * self.ds / (mu + x[k + 1].max(0.0).sqrt());
+                let e: f64 = torque
+                    .iter()
+                    .zip(&self.arm.torque_max)
+                    .map(|(u, m)| (u / m).powi(2))
+                    .sum();
+                samples.push(Sample {
+                    t,
+                    s,
+                    sdot: mu,
+                    q,
+                    qd,
+                    qdd,
+                    torque,
+                });
+                energy += e * dt;
+                t += dt;
+            } else {
+                samples.push(Sample {
+                    t,
+                    s,
+                    sdot: mu,
+                    q,
+                    qd,
+                    qdd,
+                    torque,
+                });
+            }
+        }
+        Trajectory {
+            criterion,
+            duration: t,
+            energy,
+            samples,
+        }
+    }
+}
+
+/// The optimal motion of `arm` along `spline` under `criterion`, from rest
+/// to rest, on the default grids.
+pub fn optimal(arm: &Arm, spline: &Spline, criterion: Criterion) -> Result<Trajectory, Infeasible> {
+    match criterion {
+        Criterion::Time => time_optimal(arm, spline, TIME_GRID),
+        Criterion::Energy => energy_optimal(arm, spline, ENERGY_GRID.0, ENERGY_GRID.1),
+    }
+}
+
+/// The time-optimal motion on a grid of `segments` segments of s.
+pub fn time_optimal(arm: &Arm, spline: &Spline, segments: usize) -> Result<Trajectory, Infeasible> {
+    let plane = Plane::new(arm, spline, segments.max(2));
+    let x = plane.time_optimal()?;
+    Ok(plane.trajectory(&x, Criterion::Time))
+}
+
+/// The energy-optimal motion on a grid of `segments` × `levels`.
+pub fn energy_optimal(
+    arm: &Arm,
+    spline: &Spline,
+    segments: usize,
+    levels: usize,
+) -> Result<Trajectory, Infeasible> {
+    let plane = Plane::new(arm, spline, segments.max(2));
+    let x = plane.energy_optimal(levels.max(2))?;
+    Ok(plane.trajectory(&x, Criterion::Energy))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn arm() -> Arm {
+        Arm {
+            base_height: 0.5,
+            lengths: vec![0.7, 0.6],
+            masses: vec![8.0, 5.0],
+            com: vec![0.5, 0.5],
+            inertia: vec![0.327, 0.15],
+            rotor: vec![0.5, 0.0, 0.0],
+            friction: vec![2.0, 3.0, 1.5],
+            torque_max: vec![100.0, 250.0, 120.0],
+            velocity_max: vec![Some(1.57), Some(1.57), Some(2.09)],
+            payload: 1.5,
+        }
+    }
+
+    #[test]
+    fn the_spline_passes_through_its_points_with_continuous_slopes() {
+        let pts = vec![
+            vec![0.0, 0.0],
+            vec![1.0, 0.5],
+            vec![1.5, 1.5],
+            vec![3.0, 1.0],
+        ];
+        let sp = Spline::through(&pts).expect("distinct points");
+        for (k, p) in pts.iter().enumerate() {
+            let (q, _, _) = sp.eval(sp.knots[k]);
+            assert!(dist(&q, p) < 1e-12);
+        }
+        let s = sp.knots[1];
+        let (_, left, _) = sp.eval(s - 1e-9);
+        let (_, right, _) = sp.eval(s + 1e-9);
+        assert!(dist(&left, &right) < 1e-6);
+    }
+
+    /// One joint, constant inertia I and torque limit u, over θ: accelerate
+    /// at u/I for half the way and brake for the other: t = 2 √(θ I / u).
+    #[test]
+    fn a_single_joint_meets_the_bang_bang_time() {
+        let mut a = arm();
+        a.friction = vec![0.0; 3];
+        a.velocity_max = vec![None; 3];
+        // The base turns alone: M_00 is constant and nothing else moves.
+        let (q2, q3) = (0.3, -0.6);
+        let theta = 1.5;
+        let sp = Spline::through(&[vec![0.0, q2, q3], vec![theta, q2, q3]]).expect("a path");
+        let inertia = a.mass_matrix(&[0.0, q2, q3])[(0, 0)];
+        let want = 2.0 * (theta * inertia / a.torque_max[0]).sqrt();
+        let got = time_optimal(&a, &sp, TIME_GRID).expect("feasible").duration;
+        assert!((got - want).abs() / want < 0.005, "{got} vs {want}");
+    }
+
+    fn example_path() -> Spline {
+        // A swing of the base with the shoulder and elbow moving: from A's
+        // to B's configuration of the mill-lathe arm, roughly.
+        let pts: Vec<Vec<f64>> = (0..=40)
+            .map(|k| {
+                let f = k as f64 / 40.0;
+                vec![
+                    -0.44 + 1.4 * f,
+                    0.75 - 0.2 * (3.0 * f).sin(),
+                    -1.2 + 0.3 * f,
+                ]
+            })
+            .collect();
+        Spline::through(&pts).expect("a path")
+    }
+
+    #[test]
+    fn refining_the_grid_changes_the_time_by_under_half_a_percent() {
+        let sp = example_path();
+        let coarse = time_optimal(&arm(), &sp, TIME_GRID)
+            .expect("feasible")
+            .duration;
+        let fine = time_optimal(&arm(), &sp, 4 * TIME_GRID)
+            .expect("feasible")
+            .duration;
+        assert!((coarse - fine).abs() / fine < 0.005, "{coarse} vs {fine}");
+    }
+
+    #[test]
+    fn the_trajectory_keeps_to_the_torque_limits() {
+        let a = arm();
+        let t = time_optimal(&a, &example_path(), TIME_GRID).expect("feasible");
+        // The torques are met exactly at each segment's start; re-evaluated
+        // by the inverse dynamics they stay within 2% of the limits.
+        for s in &t.samples {
+            for (u, m) in s.torque.iter().zip(&a.torque_max) {
+                assert!(u.abs() <= 1.02 * m, "{u} against {m} at s = {}", s.s);
+            }
+        }
+        assert!(t.samples.first().is_some_and(|s| s.sdot == 0.0));
+        assert!(t.samples.last().is_some_and(|s| s.sdot == 0.0));
+    }
+
+    #[test]
+    fn the_energy_optimum_is_slower_and_cheaper_than_the_time_optimum() {
+        let a = arm();
+        let sp = example_path();
+        let fast = optimal(&a, &sp, Criterion::Time).expect("feasible");
+        let frugal = optimal(&a, &sp, Criterion::Energy).expect("feasible");
+        assert!(
+            frugal.duration > fast.duration,
+            "{} vs {}",
+            frugal.duration,
+            fast.duration
+        );
+        assert!(
+            frugal.energy < fast.energy,
+            "{} vs {}",
+            frugal.energy,
+            fast.energy
+        );
+    }
+
+    #[test]
+    fn a_path_that_gravity_alone_overloads_is_infeasible() {
+        let mut a = arm();
+        a.torque_max = vec![100.0, 20.0, 120.0];
+        let err =
+            time_optimal(&a, &example_path(), TIME_GRID).expect_err("the shoulder is too weak");
+        assert_eq!(err.joint, 1);
+        assert!(err.needed > err.limit);
+    }
+}
