@@ -70,10 +70,25 @@ fn is_operator(t: &Token<'_>) -> bool {
 /// Rewrites `tokens` (comments already removed) as described in the module docs.
 pub fn balance<'a>(
     file: FileId,
-    tokens: Vec<(Token<'a>, Span)>,
+    tokens: impl IntoIterator<Item = (Token<'a>, Span)>,
     diags: &mut Vec<Diagnostic>,
 ) -> Vec<(Token<'a>, Span)> {
-    let mut out: Vec<(Token<'a>, Span)> = Vec::with_capacity(tokens.len() + 8);
+    let tokens = tokens.into_iter();
+    let mut out = Vec::with_capacity(tokens.size_hint().0 + 8);
+    balance_into(file, tokens, &mut out, diags);
+    out
+}
+
+/// [`balance`], appending to `out`. The tokens are taken one at a time, so they
+/// can come straight from the lexer, and the caller sizes the one vector the
+/// parser reads.
+pub fn balance_into<'a>(
+    file: FileId,
+    tokens: impl IntoIterator<Item = (Token<'a>, Span)>,
+    out: &mut Vec<(Token<'a>, Span)>,
+    diags: &mut Vec<Diagnostic>,
+) {
+    let mut tokens = tokens.into_iter().peekable();
     let mut stack: Vec<(Open, Span)> = Vec::new();
     // While over the depth limit: the depth to return to before keeping tokens again.
     let mut skipping_to: Option<usize> = None;
@@ -81,14 +96,16 @@ pub fn balance<'a>(
     let mut skipping_line = false;
     // E0202 is reported once per file, at the first token past the limit.
     let mut depth_reported = false;
-    let mut i = 0;
-    while i < tokens.len() {
-        let (token, span) = tokens[i];
+    // The token before this one, and the span of the last token taken.
+    let mut prev: Option<Token<'a>> = None;
+    let mut last: Option<Span> = None;
+    while let Some((token, span)) = tokens.next() {
+        let before = prev.replace(token);
+        last = Some(span);
         if matches!(token, Token::Newline | Token::Semi) {
             operators = 0;
             skipping_line = false;
         } else if skipping_line {
-            i += 1;
             continue;
         } else if is_operator(&token) {
             operators += 1;
@@ -103,19 +120,17 @@ pub fn balance<'a>(
                     .note("the rest of this line is skipped"),
                 );
                 skipping_line = true;
-                i += 1;
                 continue;
             }
         }
 
         // What this token opens or closes.
-        let prev = i.checked_sub(1).map(|j| tokens[j].0);
         let opens = match token {
             Token::LParen => Some(Open::Paren),
             Token::LBracket => Some(Open::Bracket),
             // `WAIT FOR` is a condition, not a loop.
-            Token::For if prev == Some(Token::Wait) => None,
-            t if prev != Some(Token::End) => BlockKind::of(&t).map(Open::Block),
+            Token::For if before == Some(Token::Wait) => None,
+            t if before != Some(Token::End) => BlockKind::of(&t).map(Open::Block),
             _ => None,
         };
         if let Some(open) = opens {
@@ -138,7 +153,6 @@ pub fn balance<'a>(
             if skipping_to.is_none() {
                 out.push((token, span));
             }
-            i += 1;
             continue;
         }
 
@@ -158,20 +172,24 @@ pub fn balance<'a>(
                 } else if Some(stack.len()) == skipping_to {
                     skipping_to = None;
                 }
-                i += 1;
             }
             Token::End => {
-                let next = tokens.get(i + 1).copied();
+                let next = tokens.peek().copied();
                 let kind = next.and_then(|(t, _)| BlockKind::of(&t));
+                // Takes the token after END, which belongs to it.
+                let mut take_next = || {
+                    if let Some((t, s)) = tokens.next() {
+                        prev = Some(t);
+                        last = Some(s);
+                    }
+                };
                 if skipping_to.is_some() {
                     if kind.is_some() {
                         pop_block(&mut stack);
                         if Some(stack.len()) == skipping_to {
                             skipping_to = None;
                         }
-                        i += 2;
-                    } else {
-                        i += 1;
+                        take_next();
                     }
                     continue;
                 }
@@ -183,7 +201,7 @@ pub fn balance<'a>(
                             stack.pop();
                         }
                         if stack.iter().any(|(o, _)| *o == Open::Block(kind)) {
-                            close_until(file, &mut stack, &mut out, Some(kind), end_span, diags);
+                            close_until(file, &mut stack, out, Some(kind), end_span, diags);
                             stack.pop();
                             out.push((token, span));
                             out.push((kind_token, kind_span));
@@ -203,34 +221,28 @@ pub fn balance<'a>(
                                 .note("this END is ignored"),
                             );
                         }
-                        i += 2;
+                        take_next();
                     }
                     (None, Some((Token::Program, _))) => {
-                        close_until(file, &mut stack, &mut out, None, span, diags);
+                        close_until(file, &mut stack, out, None, span, diags);
                         out.push((token, span));
-                        i += 1;
                     }
-                    _ => {
-                        out.push((token, span));
-                        i += 1;
-                    }
+                    _ => out.push((token, span)),
                 }
             }
             _ => {
                 if skipping_to.is_none() {
                     out.push((token, span));
                 }
-                i += 1;
             }
         }
     }
-    let eof = tokens.last().map_or(Span::default(), |(_, s)| {
+    let eof = last.map_or(Span::default(), |s| {
         Span::new(s.end as usize, s.end as usize)
     });
     if skipping_to.is_none() {
-        close_until(file, &mut stack, &mut out, None, eof, diags);
+        close_until(file, &mut stack, out, None, eof, diags);
     }
-    out
 }
 
 fn pop_block(stack: &mut Vec<(Open, Span)>) {

@@ -272,13 +272,40 @@ pub fn keyword(word: &str) -> Option<Token<'_>> {
 /// pushed to `diags`; the token stream is complete either way.
 pub fn lex<'a>(file: FileId, text: &'a str, diags: &mut Vec<Diagnostic>) -> Vec<(Token<'a>, Span)> {
     let mut tokens = Vec::with_capacity(text.len() / 4);
-    let mut lexer = Token::lexer(text);
-    while let Some(result) = lexer.next() {
-        let range = lexer.span();
+    tokens.extend(Lexer::new(file, text, diags));
+    tokens
+}
+
+/// The tokens of a text with their spans, one at a time: [`lex`] without the
+/// vector, for the parser's pipeline to consume as it goes.
+pub struct Lexer<'a, 'd> {
+    file: FileId,
+    inner: logos::Lexer<'a, Token<'a>>,
+    diags: &'d mut Vec<Diagnostic>,
+}
+
+impl<'a, 'd> Lexer<'a, 'd> {
+    /// Lexes `text`; problems are pushed to `diags` as the tokens are taken.
+    pub fn new(file: FileId, text: &'a str, diags: &'d mut Vec<Diagnostic>) -> Self {
+        Lexer {
+            file,
+            inner: Token::lexer(text),
+            diags,
+        }
+    }
+}
+
+impl<'a> Iterator for Lexer<'a, '_> {
+    type Item = (Token<'a>, Span);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let result = self.inner.next()?;
+        let range = self.inner.span();
         let span = Span::from(range.clone());
+        let file = self.file;
         let token = match result {
             Ok(Token::UnterminatedStr(s)) => {
-                diags.push(
+                self.diags.push(
                     Diagnostic::new(Code::E0005, file, span, "unterminated string")
                         .label(
                             Span::new(range.end, range.end),
@@ -290,9 +317,9 @@ pub fn lex<'a>(file: FileId, text: &'a str, diags: &mut Vec<Diagnostic>) -> Vec<
             }
             Ok(t) => t,
             Err(()) => {
-                let slice = lexer.slice();
+                let slice = self.inner.slice();
                 if slice.starts_with('\0') {
-                    diags.push(Diagnostic::new(
+                    self.diags.push(Diagnostic::new(
                         Code::E0003,
                         file,
                         span,
@@ -303,7 +330,7 @@ pub fn lex<'a>(file: FileId, text: &'a str, diags: &mut Vec<Diagnostic>) -> Vec<
                         .chars()
                         .next()
                         .map_or(String::new(), |c| c.escape_debug().to_string());
-                    diags.push(Diagnostic::new(
+                    self.diags.push(Diagnostic::new(
                         Code::E0004,
                         file,
                         span,
@@ -313,9 +340,8 @@ pub fn lex<'a>(file: FileId, text: &'a str, diags: &mut Vec<Diagnostic>) -> Vec<
                 Token::Error
             }
         };
-        tokens.push((token, span));
+        Some((token, span))
     }
-    tokens
 }
 
 #[cfg(test)]

@@ -98,19 +98,27 @@ fn parse_here(file: FileId, text: &str) -> Parse {
             diagnostics,
         };
     }
-    let tokens = lexer::lex(file, text, &mut diagnostics);
+    // Lexing, setting comments aside and balancing are one pass over the
+    // tokens, into the one vector the parser reads.
     let mut comments = Vec::new();
-    let mut code_tokens = Vec::with_capacity(tokens.len());
-    for (token, span) in tokens {
-        match token {
-            Token::Comment(text) => comments.push(Comment {
-                span,
-                text: text.to_string(),
-            }),
-            _ => code_tokens.push((token, span)),
-        }
-    }
-    let balanced = balance::balance(file, code_tokens, &mut diagnostics);
+    let mut balance_diags = Vec::new();
+    let code_tokens =
+        lexer::Lexer::new(file, text, &mut diagnostics).filter(|&(token, span)| match token {
+            Token::Comment(text) => {
+                comments.push(Comment {
+                    span,
+                    text: text.to_string(),
+                });
+                false
+            }
+            _ => true,
+        });
+    // Code has about four bytes a token (three in dense code); room for three
+    // means one allocation, whose untouched end costs nothing.
+    let mut balanced = Vec::with_capacity(text.len() / 3 + 16);
+    balance::balance_into(file, code_tokens, &mut balanced, &mut balance_diags);
+    // The lexer's diagnostics come first, as when the passes ran one after the other.
+    diagnostics.append(&mut balance_diags);
     let program = parser::parse_tokens(file, &balanced, text.len(), &mut diagnostics);
     diagnostics.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
     Parse {

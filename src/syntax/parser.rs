@@ -14,7 +14,31 @@ use chumsky::input::{Input as _, MappedInput};
 use chumsky::prelude::*;
 
 /// The parser's input: the balanced tokens with their spans.
-type Tokens<'t, 's> = MappedInput<'t, Token<'s>, SimpleSpan, &'t [(Token<'s>, SimpleSpan)]>;
+type Tokens<'t, 's> = MappedInput<'t, Token<'s>, Span, &'t [(Token<'s>, Span)]>;
+
+/// The parser works on the lexer's own spans, so the token vector is used as
+/// it is, without a copy in chumsky's span type.
+impl chumsky::span::Span for Span {
+    type Context = ();
+    type Offset = u32;
+
+    fn new((): (), range: std::ops::Range<u32>) -> Span {
+        Span {
+            start: range.start,
+            end: range.end,
+        }
+    }
+
+    fn context(&self) {}
+
+    fn start(&self) -> u32 {
+        self.start
+    }
+
+    fn end(&self) -> u32 {
+        self.end
+    }
+}
 
 /// The error types the parser runs with: [`EmptyErr`] for the fast first pass,
 /// which costs nothing when an alternative fails, and [`Rich`] for the second
@@ -23,30 +47,26 @@ trait ParseError<'t, 's: 't>:
     chumsky::error::Error<'t, Tokens<'t, 's>> + LabelError<'t, Tokens<'t, 's>, &'static str> + 't
 {
     /// A custom error carrying its code (see [`coded`]).
-    fn coded(code: Code, span: SimpleSpan, message: String) -> Self;
+    fn coded(code: Code, span: Span, message: String) -> Self;
 }
 
-impl<'t, 's: 't> ParseError<'t, 's> for Rich<'t, Token<'s>, SimpleSpan> {
-    fn coded(code: Code, span: SimpleSpan, message: String) -> Self {
+impl<'t, 's: 't> ParseError<'t, 's> for Rich<'t, Token<'s>, Span> {
+    fn coded(code: Code, span: Span, message: String) -> Self {
         Rich::custom(span, format!("{}: {message}", code.as_str()))
     }
 }
 
 impl<'t, 's: 't> ParseError<'t, 's> for EmptyErr {
-    fn coded(_: Code, _: SimpleSpan, _: String) -> Self {
+    fn coded(_: Code, _: Span, _: String) -> Self {
         EmptyErr::default()
     }
-}
-
-fn sp(s: SimpleSpan) -> Span {
-    Span::new(s.start, s.end)
 }
 
 /// A custom error carrying its code as a `E0000: ` prefix of the message
 /// (decoded in [`to_diagnostic`]).
 fn coded<'t, 's: 't, E: ParseError<'t, 's>>(
     code: Code,
-    span: SimpleSpan,
+    span: Span,
     message: impl std::fmt::Display,
 ) -> E {
     E::coded(code, span, message.to_string())
@@ -71,7 +91,7 @@ fn name_parser<'t, 's: 't, E: ParseError<'t, 's>>()
     .map_with(|(text, quoted), e| Name {
         text,
         quoted,
-        span: sp(e.span()),
+        span: e.span(),
     })
     .labelled("name")
 }
@@ -99,13 +119,13 @@ fn expr_parser<'t, 's: 't, E: ParseError<'t, 's>>()
         ))
         .map_with(|kind, e| Expr {
             kind,
-            span: sp(e.span()),
+            span: e.span(),
         })
         .labelled("expression");
         let unary = just(Token::Minus)
-            .map_with(|_, e| sp(e.span()))
+            .map_with(|_, e| e.span())
             .repeated()
-            .foldr(atom, |minus, e| Expr {
+            .foldr(atom, |minus: Span, e| Expr {
                 span: minus.cover(e.span),
                 kind: ExprKind::Neg(Box::new(e)),
             });
@@ -139,7 +159,7 @@ fn place_parser<'t, 's: 't, E: ParseError<'t, 's>>(
         .ignore_then(expr.delimited_by(just(Token::LBracket), just(Token::RBracket)))
         .map_with(|index, e| Place::Indexed {
             index,
-            span: sp(e.span()),
+            span: e.span(),
         });
     indexed
         .or(name_parser().map(Place::Named))
@@ -188,16 +208,17 @@ fn cond_parser<'t, 's: 't, E: ParseError<'t, 's>>(
         ))
         .map_with(|kind, e| Cond {
             kind,
-            span: sp(e.span()),
+            span: e.span(),
         })
         .labelled("condition");
-        let not = just(Token::Not)
-            .map_with(|_, e| sp(e.span()))
-            .repeated()
-            .foldr(atom, |not, c| Cond {
-                span: not.cover(c.span),
-                kind: CondKind::Not(Box::new(c)),
-            });
+        let not =
+            just(Token::Not)
+                .map_with(|_, e| e.span())
+                .repeated()
+                .foldr(atom, |not: Span, c| Cond {
+                    span: not.cover(c.span),
+                    kind: CondKind::Not(Box::new(c)),
+                });
         let and = not
             .clone()
             .foldl(just(Token::And).ignore_then(not).repeated(), |a, b| Cond {
@@ -275,7 +296,7 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                 .repeated()
                 .map_with(|_, e| Cond {
                     kind: CondKind::Error,
-                    span: sp(e.span()),
+                    span: e.span(),
                 }),
         ))
         .boxed();
@@ -317,7 +338,7 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                                 }
                                 Item::Stmt(_) => unreachable!("matched above"),
                             };
-                            emitter.emit(coded(Code::E0104, SimpleSpan::from(span.range()), what));
+                            emitter.emit(coded(Code::E0104, span, what));
                             Stmt {
                                 kind: StmtKind::Error,
                                 span,
@@ -382,7 +403,7 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                     0.0
                 })
             })
-            .map_with(|v, e| (v, sp(e.span())))
+            .map_with(|v, e| (v, e.span()))
             .labelled("number of seconds");
         let wait = just(Token::Wait)
             .ignore_then(just(Token::For))
@@ -486,7 +507,7 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
         ))
         .map_with(|kind, e| Stmt {
             kind,
-            span: sp(e.span()),
+            span: e.span(),
         })
         .labelled("statement")
         .boxed();
@@ -506,24 +527,24 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                     name,
                     params,
                     body,
-                    span: sp(e.span()),
+                    span: e.span(),
                 })
             });
         let program = just(Token::Program)
             .ignore_then(name.clone())
-            .map_with(|n, e| Item::Program(n, sp(e.span())));
+            .map_with(|n, e| Item::Program(n, e.span()));
         let cell = just(Token::Cell)
             .ignore_then(
                 select! { Token::Str(s) => s }
-                    .map_with(|s, e| (s, sp(e.span())))
+                    .map_with(|s, e| (s, e.span()))
                     .labelled("file name in quotes"),
             )
             .map_with(|(s, str_span), e| {
-                Item::Cell(s[1..s.len() - 1].to_string(), sp(e.span()), str_span)
+                Item::Cell(s[1..s.len() - 1].to_string(), e.span(), str_span)
             });
         let end_program = just(Token::End)
             .then(just(Token::Program))
-            .map_with(|_, e| Item::EndProgram(sp(e.span())));
+            .map_with(|_, e| Item::EndProgram(e.span()));
 
         choice((macro_def, program, cell, end_program, stmt.map(Item::Stmt)))
             .then_ignore(end_of_stmt)
@@ -532,7 +553,7 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                     .map_with(|_, e| {
                         Item::Stmt(Stmt {
                             kind: StmtKind::Error,
-                            span: sp(e.span()),
+                            span: e.span(),
                         })
                     })
                     .then_ignore(end_of_stmt),
@@ -554,7 +575,7 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
         .map_with(|_, e| {
             Item::Stmt(Stmt {
                 kind: StmtKind::Error,
-                span: sp(e.span()),
+                span: e.span(),
             })
         });
     item.or(stray)
@@ -570,20 +591,16 @@ pub fn parse_tokens(
     text_len: usize,
     diags: &mut Vec<Diagnostic>,
 ) -> Program {
-    let simple: Vec<(Token<'_>, SimpleSpan)> = tokens
-        .iter()
-        .map(|(t, s)| (*t, SimpleSpan::from(s.range())))
-        .collect();
-    let eoi = SimpleSpan::from(text_len..text_len);
+    let eoi = Span::new(text_len, text_len);
     // Most files have no syntax error: parse them without building errors first.
-    let fast = item_parser::<EmptyErr>().parse(simple.as_slice().split_token_span(eoi));
+    let fast = item_parser::<EmptyErr>().parse(tokens.split_token_span(eoi));
     if !fast.has_errors()
         && let Some(items) = fast.into_output()
     {
         return assemble(file, items, diags);
     }
-    let input = simple.as_slice().split_token_span(eoi);
-    let (items, errors) = item_parser::<Rich<'_, Token<'_>, SimpleSpan>>()
+    let input = tokens.split_token_span(eoi);
+    let (items, errors) = item_parser::<Rich<'_, Token<'_>, Span>>()
         .parse(input)
         .into_output_errors();
     for error in errors {
@@ -653,8 +670,8 @@ fn assemble(file: FileId, items: Vec<Item>, diags: &mut Vec<Diagnostic>) -> Prog
     program
 }
 
-fn to_diagnostic(file: FileId, error: &Rich<'_, Token<'_>, SimpleSpan>) -> Diagnostic {
-    let span = sp(*error.span());
+fn to_diagnostic(file: FileId, error: &Rich<'_, Token<'_>, Span>) -> Diagnostic {
+    let span = *error.span();
     if let chumsky::error::RichReason::Custom(message) = error.reason() {
         let code = Code::ALL
             .iter()
