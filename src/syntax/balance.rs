@@ -81,13 +81,14 @@ pub fn balance<'a>(
 
 /// [`balance`], appending to `out`. The tokens are taken one at a time, so they
 /// can come straight from the lexer, and the caller sizes the one vector the
-/// parser reads.
+/// parser reads. Returns how deep the kept blocks and parentheses nest (at most
+/// [`MAX_DEPTH`]).
 pub fn balance_into<'a>(
     file: FileId,
     tokens: impl IntoIterator<Item = (Token<'a>, Span)>,
     out: &mut Vec<(Token<'a>, Span)>,
     diags: &mut Vec<Diagnostic>,
-) {
+) -> usize {
     let mut tokens = tokens.into_iter().peekable();
     let mut stack: Vec<(Open, Span)> = Vec::new();
     // While over the depth limit: the depth to return to before keeping tokens again.
@@ -99,6 +100,7 @@ pub fn balance_into<'a>(
     // The token before this one, and the span of the last token taken.
     let mut prev: Option<Token<'a>> = None;
     let mut last: Option<Span> = None;
+    let mut deepest = 0;
     while let Some((token, span)) = tokens.next() {
         let before = prev.replace(token);
         last = Some(span);
@@ -151,6 +153,7 @@ pub fn balance_into<'a>(
                 skipping_to = Some(MAX_DEPTH);
             }
             if skipping_to.is_none() {
+                deepest = deepest.max(stack.len());
                 out.push((token, span));
             }
             continue;
@@ -243,6 +246,7 @@ pub fn balance_into<'a>(
     if skipping_to.is_none() {
         close_until(file, &mut stack, out, None, eof, diags);
     }
+    deepest
 }
 
 fn pop_block(stack: &mut Vec<(Open, Span)>) {

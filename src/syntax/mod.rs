@@ -65,30 +65,23 @@ pub fn source_text(file: FileId, bytes: &[u8]) -> Result<&str, Box<Diagnostic>> 
     })
 }
 
-/// The stack the parser runs on. Nesting is bounded ([`balance::MAX_DEPTH`]),
-/// but one level of the combinator parser takes tens of kilobytes of stack in an
-/// unoptimised build, more than a test thread's 2 MiB allow at the limit. The
-/// memory is only touched as deep as a file nests.
+/// The stack the parser runs on when a file nests deeper than [`INLINE_DEPTH`].
+/// Nesting is bounded ([`balance::MAX_DEPTH`]), but one level of the combinator
+/// parser takes about 70 KiB of stack in an unoptimised build (14 MiB at the
+/// limit), more than a test thread's 2 MiB allow, and more than the 64 KiB red
+/// zone within which chumsky's `stacker` feature grows the stack. The memory is
+/// only touched as deep as a file nests.
 const PARSER_STACK_BYTES: usize = 256 * 1024 * 1024;
+
+/// Up to this depth the parser runs on the caller's thread: under 1 MiB of
+/// stack unoptimised, about 5 KiB a level optimised. A thread of its own costs
+/// little to start, but the tree it builds then comes from another malloc arena,
+/// which a large file pays for in page faults (on the 100,000-line bench
+/// program, 15 ms of system time a run against 4 ms on the caller's thread).
+const INLINE_DEPTH: usize = 10;
 
 /// Parses a whole file. Never fails: what did not parse is an error node and a diagnostic.
 pub fn parse(file: FileId, text: &str) -> Parse {
-    std::thread::scope(|scope| {
-        let worker = std::thread::Builder::new()
-            .name("torpl-parser".into())
-            .stack_size(PARSER_STACK_BYTES)
-            .spawn_scoped(scope, || parse_here(file, text));
-        match worker {
-            Ok(handle) => handle
-                .join()
-                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
-            // No thread to be had: parse on this one (its stack suffices in release builds).
-            Err(_) => parse_here(file, text),
-        }
-    })
-}
-
-fn parse_here(file: FileId, text: &str) -> Parse {
     let mut diagnostics = Vec::new();
     if text.len() > MAX_FILE_BYTES {
         diagnostics.extend(source_text(file, text.as_bytes()).err().map(|d| *d));
@@ -116,14 +109,48 @@ fn parse_here(file: FileId, text: &str) -> Parse {
     // Code has about four bytes a token (three in dense code); room for three
     // means one allocation, whose untouched end costs nothing.
     let mut balanced = Vec::with_capacity(text.len() / 3 + 16);
-    balance::balance_into(file, code_tokens, &mut balanced, &mut balance_diags);
+    let depth = balance::balance_into(file, code_tokens, &mut balanced, &mut balance_diags);
     // The lexer's diagnostics come first, as when the passes ran one after the other.
     diagnostics.append(&mut balance_diags);
-    let program = parser::parse_tokens(file, &balanced, text.len(), &mut diagnostics);
+    let program = if depth <= INLINE_DEPTH {
+        parser::parse_tokens(file, &balanced, text.len(), &mut diagnostics)
+    } else {
+        parse_on_own_stack(file, &balanced, text.len(), &mut diagnostics)
+    };
     diagnostics.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
     Parse {
         program,
         comments,
         diagnostics,
     }
+}
+
+/// [`parser::parse_tokens`] on a thread with a [`PARSER_STACK_BYTES`] stack.
+fn parse_on_own_stack(
+    file: FileId,
+    tokens: &[(Token<'_>, Span)],
+    text_len: usize,
+    diagnostics: &mut Vec<Diagnostic>,
+) -> Program {
+    std::thread::scope(|scope| {
+        let worker = std::thread::Builder::new()
+            .name("torpl-parser".into())
+            .stack_size(PARSER_STACK_BYTES)
+            .spawn_scoped(scope, || {
+                let mut diags = Vec::new();
+                let program = parser::parse_tokens(file, tokens, text_len, &mut diags);
+                (program, diags)
+            });
+        match worker {
+            Ok(handle) => {
+                let (program, mut diags) = handle
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                diagnostics.append(&mut diags);
+                program
+            }
+            // No thread to be had: parse on this one (its stack suffices in release builds).
+            Err(_) => parser::parse_tokens(file, tokens, text_len, diagnostics),
+        }
+    })
 }
