@@ -19,14 +19,14 @@ pub const MAX_EXPANSIONS: usize = 10_000;
 
 /// The variables in scope and the values they can take together.
 #[derive(Clone, Debug)]
-struct Scope {
-    vars: Vec<String>,
+struct Scope<'a> {
+    vars: Vec<&'a str>,
     /// Each row gives one value per variable; `None` when unknown or too many.
     rows: Option<Vec<Vec<i64>>>,
 }
 
-impl Scope {
-    fn empty() -> Scope {
+impl<'a> Scope<'a> {
+    fn empty() -> Scope<'a> {
         Scope {
             vars: Vec::new(),
             rows: Some(vec![Vec::new()]),
@@ -34,8 +34,15 @@ impl Scope {
     }
 
     fn has(&self, name: &str) -> bool {
-        self.vars.iter().any(|v| v == name)
+        self.vars.iter().any(|v| *v == name)
     }
+}
+
+/// A device index: an `M[expr]`, or a variable in scope used as a position.
+#[derive(Clone, Copy)]
+enum Index<'e> {
+    Expr(&'e Expr),
+    Var(&'e str),
 }
 
 struct Checker<'a> {
@@ -95,7 +102,7 @@ pub fn check_names(file: FileId, program: &Program, names: Option<&LineNames>) -
     c.find_recursion(program);
     for m in &program.macros {
         let scope = Scope {
-            vars: m.params.iter().map(|p| p.text.clone()).collect(),
+            vars: m.params.iter().map(|p| p.text.as_str()).collect(),
             rows: None,
         };
         c.block(&m.body, &scope, true, None);
@@ -183,13 +190,13 @@ impl<'a> Checker<'a> {
 
     /// `report` says whether names are reported (false while re-walking a macro
     /// body at a call, for bounds only); `call` is the call being expanded.
-    fn block(&mut self, body: &'a [Stmt], scope: &Scope, report: bool, call: Option<Span>) {
+    fn block(&mut self, body: &'a [Stmt], scope: &Scope<'a>, report: bool, call: Option<Span>) {
         for s in body {
             self.stmt(s, scope, report, call);
         }
     }
 
-    fn stmt(&mut self, s: &'a Stmt, scope: &Scope, report: bool, call: Option<Span>) {
+    fn stmt(&mut self, s: &'a Stmt, scope: &Scope<'a>, report: bool, call: Option<Span>) {
         match &s.kind {
             StmtKind::Move {
                 holding,
@@ -260,9 +267,10 @@ impl<'a> Checker<'a> {
     }
 
     /// The scope inside `FOR var = from TO to` (or a SELECT over `from..to`).
-    fn bind(&self, scope: &Scope, var: &Name, from: &Expr, to: &Expr) -> Scope {
-        let mut vars = scope.vars.clone();
-        vars.push(var.text.clone());
+    fn bind(&self, scope: &Scope<'a>, var: &'a Name, from: &Expr, to: &Expr) -> Scope<'a> {
+        let mut vars = Vec::with_capacity(scope.vars.len() + 1);
+        vars.extend_from_slice(&scope.vars);
+        vars.push(var.text.as_str());
         let rows = scope.rows.as_ref().and_then(|rows| {
             let mut out = Vec::new();
             for row in rows {
@@ -289,13 +297,10 @@ impl<'a> Checker<'a> {
         Scope { vars, rows }
     }
 
-    fn eval(&self, e: &Expr, vars: &[String], row: &[i64]) -> Option<i64> {
+    fn eval(&self, e: &Expr, vars: &[&str], row: &[i64]) -> Option<i64> {
         match &e.kind {
             ExprKind::Int(v) => Some(*v),
-            ExprKind::Var(name) => match vars.iter().rposition(|v| v == name) {
-                Some(i) => row.get(i).copied(),
-                None => self.constant(name).flatten(),
-            },
+            ExprKind::Var(name) => self.eval_var(name, vars, row),
             ExprKind::Neg(a) => self.eval(a, vars, row)?.checked_neg(),
             ExprKind::Paren(a) => self.eval(a, vars, row),
             ExprKind::Binary(op, a, b) => {
@@ -307,6 +312,13 @@ impl<'a> Checker<'a> {
                 }
             }
             ExprKind::Error => None,
+        }
+    }
+
+    fn eval_var(&self, name: &str, vars: &[&str], row: &[i64]) -> Option<i64> {
+        match vars.iter().rposition(|v| *v == name) {
+            Some(i) => row.get(i).copied(),
+            None => self.constant(name).flatten(),
         }
     }
 
@@ -324,12 +336,8 @@ impl<'a> Checker<'a> {
                         e.span,
                         format!("unknown variable `{name}`"),
                     );
-                    let candidates: Vec<&str> = scope
-                        .vars
-                        .iter()
-                        .map(String::as_str)
-                        .chain(["N", "F"])
-                        .collect();
+                    let candidates: Vec<&str> =
+                        scope.vars.iter().copied().chain(["N", "F"]).collect();
                     if let Some(s) = did_you_mean(name, candidates) {
                         d = d.help(format!("did you mean `{s}`?"));
                     }
@@ -376,15 +384,11 @@ impl<'a> Checker<'a> {
         match place {
             Place::Indexed { index, span } => {
                 self.expr(index, scope, report);
-                self.bounds(index, *span, scope, call);
+                self.bounds(Index::Expr(index), *span, scope, call);
             }
             // A variable in scope names the device of that index (`MOVE EMPTY TO k` is `M[k]`).
             Place::Named(n) if !n.quoted && scope.has(&n.text) => {
-                let index = Expr {
-                    kind: ExprKind::Var(n.text.clone()),
-                    span: n.span,
-                };
-                self.bounds(&index, n.span, scope, call);
+                self.bounds(Index::Var(&n.text), n.span, scope, call);
             }
             Place::Named(n) => {
                 let Some(names) = self.names.filter(|_| report) else {
@@ -444,14 +448,18 @@ impl<'a> Checker<'a> {
     }
 
     /// E1006 when `index` can leave `0..=F` for some value of the variables.
-    fn bounds(&mut self, index: &Expr, span: Span, scope: &Scope, call: Option<Span>) {
+    fn bounds(&mut self, index: Index<'_>, span: Span, scope: &Scope, call: Option<Span>) {
         let Some(rows) = &scope.rows else { return };
         let f = self.constant("F").flatten();
         let mut bad: Option<i64> = None;
         let mut lo = i64::MAX;
         let mut hi = i64::MIN;
         for row in rows {
-            let Some(v) = self.eval(index, &scope.vars, row) else {
+            let value = match index {
+                Index::Expr(e) => self.eval(e, &scope.vars, row),
+                Index::Var(name) => self.eval_var(name, &scope.vars, row),
+            };
+            let Some(v) = value else {
                 return;
             };
             lo = lo.min(v);
@@ -551,7 +559,7 @@ impl<'a> Checker<'a> {
             Some(out)
         });
         let inner = Scope {
-            vars: m.params.iter().map(|p| p.text.clone()).collect(),
+            vars: m.params.iter().map(|p| p.text.as_str()).collect(),
             rows,
         };
         self.block(&m.body, &inner, false, Some(span));
