@@ -96,11 +96,24 @@ fn name_parser<'t, 's: 't, E: ParseError<'t, 's>>()
     .labelled("name")
 }
 
+/// A number or a variable, as the expression parser reads them.
+#[derive(Clone, Copy)]
+enum Leaf<'s> {
+    Int(&'s str),
+    Var(&'s str),
+}
+
 fn expr_parser<'t, 's: 't, E: ParseError<'t, 's>>()
 -> impl Parser<'t, Tokens<'t, 's>, Expr, extra::Err<E>> + Clone {
     recursive(|expr| {
-        let int =
-            select! { Token::Int(s) => s }.validate(|s: &str, e, emitter| match s.parse::<i64>() {
+        // Numbers and variables in one token test (a failure at the atom's start
+        // is reported as "expression" whichever alternative failed).
+        let leaf = select! {
+            Token::Int(s) => Leaf::Int(s),
+            Token::Ident(s) => Leaf::Var(s),
+        }
+        .validate(|leaf, e, emitter| match leaf {
+            Leaf::Int(s) => match s.parse::<i64>() {
                 Ok(v) => ExprKind::Int(v),
                 Err(_) => {
                     emitter.emit(coded(
@@ -110,10 +123,11 @@ fn expr_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                     ));
                     ExprKind::Error
                 }
-            });
+            },
+            Leaf::Var(s) => ExprKind::Var(s.to_string()),
+        });
         let atom = choice((
-            int,
-            select! { Token::Ident(s) => ExprKind::Var(s.to_string()) },
+            leaf,
             expr.delimited_by(just(Token::LParen), just(Token::RParen))
                 .map(|e| ExprKind::Paren(Box::new(e))),
         ))
@@ -138,10 +152,14 @@ fn expr_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                         kind: ExprKind::Binary(BinOp::Mul, Box::new(a), Box::new(b)),
                     }
                 });
-        let op = choice((
-            just(Token::Plus).to(BinOp::Add),
-            just(Token::Minus).to(BinOp::Sub),
-        ));
+        // One token test for both operators; the expected tokens are the same.
+        let op = one_of([Token::Plus, Token::Minus]).map(|t| {
+            if t == Token::Plus {
+                BinOp::Add
+            } else {
+                BinOp::Sub
+            }
+        });
         product
             .clone()
             .foldl(op.then(product).repeated(), |a, (op, b)| Expr {
@@ -185,10 +203,7 @@ fn cond_parser<'t, 's: 't, E: ParseError<'t, 's>>(
     .labelled("device state");
     recursive(|cond| {
         let is = place
-            .then(choice((
-                just(Token::Eq).to(true),
-                just(Token::Ne).to(false),
-            )))
+            .then(one_of([Token::Eq, Token::Ne]).map(|t| t == Token::Eq))
             .then(state)
             .map(|((device, equal), state)| match state {
                 Some((state, quoted)) => CondKind::Is {
@@ -311,18 +326,14 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
 
     let item = recursive(|item| {
         // A block body: statements, each ended by a separator or the block's END.
+        // Each item is checked as it is parsed, so the body is collected
+        // straight into statements.
         let block = seps
             .ignore_then(
                 none_of([Token::End, Token::Else, Token::Elsif])
                     .rewind()
                     .ignore_then(item.clone())
-                    .repeated()
-                    .collect::<Vec<Item>>(),
-            )
-            .validate(|items, _, emitter| {
-                items
-                    .into_iter()
-                    .map(|item| match item {
+                    .validate(|item, _, emitter| match item {
                         Item::Stmt(s) => s,
                         other => {
                             let (what, span) = match &other {
@@ -345,8 +356,9 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                             }
                         }
                     })
-                    .collect::<Vec<Stmt>>()
-            })
+                    .repeated()
+                    .collect::<Vec<Stmt>>(),
+            )
             .boxed();
         let end_kw = |kind: Token<'s>| just(Token::End).ignore_then(just(kind));
 
@@ -546,7 +558,7 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             .then(just(Token::Program))
             .map_with(|_, e| Item::EndProgram(e.span()));
 
-        choice((macro_def, program, cell, end_program, stmt.map(Item::Stmt)))
+        choice((stmt.map(Item::Stmt), macro_def, program, cell, end_program))
             .then_ignore(end_of_stmt)
             .recover_with(via_parser(
                 skip_statement()
