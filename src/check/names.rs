@@ -34,7 +34,7 @@ impl<'a> Scope<'a> {
     }
 
     fn has(&self, name: &str) -> bool {
-        self.vars.iter().any(|v| *v == name)
+        self.vars.contains(&name)
     }
 }
 
