@@ -17,7 +17,11 @@ fn bench(c: &mut Criterion) {
     let path: Vec<Vec<f64>> = (0..=80)
         .map(|k| {
             let f = k as f64 / 80.0;
-            vec![-0.44 + 1.4 * f, 0.75 - 0.2 * (3.0 * f).sin(), -1.2 + 0.3 * f]
+            vec![
+                -0.44 + 1.4 * f,
+                0.75 - 0.2 * (3.0 * f).sin(),
+                -1.2 + 0.3 * f,
+            ]
         })
         .collect();
     let spline = Spline::through(&path).expect("a path");
