@@ -5,7 +5,7 @@
 //! Layers depend one way (see `book/src/architecture.md`):
 //! [`diag`] and [`syntax`] know nothing of cells or simulation; [`cell`] loads the
 //! line description; [`check`] resolves and verifies programs against a cell;
-//! [`devs`] is a generic DEVS kernel that knows nothing of robots; [`line`] models
+//! [`synth`] writes programs for a cell's line; [`devs`] is a generic DEVS kernel that knows nothing of robots; [`line`] models
 //! the paper's devices on it; [`cli`] is the command line on top.
 
 pub mod cell;
@@ -18,4 +18,5 @@ pub mod line;
 pub mod plan;
 pub mod report;
 pub mod syntax;
+pub mod synth;
 pub mod verify;

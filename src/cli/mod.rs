@@ -6,6 +6,7 @@ pub mod check;
 mod fmt;
 pub mod input;
 pub mod run;
+pub mod synth;
 
 use crate::cell::Criterion;
 use crate::line;
@@ -69,6 +70,17 @@ enum Command {
         #[arg(long, value_name = "F.csv")]
         trace: Option<PathBuf>,
     },
+    /// Emit a complete, commented program for the cell's line: the paper's scan loop,
+    /// the generator's nearest policy, or the optimal 1-unit cyclic schedule.
+    Synth {
+        /// The cell file.
+        cell: PathBuf,
+        #[arg(long, value_enum, default_value_t = PolicyArg::Nearest)]
+        policy: PolicyArg,
+        /// Write the program to this file instead of standard output.
+        #[arg(short = 'o', long = "output", value_name = "F.torpl")]
+        output: Option<PathBuf>,
+    },
     /// Rewrite programs in the canonical layout, keeping every comment.
     Fmt {
         /// The programs to format, in place.
@@ -87,6 +99,17 @@ pub enum CriterionArg {
     Time,
     /// The least effort (squared torques over their limits).
     Energy,
+}
+
+/// `torpl synth --policy`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PolicyArg {
+    /// The paper's loop: the devices in index order.
+    Scan,
+    /// The generator's policy: the nearest eligible device first.
+    Nearest,
+    /// The best 1-unit cyclic schedule, as a straight-line program.
+    Optimal,
 }
 
 fn parse_horizon(s: &str) -> Result<f64, String> {
@@ -144,6 +167,19 @@ pub fn main() -> ExitCode {
             };
             run::run(&args, format)
         }
+        Command::Synth {
+            cell,
+            policy,
+            output,
+        } => synth::run(&synth::SynthArgs {
+            cell,
+            policy: match policy {
+                PolicyArg::Scan => crate::synth::Policy::Scan,
+                PolicyArg::Nearest => crate::synth::Policy::Nearest,
+                PolicyArg::Optimal => crate::synth::Policy::Optimal,
+            },
+            output,
+        }),
         Command::Fmt { files, check } => fmt::run(&files, check),
     };
     outcome.into()

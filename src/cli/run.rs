@@ -5,7 +5,7 @@
 use super::check::print_diagnostics;
 use super::input::{Cells, cell_path, load_program};
 use super::{Format, Outcome};
-use crate::cell::Criterion;
+use crate::cell::{Cell, Criterion};
 use crate::check::{self, LineNames};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
 use crate::interp::{self, Ending};
@@ -109,7 +109,7 @@ pub fn execute(args: &RunArgs) -> RunResult {
         return done(files, diagnostics, Outcome::ProgramErrors);
     }
     let criterion = args.criterion.unwrap_or(cell.motion.criterion);
-    let moves = CellMoveTimes::new(&cell);
+    let moves = move_source(&cell);
     let interp =
         match interp::interpreter(loaded.file, &loaded.parse.program, &cell, &moves, criterion) {
             Ok(i) => i,
@@ -192,6 +192,12 @@ pub fn execute(args: &RunArgs) -> RunResult {
         report: Some(report),
         outcome,
     }
+}
+
+/// The move times `torpl run` uses for `cell` (and `torpl synth`, so that the
+/// cycle times it states are the ones `torpl run` measures).
+pub fn move_source(cell: &Cell) -> CellMoveTimes {
+    CellMoveTimes::new(cell)
 }
 
 fn stem(path: &Path) -> String {

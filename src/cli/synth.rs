@@ -1,0 +1,122 @@
+//! `torpl synth CELL [--policy scan|nearest|optimal] [-o F.torpl]`: a
+//! complete, commented, formatted program for the cell's line (TORPL.md
+//! sections 3 and 6), on standard output or into `F.torpl`.
+
+use super::check::print_diagnostics;
+use super::input::Cells;
+use super::{Format, Outcome};
+use crate::diag::{Code, Diagnostic, FileId, Files, Span};
+use crate::synth::{self, Policy, Synthesis};
+use std::path::{Component, Path, PathBuf};
+
+/// What `torpl synth` was asked.
+#[derive(Clone, Debug)]
+pub struct SynthArgs {
+    pub cell: PathBuf,
+    pub policy: Policy,
+    pub output: Option<PathBuf>,
+}
+
+pub fn run(args: &SynthArgs) -> Outcome {
+    let mut files = Files::new();
+    match execute(args, &mut files) {
+        Ok(s) => match &args.output {
+            None => {
+                print!("{}", s.text);
+                Outcome::Ok
+            }
+            Some(path) => match std::fs::write(path, &s.text) {
+                Ok(()) => Outcome::Ok,
+                Err(e) => {
+                    let shown = path.display().to_string();
+                    let file = files.add(shown.clone(), "");
+                    let d = Diagnostic::new(
+                        Code::E0007,
+                        file,
+                        Span::new(0, 0),
+                        format!("cannot write `{shown}`: {e}"),
+                    );
+                    print_diagnostics(&files, &[d], Format::Human);
+                    Outcome::BadInput
+                }
+            },
+        },
+        Err(diags) => {
+            print_diagnostics(&files, &diags, Format::Human);
+            Outcome::BadInput
+        }
+    }
+}
+
+/// Reads the cell and synthesises the program, without printing.
+pub fn execute(args: &SynthArgs, files: &mut Files) -> Result<Synthesis, Vec<Diagnostic>> {
+    let mut diags = Vec::new();
+    let mut cells = Cells::default();
+    let Some(cell) = cells.get(files, &args.cell, &mut diags).cloned() else {
+        return Err(diags);
+    };
+    let cell_file = cell_reference(&args.cell, args.output.as_deref());
+    let moves = super::run::move_source(&cell);
+    // The generated programs are added as the next file, for the spans of
+    // a diagnostic in one of them.
+    let file = FileId(files.iter().count() as u32);
+    synth::synthesise(
+        file,
+        &cell,
+        &cell_file,
+        &moves,
+        cell.motion.criterion,
+        args.policy,
+    )
+    .map_err(|e| {
+        let added = files.add(format!("<{} program>", args.policy.as_str()), e.program);
+        debug_assert!(added == file || e.diagnostic.loc.file != file);
+        vec![*e.diagnostic]
+    })
+}
+
+/// The `CELL` line: the cell's path relative to the program's directory
+/// (the output file's; on standard output, the current directory's).
+pub fn cell_reference(cell: &Path, output: Option<&Path>) -> String {
+    let dir = output
+        .and_then(Path::parent)
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let relative = match (std::fs::canonicalize(cell), std::fs::canonicalize(dir)) {
+        (Ok(c), Ok(d)) => relative_to(&c, &d),
+        _ => cell.to_path_buf(),
+    };
+    relative.to_string_lossy().replace('\\', "/")
+}
+
+/// `path` relative to the directory `base` (both absolute).
+fn relative_to(path: &Path, base: &Path) -> PathBuf {
+    let p: Vec<Component> = path.components().collect();
+    let b: Vec<Component> = base.components().collect();
+    let common = p.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut out = PathBuf::new();
+    for _ in common..b.len() {
+        out.push("..");
+    }
+    for c in &p[common..] {
+        out.push(c);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relative_paths_climb_to_the_common_directory() {
+        assert_eq!(
+            relative_to(Path::new("/a/b/c.toml"), Path::new("/a/b")),
+            PathBuf::from("c.toml")
+        );
+        assert_eq!(
+            relative_to(Path::new("/a/b/c.toml"), Path::new("/a/d/e")),
+            PathBuf::from("../../b/c.toml")
+        );
+    }
+}
