@@ -1,7 +1,8 @@
 //! Cell files for lines of any length, for tests and benchmarks: the feeder,
 //! the machines and the output on a circle around the robot, a two-joint arm
 //! that reaches them all, one part type `part`, and a `parking` position
-//! above the robot, where it starts.
+//! above the robot, where it starts. [`ring_cell_text_with_moves`] adds a
+//! `[[motion.override]]` for every move, for lines with arbitrary move times.
 
 use std::fmt::Write;
 
@@ -44,6 +45,46 @@ pub fn ring_cell_text(name: &str, tooling: &[f64], signal: &[usize]) -> String {
     s
 }
 
+/// The names of a ring cell's positions in the cell's order: `I`, `M1`..`MN`,
+/// `O`, `parking`.
+pub fn ring_position_names(machines: usize) -> Vec<String> {
+    let mut names = vec!["I".to_string()];
+    names.extend((1..=machines).map(|j| format!("M{j}")));
+    names.push("O".to_string());
+    names.push("parking".to_string());
+    names
+}
+
+/// [`ring_cell_text`] with every move's time given: `moves(from, to,
+/// holding)` over the position indices of [`ring_position_names`] (devices
+/// first, then `parking`), as one override per move between distinct
+/// positions (seconds, finite and >= 0).
+pub fn ring_cell_text_with_moves(
+    name: &str,
+    tooling: &[f64],
+    signal: &[usize],
+    moves: impl Fn(usize, usize, bool) -> f64,
+) -> String {
+    let mut s = ring_cell_text(name, tooling, signal);
+    let names = ring_position_names(tooling.len());
+    s.push_str("\n[motion]\ncriterion = \"time\"\n");
+    for (i, from) in names.iter().enumerate() {
+        for (j, to) in names.iter().enumerate() {
+            if i == j {
+                continue;
+            }
+            for holding in [false, true] {
+                let _ = write!(
+                    s,
+                    "\n[[motion.override]]\nfrom = \"{from}\"\nto = \"{to}\"\nholding = {holding}\ntime = {:?}\n",
+                    moves(i, j, holding)
+                );
+            }
+        }
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -59,5 +100,16 @@ mod tests {
             assert_eq!(cell.devices[n].tooling_time, 10.0 * n as f64);
             assert_eq!(cell.devices[1].start, crate::cell::StartMode::Signal);
         }
+    }
+
+    #[test]
+    fn ring_cells_with_moves_override_every_move() {
+        let text = ring_cell_text_with_moves("ring", &[5.0, 6.0], &[], |i, j, h| {
+            (i * 10 + j) as f64 + if h { 0.5 } else { 0.0 }
+        });
+        let cell = crate::cell::parse(FileId(0), &text).expect("a valid cell");
+        assert_eq!(cell.motion.overrides.len(), 5 * 4 * 2);
+        assert_eq!(cell.move_override("M1", "parking", true), Some(14.5));
+        assert_eq!(cell.move_override("parking", "I", false), Some(40.0));
     }
 }
