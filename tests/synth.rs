@@ -313,3 +313,59 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_command_writes_a_program_that_checks_and_runs_and_reports_an_unwritable_file() {
+    let dir = std::env::temp_dir().join(format!("torpl-synth-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("out")).expect("a scratch directory");
+    let out = dir.join("out/optimal.torpl");
+    let torpl = env!("CARGO_BIN_EXE_torpl");
+    let status = std::process::Command::new(torpl)
+        .args([
+            "synth",
+            "programs/mill-lathe/mill-lathe.cell.toml",
+            "--policy",
+        ])
+        .args(["optimal", "-o"])
+        .arg(&out)
+        .status()
+        .expect("torpl runs");
+    assert!(status.success());
+    let text = std::fs::read_to_string(&out).expect("the program was written");
+    // The CELL line is relative to the program's directory.
+    let cwd = std::env::current_dir().expect("a working directory");
+    let cell = std::fs::canonicalize(cwd.join("programs/mill-lathe/mill-lathe.cell.toml"))
+        .expect("the cell exists");
+    let named = text
+        .lines()
+        .find_map(|l| l.strip_prefix("CELL \""))
+        .and_then(|l| l.strip_suffix('"'))
+        .expect("a CELL line");
+    assert_eq!(
+        std::fs::canonicalize(dir.join("out").join(named)).expect("the CELL line resolves"),
+        cell
+    );
+    for args in [vec!["check"], vec!["run", "--details", "50"]] {
+        let status = std::process::Command::new(torpl)
+            .args(&args)
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .status()
+            .expect("torpl runs");
+        assert!(status.success(), "torpl {args:?}");
+    }
+    let bad = std::process::Command::new(torpl)
+        .args(["synth", "programs/mill-lathe/mill-lathe.cell.toml", "-o"])
+        .arg(dir.join("missing/dir/x.torpl"))
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("torpl runs");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("E0007"));
+    let invalid = std::process::Command::new(torpl)
+        .args(["synth", "no-such.cell.toml"])
+        .output()
+        .expect("torpl runs");
+    assert_eq!(invalid.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -167,13 +167,13 @@ pub fn max_cycle_mean(a: &[Vec<f64>]) -> f64 {
         d.push(next);
     }
     let mut best = f64::NEG_INFINITY;
-    for v in 0..n {
-        if d[n][v] == f64::NEG_INFINITY {
+    for (v, &last) in d[n].iter().enumerate() {
+        if last == f64::NEG_INFINITY {
             continue;
         }
         let worst = (0..n)
             .filter(|&k| d[k][v] > f64::NEG_INFINITY)
-            .map(|k| (d[n][v] - d[k][v]) / (n - k) as f64)
+            .map(|k| (last - d[k][v]) / (n - k) as f64)
             .fold(f64::INFINITY, f64::min);
         best = best.max(worst);
     }
