@@ -424,17 +424,19 @@ mod tests {
             order: vec![0, 2, 1],
         };
         assert_eq!(c.occupied_at_start(), vec![2]);
-        // Robot: from M_2 to M_0 (2), A_0 (1), to M_2 (1), A_2 (1), M_3 to
-        // M_1 (2), A_1 (1) = 8 s of work. M_1: loaded at the end of A_0 and
-        // unloaded in A_1 of the next pass; M_2 loaded at the end of A_1,
-        // unloaded after the move of the next pass's A_2: 2 + 1 + 1 = 4 s of
-        // robot time in between, so the robot waits 6 s: 8 + 6 = 14 s.
+        // A pass from 0 s, M_2 finishing at 10 s: from M_2 to M_0 (2 s), A_0
+        // ends at 3 s (M_1 finishes at 13 s); to M_2 at 4 s, wait until 10 s,
+        // A_2 ends at 11 s; from M_3 to M_1 at 13 s, no wait, A_1 ends at
+        // 14 s, and M_2 finishes at 24 s: 10 s into the next pass, as at the
+        // start. 8 s of robot work and 6 s of waiting.
         assert_eq!(c.cycle_time(&l), 14.0);
-        // The forward cycle A_0 A_1 A_2 waits for both machines in turn.
+        // The forward cycle A_0 A_1 A_2 waits for both machines in turn: the
+        // move back from the output (3 s), three activities' work and two
+        // full toolings.
         let f = Cycle {
             order: vec![0, 1, 2],
         };
-        assert_eq!(f.cycle_time(&l), 3.0 + 10.0 + 1.0 + 10.0 + 1.0);
+        assert_eq!(f.cycle_time(&l), 3.0 + 3.0 * 1.0 + 10.0 + 10.0);
     }
 
     #[test]
