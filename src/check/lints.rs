@@ -172,18 +172,18 @@ fn busy_loops(file: FileId, program: &Program, out: &mut Vec<Diagnostic>) {
         .chain(program.macros.iter().map(|m| m.body.as_slice()));
     for body in bodies {
         walk(body, &mut |s| {
-            if let StmtKind::Loop { body } = &s.kind {
-                if !spends_time(body, &macros, &mut HashSet::new()) {
-                    out.push(
-                        Diagnostic::new(
-                            Code::W0006,
-                            file,
-                            s.span,
-                            "this loop never spends time".to_string(),
-                        )
-                        .note("each pass waits for a device to change state before the next"),
-                    );
-                }
+            if let StmtKind::Loop { body } = &s.kind
+                && !spends_time(body, &macros, &mut HashSet::new())
+            {
+                out.push(
+                    Diagnostic::new(
+                        Code::W0006,
+                        file,
+                        s.span,
+                        "this loop never spends time".to_string(),
+                    )
+                    .note("each pass waits for a device to change state before the next"),
+                );
             }
         });
     }

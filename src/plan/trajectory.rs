@@ -201,10 +201,10 @@ impl<'a> Plane<'a> {
                 let g: Vec<f64> = arm.gravity(&q).iter().copied().collect();
                 let mut x_velocity = f64::INFINITY;
                 for (v, limit) in qs.iter().zip(&arm.velocity_max) {
-                    if let Some(limit) = limit {
-                        if v.abs() > 1e-12 {
-                            x_velocity = x_velocity.min((limit / v).powi(2));
-                        }
+                    if let Some(limit) = limit
+                        && v.abs() > 1e-12
+                    {
+                        x_velocity = x_velocity.min((limit / v).powi(2));
                     }
                 }
                 Point {

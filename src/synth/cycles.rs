@@ -108,11 +108,11 @@ impl Cycle {
         let mut p = self.order.last().map_or(0, |&a| a + 1);
         for &a in &self.order {
             add(&mut robot, line.empty_move(p, a));
-            if a >= 1 {
-                if let Some(c) = completion[a].take() {
-                    for (r, c) in robot.iter_mut().zip(c) {
-                        *r = r.max(c);
-                    }
+            if a >= 1
+                && let Some(c) = completion[a].take()
+            {
+                for (r, c) in robot.iter_mut().zip(c) {
+                    *r = r.max(c);
                 }
             }
             add(&mut robot, line.work[a]);

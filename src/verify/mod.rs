@@ -173,7 +173,7 @@ pub fn verify(
     let mut complete = true;
     while let Some((id, s)) = queue.pop_front() {
         if search.nodes.len() >= budget.states
-            || (search.nodes.len() % 4096 == 0 && started.elapsed() > budget.time)
+            || (search.nodes.len().is_multiple_of(4096) && started.elapsed() > budget.time)
         {
             complete = false;
             break;
