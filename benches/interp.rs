@@ -15,17 +15,8 @@ use torpl::interp::{Interpreter, run};
 use torpl::line::{LineSpec, Report, Stop};
 use torpl::plan::estimate::MoveTable;
 
-const NEAREST: &str = "\
-LOOP
-  SELECT i IN 0..N NEAREST WHERE M[i] EQ READY AND M[i+1] EQ FREE
-    MOVE EMPTY TO M[i]
-    PICKUP part AT M[i]
-    MOVE HOLDING part TO M[i+1]
-    PLACE part ON M[i+1]
-    START M[i+1]
-  END SELECT
-END LOOP
-";
+/// The generator's policy in TORPL, shared with `tests/interp_generator.rs`.
+const NEAREST: &str = include_str!("../tests/programs/nearest_from_the_feeder.torpl");
 
 /// The line of `benches/line.rs`.
 fn line() -> (LineSpec, MoveTable, LineNames) {

@@ -5,37 +5,9 @@
 
 use crate::cell::{Cell, StartMode};
 use crate::diag::{Code, Diagnostic, FileId, Span};
-use crate::syntax::ast::{ExprKind, Place, Program, Stmt, StmtKind};
+use crate::syntax::ast::{ExprKind, Place, Program, Stmt, StmtKind, walk};
 use crate::syntax::fmt::place_text;
 use std::collections::{HashMap, HashSet};
-
-/// The blocks directly inside `s`.
-fn blocks(s: &Stmt) -> Vec<&[Stmt]> {
-    match &s.kind {
-        StmtKind::If { arms, otherwise } => arms
-            .iter()
-            .map(|(_, b)| b.as_slice())
-            .chain(otherwise.iter().map(Vec::as_slice))
-            .collect(),
-        StmtKind::Loop { body } | StmtKind::For { body, .. } => vec![body.as_slice()],
-        StmtKind::Select {
-            body, otherwise, ..
-        } => std::iter::once(body.as_slice())
-            .chain(otherwise.iter().map(Vec::as_slice))
-            .collect(),
-        _ => Vec::new(),
-    }
-}
-
-/// Calls `f` on every statement of `body`, nested ones included.
-fn walk<'a>(body: &'a [Stmt], f: &mut impl FnMut(&'a Stmt)) {
-    for s in body {
-        f(s);
-        for b in blocks(s) {
-            walk(b, f);
-        }
-    }
-}
 
 /// Every warning of `program`; `cell` adds those that need the line.
 pub fn lint(file: FileId, program: &Program, cell: Option<&Cell>) -> Vec<Diagnostic> {
@@ -80,7 +52,7 @@ fn unused_macros(file: FileId, program: &Program, bodies: &[&[Stmt]], out: &mut 
 /// W0003: what follows a HALT or a LOOP in the same block.
 fn unreachable(file: FileId, body: &[Stmt], out: &mut Vec<Diagnostic>) {
     for (i, s) in body.iter().enumerate() {
-        for b in blocks(s) {
+        for b in s.blocks() {
             unreachable(file, b, out);
         }
         let ends = match &s.kind {
@@ -108,7 +80,7 @@ fn unreachable(file: FileId, body: &[Stmt], out: &mut Vec<Diagnostic>) {
 fn starts(file: FileId, body: &[Stmt], out: &mut Vec<Diagnostic>) {
     let mut previous: Option<&Stmt> = None;
     for s in body {
-        for b in blocks(s) {
+        for b in s.blocks() {
             starts(file, b, out);
         }
         if let StmtKind::Start { device } = &s.kind {
@@ -157,7 +129,7 @@ fn spends_time<'a>(
             Some(b) if seen.insert(&*name.text) => spends_time(b, macros, seen),
             _ => false,
         },
-        _ => blocks(s).into_iter().any(|b| spends_time(b, macros, seen)),
+        _ => s.blocks().into_iter().any(|b| spends_time(b, macros, seen)),
     })
 }
 

@@ -130,23 +130,11 @@ impl<'a> Checker<'a> {
     /// Marks every macro that can reach itself through calls (E1010).
     fn find_recursion(&mut self, program: &'a Program) {
         fn calls<'b>(body: &'b [Stmt], out: &mut Vec<&'b Name>) {
-            for s in body {
-                match &s.kind {
-                    StmtKind::Call { name, .. } => out.push(name),
-                    StmtKind::If { arms, otherwise } => {
-                        arms.iter().for_each(|(_, b)| calls(b, out));
-                        otherwise.iter().for_each(|b| calls(b, out));
-                    }
-                    StmtKind::Loop { body } | StmtKind::For { body, .. } => calls(body, out),
-                    StmtKind::Select {
-                        body, otherwise, ..
-                    } => {
-                        calls(body, out);
-                        otherwise.iter().for_each(|b| calls(b, out));
-                    }
-                    _ => {}
+            walk(body, &mut |s| {
+                if let StmtKind::Call { name, .. } = &s.kind {
+                    out.push(name);
                 }
-            }
+            });
         }
         let graph: HashMap<&str, Vec<&Name>> = program
             .macros

@@ -37,7 +37,7 @@ pub fn check_files(
             // An invalid cell is reported once (by `cells`) and makes the run exit 2;
             // the program is still checked for what needs no cell.
             Some(cell_path) => match cells.get(&mut files, &cell_path, &mut diags) {
-                Some(cell) => Some(cell.clone()),
+                Some(cell) => Some(cell),
                 None => {
                     outcome = Outcome::BadInput;
                     None
@@ -50,7 +50,7 @@ pub fn check_files(
             loaded.file,
             text,
             &loaded.parse,
-            cell.as_ref(),
+            cell,
             verify::Budget::default(),
         ));
         file_diags.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));

@@ -149,27 +149,18 @@ impl<M: MoveTimeSource> Interpreter<M> {
     }
 
     fn name(&self, position: u32) -> &str {
-        self.position_names
-            .get(position as usize)
-            .map_or("?", String::as_str)
+        super::name(&self.position_names, position as usize)
     }
 
     fn part_name(&self, part: u32) -> &str {
-        self.part_names
-            .get(part as usize)
-            .map_or("?", String::as_str)
+        super::name(&self.part_names, part as usize)
     }
 
     /// Stops the robot with `diagnostic`.
     fn fail(&self, s: &mut RobotState, diagnostic: Diagnostic) -> Flow {
         s.error = Some(RuntimeError {
             diagnostic: Box::new(diagnostic),
-            at: Snapshot {
-                time: s.clock,
-                devices: (0..s.view.len()).map(|j| s.view.state(j)).collect(),
-                position: s.position,
-                hand: s.hand,
-            },
+            at: s.snapshot(s.clock),
         });
         s.phase = Phase::Stopped;
         s.sigma = f64::INFINITY;
@@ -343,7 +334,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
         let mut budget = MAX_STEPS;
         loop {
             if budget == 0 {
-                let span = self.span_at(s.pc);
+                let span = self.code.span_at(s.pc);
                 return self.error(
                     s,
                     DiagCode::E3006,
@@ -420,40 +411,10 @@ impl<M: MoveTimeSource> Interpreter<M> {
                     );
                 }
                 &Instr::Pickup { part, at, span } => {
-                    let at = self.pos(s, at)?;
-                    self.check_at(s, at, "PICKUP", span)?;
-                    self.check_hand(s, None, "PICKUP", span)?;
-                    s.pc += 1;
-                    let op = self.op(DeviceEvent::Pickup, at);
-                    return self.begin(
-                        s,
-                        Pending {
-                            out: RobotOutput {
-                                moved: None,
-                                op: Some(op),
-                            },
-                            part,
-                            span,
-                        },
-                    );
+                    return self.device_statement(s, DeviceEvent::Pickup, part, at, span);
                 }
                 &Instr::Place { part, on, span } => {
-                    let on = self.pos(s, on)?;
-                    self.check_at(s, on, "PLACE", span)?;
-                    self.check_hand(s, Some(part), "PLACE", span)?;
-                    s.pc += 1;
-                    let op = self.op(DeviceEvent::Place, on);
-                    return self.begin(
-                        s,
-                        Pending {
-                            out: RobotOutput {
-                                moved: None,
-                                op: Some(op),
-                            },
-                            part,
-                            span,
-                        },
-                    );
+                    return self.device_statement(s, DeviceEvent::Place, part, on, span);
                 }
                 &Instr::Start { device, span } => {
                     let d = self.pos(s, device)? as usize;
@@ -611,6 +572,38 @@ impl<M: MoveTimeSource> Interpreter<M> {
         }
     }
 
+    /// PICKUP (`event`) or PLACE of `part` at `at`: the robot must stand at
+    /// that device, EMPTY for a PICKUP, HOLDING `part` for a PLACE.
+    fn device_statement(
+        &self,
+        s: &mut RobotState,
+        event: DeviceEvent,
+        part: u32,
+        at: Pos,
+        span: Span,
+    ) -> Flow {
+        let at = self.pos(s, at)?;
+        let (what, hand) = match event {
+            DeviceEvent::Pickup => ("PICKUP", None),
+            _ => ("PLACE", Some(part)),
+        };
+        self.check_at(s, at, what, span)?;
+        self.check_hand(s, hand, what, span)?;
+        s.pc += 1;
+        let op = self.op(event, at);
+        self.begin(
+            s,
+            Pending {
+                out: RobotOutput {
+                    moved: None,
+                    op: Some(op),
+                },
+                part,
+                span,
+            },
+        )
+    }
+
     fn op(&self, event: DeviceEvent, device: u32) -> DeviceOp {
         let j = device as usize;
         let duration = match event {
@@ -650,10 +643,6 @@ impl<M: MoveTimeSource> Interpreter<M> {
             }
             _ => none,
         }
-    }
-
-    fn span_at(&self, pc: Pc) -> Span {
-        self.code.span_at(pc)
     }
 
     /// The operation under way ends: its effects, then the next statements.
@@ -753,6 +742,16 @@ impl<M: MoveTimeSource> Interpreter<M> {
 /// The robot's state with time taken out, for a model checker that treats
 /// every timing at once ([`crate::verify`]).
 impl RobotState {
+    /// Where the robot and the devices are, at simulated time `time`.
+    pub fn snapshot(&self, time: f64) -> Snapshot {
+        Snapshot {
+            time,
+            devices: (0..self.view.len()).map(|j| self.view.state(j)).collect(),
+            position: self.position,
+            hand: self.hand,
+        }
+    }
+
     /// Forgets the clock, the time left and the history that only time
     /// tells apart: afterwards two states that differ only in when things
     /// happen are equal. A LOOP's progress mark keeps only whether the loop's
@@ -868,7 +867,7 @@ impl<M: MoveTimeSource> Atomic for Interpreter<M> {
             Phase::Busy => self.finish(s),
             Phase::Run => self.run(s),
             Phase::Waiting => {
-                let span = self.span_at(s.pc);
+                let span = self.code.span_at(s.pc);
                 let waited = s.clock - s.waiting_since;
                 let _ = self.error(
                     s,

@@ -157,12 +157,7 @@ pub fn run<M: MoveTimeSource, O: Observer<LineComponent<Interpreter<M>>>>(
                 "deadlock: the robot waits for ever".to_string(),
             )
             .primary(format!("the robot waits {what}, but no device is working"));
-            let at = Snapshot {
-                time: robot.waiting_since,
-                devices: (0..robot.view.len()).map(|j| robot.view.state(j)).collect(),
-                position: robot.position,
-                hand: robot.hand,
-            };
+            let at = robot.snapshot(robot.waiting_since);
             Ending::Error(Box::new(with_snapshot(d, &at, &names, &parts)))
         }
         _ => Ending::Frame,
@@ -177,28 +172,34 @@ pub fn run<M: MoveTimeSource, O: Observer<LineComponent<Interpreter<M>>>>(
 /// Adds the simulated time and the states of the devices and the robot to a
 /// runtime diagnostic.
 fn with_snapshot(d: Diagnostic, at: &Snapshot, names: &[String], parts: &[String]) -> Diagnostic {
-    let devices: Vec<String> = at
-        .devices
+    let here = name(names, at.position as usize);
+    let hand = match at.hand {
+        None => "empty".to_string(),
+        Some(p) => format!("holding `{}`", name(parts, p as usize)),
+    };
+    d.note(format!("at simulated time {:.3} s", at.time))
+        .note(format!("devices: {}", device_states(&at.devices, names)))
+        .note(format!("robot: at `{here}`, {hand}"))
+}
+
+/// Every device's name and sensed state, `I READY, A WORKING, ...`; a part
+/// never started shows as `READY (unprocessed)`.
+pub fn device_states(states: &[line::DeviceState], names: &[String]) -> String {
+    let shown: Vec<String> = states
         .iter()
         .enumerate()
         .map(|(j, s)| {
-            let name = names.get(j).map_or("?", String::as_str);
             let state = match s {
                 line::DeviceState::Loaded => "READY (unprocessed)",
                 s => s.torpl_name(),
             };
-            format!("{name} {state}")
+            format!("{} {state}", name(names, j))
         })
         .collect();
-    let here = names.get(at.position as usize).map_or("?", String::as_str);
-    let hand = match at.hand {
-        None => "empty".to_string(),
-        Some(p) => format!(
-            "holding `{}`",
-            parts.get(p as usize).map_or("?", String::as_str)
-        ),
-    };
-    d.note(format!("at simulated time {:.3} s", at.time))
-        .note(format!("devices: {}", devices.join(", ")))
-        .note(format!("robot: at `{here}`, {hand}"))
+    shown.join(", ")
+}
+
+/// `names[i]`, or `?` past the end.
+pub fn name(names: &[String], i: usize) -> &str {
+    names.get(i).map_or("?", String::as_str)
 }

@@ -424,34 +424,28 @@ impl<'a> Plane<'a> {
                 .map(|(a, b)| a * sdd + b * mu * mu)
                 .collect();
             let torque: Vec<f64> = self.arm.inverse(&q, &qd, &qdd).iter().copied().collect();
-            if k + 1 < x.len() {
-                let dt = 2.0 * self.ds / (mu + x[k + 1].max(0.0).sqrt());
+            // The effort of the segment that starts here, if one does.
+            let step = x.get(k + 1).map(|next| {
+                let dt = 2.0 * self.ds / (mu + next.max(0.0).sqrt());
                 let e: f64 = torque
                     .iter()
                     .zip(&self.arm.torque_max)
                     .map(|(u, m)| (u / m).powi(2))
                     .sum();
-                samples.push(Sample {
-                    t,
-                    s,
-                    sdot: mu,
-                    q,
-                    qd,
-                    qdd,
-                    torque,
-                });
+                (e, dt)
+            });
+            samples.push(Sample {
+                t,
+                s,
+                sdot: mu,
+                q,
+                qd,
+                qdd,
+                torque,
+            });
+            if let Some((e, dt)) = step {
                 energy += e * dt;
                 t += dt;
-            } else {
-                samples.push(Sample {
-                    t,
-                    s,
-                    sdot: mu,
-                    q,
-                    qd,
-                    qdd,
-                    torque,
-                });
             }
         }
         Trajectory {

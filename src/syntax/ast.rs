@@ -110,6 +110,37 @@ pub enum StmtKind {
     Error,
 }
 
+impl Stmt {
+    /// The blocks directly inside this statement: an IF's arms and ELSE, a
+    /// LOOP's, FOR's or SELECT's body and a SELECT's ELSE.
+    pub fn blocks(&self) -> Vec<&[Stmt]> {
+        match &self.kind {
+            StmtKind::If { arms, otherwise } => arms
+                .iter()
+                .map(|(_, b)| b.as_slice())
+                .chain(otherwise.iter().map(Vec::as_slice))
+                .collect(),
+            StmtKind::Loop { body } | StmtKind::For { body, .. } => vec![body.as_slice()],
+            StmtKind::Select {
+                body, otherwise, ..
+            } => std::iter::once(body.as_slice())
+                .chain(otherwise.iter().map(Vec::as_slice))
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+}
+
+/// Calls `f` on every statement of `body`, nested ones included, in order.
+pub fn walk<'a>(body: &'a [Stmt], f: &mut impl FnMut(&'a Stmt)) {
+    for s in body {
+        f(s);
+        for b in s.blocks() {
+            walk(b, f);
+        }
+    }
+}
+
 /// A position or device reference: a name, or `M[expr]`.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Place {

@@ -404,11 +404,7 @@ impl Search<'_> {
     }
 
     fn position(&self, j: u32) -> &str {
-        self.interp
-            .names()
-            .0
-            .get(j as usize)
-            .map_or("?", String::as_str)
+        interp::name(self.interp.names().0, j as usize)
     }
 
     /// `line L `text``, the statement at `span`.
@@ -423,31 +419,20 @@ impl Search<'_> {
 
     /// The devices' and the robot's states.
     fn describe(&self, s: &RobotState) -> String {
-        let devices: Vec<DeviceState> = (0..s.view.len()).map(|j| s.view.state(j)).collect();
-        self.describe_parts(&devices, s.position, s.hand)
+        let at = s.snapshot(0.0);
+        self.describe_parts(&at.devices, at.position, at.hand)
     }
 
     fn describe_parts(&self, states: &[DeviceState], position: u32, held: Option<u32>) -> String {
         let (positions, parts) = self.interp.names();
-        let devices: Vec<String> = states
-            .iter()
-            .enumerate()
-            .map(|(j, &st)| {
-                let state = match st {
-                    DeviceState::Loaded => "READY (unprocessed)",
-                    st => st.torpl_name(),
-                };
-                format!("{} {state}", positions.get(j).map_or("?", String::as_str))
-            })
-            .collect();
-        let at = positions.get(position as usize).map_or("?", String::as_str);
         let hand = match held {
             None => "empty".to_string(),
-            Some(p) => format!(
-                "holding {}",
-                parts.get(p as usize).map_or("?", String::as_str)
-            ),
+            Some(p) => format!("holding {}", interp::name(parts, p as usize)),
         };
-        format!("{}; robot at {at}, {hand}", devices.join(", "))
+        format!(
+            "{}; robot at {}, {hand}",
+            interp::device_states(states, positions),
+            interp::name(positions, position as usize)
+        )
     }
 }
