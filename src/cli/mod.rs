@@ -5,6 +5,7 @@
 pub mod check;
 mod fmt;
 pub mod input;
+pub mod plan;
 pub mod run;
 
 use crate::cell::Criterion;
@@ -69,6 +70,26 @@ enum Command {
         #[arg(long, value_name = "F.csv")]
         trace: Option<PathBuf>,
     },
+    /// Plan one move: the collision-free path of the effector from one position to another (A*).
+    Plan {
+        /// The cell file.
+        cell: PathBuf,
+        /// The position the move starts at (a device or an extra position).
+        #[arg(long, value_name = "P")]
+        from: String,
+        /// The position the move goes to.
+        #[arg(long, value_name = "Q")]
+        to: String,
+        /// The robot holds a part (the largest of the cell's parts) during the move.
+        #[arg(long)]
+        holding: bool,
+        /// What the move optimises; by default the cell's `motion.criterion`
+        /// (the path is the shortest either way; the trajectory will differ).
+        #[arg(long, value_enum)]
+        criterion: Option<CriterionArg>,
+        #[arg(long, value_enum, default_value_t)]
+        format: Format,
+    },
     /// Rewrite programs in the canonical layout, keeping every comment.
     Fmt {
         /// The programs to format, in place.
@@ -87,6 +108,15 @@ pub enum CriterionArg {
     Time,
     /// The least effort (squared torques over their limits).
     Energy,
+}
+
+impl CriterionArg {
+    fn criterion(self) -> Criterion {
+        match self {
+            CriterionArg::Time => Criterion::Time,
+            CriterionArg::Energy => Criterion::Energy,
+        }
+    }
 }
 
 fn parse_horizon(s: &str) -> Result<f64, String> {
@@ -136,14 +166,28 @@ pub fn main() -> ExitCode {
                 file,
                 cell,
                 stop,
-                criterion: criterion.map(|c| match c {
-                    CriterionArg::Time => Criterion::Time,
-                    CriterionArg::Energy => Criterion::Energy,
-                }),
+                criterion: criterion.map(CriterionArg::criterion),
                 trace,
             };
             run::run(&args, format)
         }
+        Command::Plan {
+            cell,
+            from,
+            to,
+            holding,
+            criterion,
+            format,
+        } => plan::run(
+            &plan::PlanArgs {
+                cell: &cell,
+                from: &from,
+                to: &to,
+                holding,
+                criterion: criterion.map(CriterionArg::criterion),
+            },
+            format,
+        ),
         Command::Fmt { files, check } => fmt::run(&files, check),
     };
     outcome.into()

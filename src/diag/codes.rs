@@ -274,4 +274,34 @@ codes! {
 
     /// `WAIT FOR c TIMEOUT t`: the condition did not hold within t seconds.
     E3007 "wait-timeout" Error "WAIT timed out";
+
+    // ---- E4xxx: geometry ----------------------------------------------------------
+    //
+    // The path planner (`torpl plan`, and `torpl run` for every MOVE) reports
+    // these at the position in the cell file; see the book's planning chapter.
+
+    /// No configuration of the arm's joint grid puts the effector within the
+    /// terminal tolerance of the position: it is too far from the base, too
+    /// close to it, or outside what the joint limits allow. The message gives
+    /// the distance of the nearest reachable effector position.
+    E4001 "position-out-of-reach" Error "the position is out of the arm's reach";
+
+    /// The configuration a move starts from (the parking configuration, or
+    /// where the previous move ended) collides with a body of the scene or the
+    /// robot itself; the message names the body.
+    E4002 "start-in-collision" Error "the move starts in a collision";
+
+    /// Every configuration that reaches the target position collides; the
+    /// message names what the nearest one collides with. Move the position or
+    /// the body, or make the link radius or the part smaller.
+    E4003 "goal-in-collision" Error "every configuration at the target collides";
+
+    /// A* found no collision-free path: every configuration reachable from the
+    /// start was expanded (the target is walled in), or the node or time
+    /// budget ran out first. The message gives the nodes expanded.
+    E4004 "no-path" Error "no collision-free path";
+
+    /// The planner takes arms of at most 8 joints whose joint grid (the product
+    /// of the joints' step counts) can be indexed in 128 bits.
+    E4005 "arm-too-large-to-plan" Error "the arm is too large for the path planner";
 }

@@ -10,8 +10,16 @@
 //!   pairs, a trapezoidal-profile estimate from the straight-line distance.
 //!   The geometric and dynamic planners replace the estimate when they land;
 //!   the override table stays.
+//! - [`kinematics`], [`scene`], [`path`]: the discrete kinematic model of the
+//!   arm, the workscene and the A* collision-free path planner (eq. 34-53).
+//! - [`planned`]: the planner of a cell and the move-time source of planned
+//!   paths.
 
 pub mod estimate;
+pub mod kinematics;
+pub mod path;
+pub mod planned;
+pub mod scene;
 
 pub use crate::cell::Criterion;
 use crate::diag::Diagnostic;
@@ -28,6 +36,9 @@ pub enum MoveSource {
     Estimate,
     /// A fixed table given by the caller (benchmarks, tests).
     Table,
+    /// The planned collision-free path ([`planned`]): its effector length,
+    /// timed by the trapezoidal profile.
+    Planned,
 }
 
 impl MoveSource {
@@ -36,6 +47,7 @@ impl MoveSource {
             MoveSource::Override => "override",
             MoveSource::Estimate => "estimate",
             MoveSource::Table => "table",
+            MoveSource::Planned => "planned",
         }
     }
 }
@@ -68,6 +80,15 @@ pub trait MoveTimeSource {
     fn positions(&self) -> usize;
 
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>>;
+
+    /// What the report shows for a kind of move after the run (its path
+    /// length and source), without making the move: by default the answer
+    /// to the query again. A source whose answer depends on the moves before
+    /// (the planner follows the robot's configuration) gives its summary of
+    /// the moves made; `None` if there is none.
+    fn summary(&self, q: MoveQuery) -> Option<MoveTime> {
+        self.move_time(q).ok()
+    }
 }
 
 impl<T: MoveTimeSource + ?Sized> MoveTimeSource for &T {
@@ -77,5 +98,9 @@ impl<T: MoveTimeSource + ?Sized> MoveTimeSource for &T {
 
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
         (**self).move_time(q)
+    }
+
+    fn summary(&self, q: MoveQuery) -> Option<MoveTime> {
+        (**self).summary(q)
     }
 }

@@ -31,7 +31,7 @@ pub struct MoveRow {
     pub duration: f64,
     /// The effector's path length (m): planned, else the straight line.
     pub path_length: f64,
-    /// Where the move time came from: `override`, `estimate` (or `table`).
+    /// Where the move time came from: `override`, `planned`, `estimate` (or `table`).
     pub source: MoveSource,
 }
 
@@ -97,16 +97,16 @@ impl RunReport {
             .moves
             .iter()
             .map(|m| {
-                let answer = moves.move_time(MoveQuery {
+                let answer = moves.summary(MoveQuery {
                     from: m.from,
                     to: m.to,
                     holding: m.holding,
                     criterion,
                 });
                 let (path_length, source) = match answer {
-                    Ok(t) => (t.path_length, t.source),
+                    Some(t) => (t.path_length, t.source),
                     // The run made this move, so the source answered before.
-                    Err(_) => (0.0, MoveSource::Estimate),
+                    None => (0.0, MoveSource::Estimate),
                 };
                 MoveRow {
                     from: name(m.from),

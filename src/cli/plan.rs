@@ -1,0 +1,246 @@
+//! `torpl plan CELL --from P --to Q [--holding] [--criterion time|energy]
+//! [--format human|json]`: one move's collision-free path (A*, eq. 49-53)
+//! and its summary (TORPL.md section 5, the `path` part of the JSON; the
+//! trajectory comes with the dynamic planner and is `null` until then).
+
+use super::check::print_diagnostics;
+use super::{Format, Outcome};
+use crate::cell::{self, Cell, Criterion, Robot};
+use crate::diag::{Code, Diagnostic, FileId, Files, Span, render};
+use crate::plan::planned::{PlannedMove, Planner};
+use serde::Serialize;
+use std::path::Path;
+
+/// What `torpl plan` was asked.
+#[derive(Clone, Debug)]
+pub struct PlanArgs<'a> {
+    pub cell: &'a Path,
+    pub from: &'a str,
+    pub to: &'a str,
+    pub holding: bool,
+    /// `--criterion`, else the cell's.
+    pub criterion: Option<Criterion>,
+}
+
+/// The `path` object of TORPL.md section 5.
+#[derive(Clone, Debug, Serialize)]
+pub struct PathJson {
+    /// path* (eq. 51): joint angles (rad), c_init first, c_final last.
+    pub waypoints: Vec<Vec<f64>>,
+    /// The effector's path length (m).
+    pub effector_length: f64,
+    pub nodes_expanded: u64,
+    /// Configurations tested for collision (nodes and points inside edges).
+    pub collision_checks: u64,
+    pub plan_ms: f64,
+}
+
+/// The planner's settings, derived from the cell.
+#[derive(Clone, Debug, Serialize)]
+pub struct PlannerJson {
+    /// ε (m): the terminal set is every configuration whose effector lies this
+    /// near the target.
+    pub tolerance: f64,
+    /// The start and target devices' bodies are left out while the effector
+    /// is this near their positions (m).
+    pub approach_radius: f64,
+    /// Configurations tested per edge (the last one is the edge's end).
+    pub edge_checks: u32,
+    /// How much every shape is grown in the tests (m).
+    pub edge_margin: f64,
+    pub node_budget: u64,
+    pub time_budget_s: f64,
+}
+
+/// The JSON object of `torpl plan`.
+#[derive(Clone, Debug, Serialize)]
+pub struct PlanJson<'a> {
+    pub from: &'a str,
+    pub to: &'a str,
+    pub holding: bool,
+    pub criterion: Criterion,
+    pub path: PathJson,
+    /// Always `null`: the dynamic planner is not there yet.
+    pub trajectory: Option<()>,
+    pub robot: &'a Robot,
+    pub planner: PlannerJson,
+}
+
+/// What `torpl plan` found, without printing.
+pub struct PlanResult {
+    pub files: Files,
+    pub diagnostics: Vec<Diagnostic>,
+    /// The JSON object and the human summary.
+    pub output: Option<(serde_json::Value, String)>,
+    pub outcome: Outcome,
+}
+
+pub fn run(args: &PlanArgs, format: Format) -> Outcome {
+    let r = execute(args);
+    match format {
+        Format::Json => {
+            let mut all = render::json_value(&r.files, &r.diagnostics);
+            let mut out = match &r.output {
+                Some((v, _)) => v.clone(),
+                None => serde_json::json!({}),
+            };
+            out["diagnostics"] = all["diagnostics"].take();
+            println!("{out}");
+        }
+        Format::Human => {
+            print_diagnostics(&r.files, &r.diagnostics, Format::Human);
+            if let Some((_, human)) = &r.output {
+                print!("{human}");
+            }
+        }
+    }
+    r.outcome
+}
+
+/// Loads the cell and plans the move.
+pub fn execute(args: &PlanArgs) -> PlanResult {
+    let mut files = Files::new();
+    let done = |files, diagnostics, outcome| PlanResult {
+        files,
+        diagnostics,
+        output: None,
+        outcome,
+    };
+    let (cell, file) = match cell::load(&mut files, &args.cell.display().to_string()) {
+        Ok(ok) => ok,
+        Err(d) => return done(files, d, Outcome::BadInput),
+    };
+    let names: Vec<&str> = cell.position_names().collect();
+    let mut diagnostics = Vec::new();
+    let mut index = |name: &str, flag: &str| match names.iter().position(|n| *n == name) {
+        Some(i) => Some(i),
+        None => {
+            diagnostics.push(unknown_position(&cell, file, name, flag));
+            None
+        }
+    };
+    let (from, to) = (index(args.from, "--from"), index(args.to, "--to"));
+    let (Some(from), Some(to)) = (from, to) else {
+        return done(files, diagnostics, Outcome::BadInput);
+    };
+    let planner = Planner::new(&cell, file);
+    let planned = planner
+        .start_at(from)
+        .and_then(|c_init| planner.plan(from, to, args.holding, &c_init));
+    let planned = match planned {
+        Ok(p) => p,
+        Err(d) => return done(files, vec![*d], Outcome::ProgramErrors),
+    };
+    let criterion = args.criterion.unwrap_or(cell.motion.criterion);
+    let json = PlanJson {
+        from: args.from,
+        to: args.to,
+        holding: args.holding,
+        criterion,
+        path: path_json(&planner, &planned),
+        trajectory: None,
+        robot: &cell.robot,
+        planner: planner_json(&planner, args.holding),
+    };
+    let human = human(&planner, &json, &planned);
+    // Plain data (numbers, strings, lists) always serialises.
+    let value = serde_json::to_value(&json).unwrap_or_default();
+    PlanResult {
+        files,
+        diagnostics,
+        output: Some((value, human)),
+        outcome: Outcome::Ok,
+    }
+}
+
+fn path_json(planner: &Planner, m: &PlannedMove) -> PathJson {
+    PathJson {
+        waypoints: m
+            .path
+            .configs
+            .iter()
+            .map(|c| planner.arm.angles(c))
+            .collect(),
+        effector_length: m.path.effector_length,
+        nodes_expanded: m.path.nodes_expanded,
+        collision_checks: m.path.collision_checks,
+        plan_ms: m.plan_time.as_secs_f64() * 1000.0,
+    }
+}
+
+fn planner_json(planner: &Planner, holding: bool) -> PlannerJson {
+    let edge = planner.edge(holding);
+    PlannerJson {
+        tolerance: planner.tolerance,
+        approach_radius: planner.approach,
+        edge_checks: edge.steps,
+        edge_margin: edge.margin,
+        node_budget: planner.budget.nodes,
+        time_budget_s: planner.budget.time.as_secs_f64(),
+    }
+}
+
+fn human(planner: &Planner, j: &PlanJson, m: &PlannedMove) -> String {
+    use std::fmt::Write;
+    let deg = |q: &[f64]| {
+        q.iter()
+            .map(|a| format!("{:.0}", a.to_degrees()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let first = &j.path.waypoints[0];
+    let last = &j.path.waypoints[j.path.waypoints.len() - 1];
+    let (a, b) = (
+        planner.point(planner_index(planner, j.from)),
+        planner.point(planner_index(planner, j.to)),
+    );
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "move {} -> {} {}",
+        j.from,
+        j.to,
+        if j.holding { "holding" } else { "empty" }
+    );
+    let _ = writeln!(
+        s,
+        "  path*          {} configurations, from ({}) deg to ({}) deg",
+        j.path.waypoints.len(),
+        deg(first),
+        deg(last)
+    );
+    let _ = writeln!(
+        s,
+        "  effector       {:.3} m along the path, {:.3} m straight",
+        j.path.effector_length,
+        (b - a).norm()
+    );
+    let _ = writeln!(
+        s,
+        "  move time      {:.3} s (trapezoidal estimate over the path)",
+        planner.duration(m.path.effector_length)
+    );
+    let _ = writeln!(
+        s,
+        "  search         {} nodes expanded, {} collision checks, planned in {:.1} ms",
+        j.path.nodes_expanded, j.path.collision_checks, j.path.plan_ms
+    );
+    s
+}
+
+fn planner_index(planner: &Planner, name: &str) -> usize {
+    (0..planner.positions())
+        .find(|&i| planner.name(i) == name)
+        .unwrap_or(0)
+}
+
+fn unknown_position(cell: &Cell, file: FileId, name: &str, flag: &str) -> Diagnostic {
+    let names: Vec<&str> = cell.position_names().collect();
+    Diagnostic::new(
+        Code::E1002,
+        file,
+        Span::new(0, 0),
+        format!("`{flag} {name}`: the cell has no position `{name}`"),
+    )
+    .note(format!("its positions are {}", names.join(", ")))
+}

@@ -1,0 +1,373 @@
+//! The discrete kinematic model of the arm, M_robot = (U, C, f) of the paper
+//! (eq. 37-48), and its skeleton (eq. 35-36), on nalgebra.
+//!
+//! - A joint's state is its grid index j_i in J_i = {0, ..., N_i} (eq. 41): the
+//!   angle is q_i = q_i^min + j_i dq_i, with N_i = floor((q_i^max - q_i^min) / dq_i).
+//! - An input u in {-1, 0, +1}^n moves every joint by at most one step; the
+//!   one-step transition [`Arm::transition`] is λ_i of eq. 44 joint by joint
+//!   (a joint at its limit stays there).
+//! - The skeleton c = (P_1, ..., P_{n+1}) (eq. 35) follows TORPL.md section 1a:
+//!   joint 1 turns the arm plane about z (q1 = 0: the plane holds +x), joint 2
+//!   sets link 1's elevation above the horizontal, joint i > 2 link i-1's angle
+//!   against link i-2. Joints 1 and 2 both sit at the base point
+//!   (0, 0, base_height), so P_1 = P_2; P_{i+1} is the far end of link i-1 and
+//!   P_{n+1} the effector.
+
+use crate::cell::{MAX_JOINTS, Robot};
+use nalgebra::Vector3;
+
+/// A configuration of the discrete model: the grid index j_i of each joint
+/// (eq. 41); entries past the arm's n joints are 0.
+pub type Grid = [i32; MAX_JOINTS];
+
+/// The arm's kinematics, with the grid of every joint.
+#[derive(Clone, Debug)]
+pub struct Arm {
+    n: usize,
+    base_height: f64,
+    /// l_1 .. l_{n-1}.
+    lengths: Vec<f64>,
+    min: Vec<f64>,
+    step: Vec<f64>,
+    /// N_i of eq. 41.
+    count: Vec<i32>,
+    /// cos and sin of q_i at every grid index, per joint.
+    trig: Vec<Vec<(f64, f64)>>,
+    pub link_radius: f64,
+}
+
+impl Arm {
+    pub fn new(robot: &Robot) -> Arm {
+        let n = robot.joints.len().min(MAX_JOINTS);
+        let mut min = Vec::with_capacity(n);
+        let mut step = Vec::with_capacity(n);
+        let mut count = Vec::with_capacity(n);
+        let mut trig = Vec::with_capacity(n);
+        for j in &robot.joints[..n] {
+            // The validator keeps (max - min) / step <= 100,000 and step > 0.
+            let steps = ((j.max - j.min) / j.step + 1e-9).floor().max(0.0) as i32;
+            min.push(j.min);
+            step.push(j.step);
+            count.push(steps);
+            trig.push(
+                (0..=steps)
+                    .map(|k| {
+                        let (s, c) = (j.min + f64::from(k) * j.step).sin_cos();
+                        (c, s)
+                    })
+                    .collect(),
+            );
+        }
+        Arm {
+            n,
+            base_height: robot.base_height,
+            lengths: robot.links.iter().map(|l| l.length).collect(),
+            min,
+            step,
+            count,
+            trig,
+            link_radius: robot.link_radius,
+        }
+    }
+
+    /// n, the number of joints.
+    pub fn joints(&self) -> usize {
+        self.n
+    }
+
+    /// N_i: joint i's largest grid index (0-based i).
+    pub fn grid_max(&self, i: usize) -> i32 {
+        self.count[i]
+    }
+
+    /// dq_i (rad).
+    pub fn step(&self, i: usize) -> f64 {
+        self.step[i]
+    }
+
+    /// The sum of the link lengths: the arm's reach from the base point.
+    pub fn reach(&self) -> f64 {
+        self.lengths.iter().sum()
+    }
+
+    /// The base point P_1 = P_2.
+    pub fn base(&self) -> Vector3<f64> {
+        Vector3::new(0.0, 0.0, self.base_height)
+    }
+
+    /// Conv of eq. 51: the joint angles q of a grid configuration (rad).
+    pub fn angles(&self, c: &Grid) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| self.min[i] + f64::from(c[i]) * self.step[i])
+            .collect()
+    }
+
+    /// λ of eq. 44, joint by joint: the configuration after input `u`, each
+    /// joint clamped to its range.
+    pub fn transition(&self, c: &Grid, u: &[i8]) -> Grid {
+        let mut next = *c;
+        for i in 0..self.n {
+            next[i] = (c[i] + i32::from(u[i])).clamp(0, self.count[i]);
+        }
+        next
+    }
+
+    /// The effector P_{n+1} of a grid configuration, from the tables of cos and
+    /// sin (the A* search calls this for every successor).
+    pub fn effector(&self, c: &Grid) -> Vector3<f64> {
+        let (rho, h) = self.planar(c);
+        let (c1, s1) = self.trig[0][c[0] as usize];
+        Vector3::new(rho * c1, rho * s1, self.base_height + h)
+    }
+
+    /// The effector in the arm plane: (distance from the z axis along the
+    /// plane's direction, height above the base point), for joints 2..n.
+    pub fn planar(&self, c: &Grid) -> (f64, f64) {
+        let (mut cphi, mut sphi) = (1.0, 0.0);
+        let (mut rho, mut h) = (0.0, 0.0);
+        for k in 1..self.n {
+            let (ck, sk) = self.trig[k][c[k] as usize];
+            (cphi, sphi) = (cphi * ck - sphi * sk, sphi * ck + cphi * sk);
+            rho += self.lengths[k - 1] * cphi;
+            h += self.lengths[k - 1] * sphi;
+        }
+        (rho, h)
+    }
+
+    /// The skeleton c = (P_1, ..., P_{n+1}) (eq. 35) at joint angles `q`; only
+    /// the first n + 1 points of `out` are written.
+    pub fn skeleton(&self, q: &[f64], out: &mut [Vector3<f64>; MAX_JOINTS + 1]) {
+        let (s1, c1) = q[0].sin_cos();
+        let radial = Vector3::new(c1, s1, 0.0);
+        let up = Vector3::z();
+        out[0] = self.base();
+        out[1] = out[0];
+        let mut phi = 0.0;
+        for k in 1..self.n {
+            phi += q[k];
+            let (s, c) = phi.sin_cos();
+            out[k + 1] = out[k] + self.lengths[k - 1] * (c * radial + s * up);
+        }
+    }
+
+    /// The grid angles of configuration `c` moved a fraction `t` of the way to
+    /// `d` (an edge of the state graph, for the interpolated edge check).
+    pub fn between(&self, c: &Grid, d: &Grid, t: f64, out: &mut [f64; MAX_JOINTS]) {
+        for (i, o) in out.iter_mut().enumerate().take(self.n) {
+            let j = f64::from(c[i]) + t * f64::from(d[i] - c[i]);
+            *o = self.min[i] + j * self.step[i];
+        }
+    }
+
+    /// The largest distance any point within `extra` of the effector (a held
+    /// part) or of the skeleton can travel when every joint moves by one step
+    /// at once: Σ dq_i × lever_i, where joint 1's lever is the horizontal reach
+    /// and joint i's (i >= 2) is the length of the links it moves, each plus
+    /// `extra`.
+    pub fn step_sweep(&self, extra: f64) -> f64 {
+        (0..self.n)
+            .map(|i| {
+                let lever = if i == 0 {
+                    self.reach()
+                } else {
+                    self.lengths[i - 1..].iter().sum()
+                };
+                self.step[i] * (lever + extra)
+            })
+            .sum()
+    }
+
+    /// The terminal tolerance ε: half of [`Arm::step_sweep`] without a part.
+    /// Every point the arm reaches at joint angles within its grid's range lies
+    /// within ε of the effector of the nearest grid configuration (each joint
+    /// is at most half a step from a grid angle), so the terminal set C_F of a
+    /// reachable position is never empty.
+    pub fn tolerance(&self) -> f64 {
+        0.5 * self.step_sweep(0.0)
+    }
+
+    /// The planar grid (joints 2..n) as an odometer: the number of its
+    /// configurations, saturating.
+    pub fn planar_size(&self) -> u64 {
+        self.count[1..]
+            .iter()
+            .fold(1u64, |a, &k| a.saturating_mul(k as u64 + 1))
+    }
+
+    /// Every grid configuration whose effector lies within `radius` of `p`,
+    /// with its distance, nearest first; and the distance of the nearest grid
+    /// configuration to `p` (also when it is farther than `radius`). `None`
+    /// when the planar grid holds more than `limit` configurations (the scan
+    /// would be too slow). Joint 1 is searched around the directions towards
+    /// `p` (and away from it, for an arm bent back over its base).
+    pub fn near(&self, p: &Vector3<f64>, radius: f64, limit: u64) -> Option<Near> {
+        if self.planar_size() > limit {
+            return None;
+        }
+        let rt = (p.x * p.x + p.y * p.y).sqrt();
+        let theta = p.y.atan2(p.x);
+        let dz = p.z - self.base_height;
+        let mut c: Grid = [0; MAX_JOINTS];
+        let mut nearest = f64::INFINITY;
+        let mut within = Vec::new();
+        loop {
+            let (rho, h) = self.planar(&c);
+            let ideal = if rho >= 0.0 {
+                theta
+            } else {
+                theta + std::f64::consts::PI
+            };
+            // Candidate joint-1 indices: the grid angles next to the ideal
+            // direction, over the turns joint 1's range may cover.
+            let mut best = f64::INFINITY;
+            for turn in -2..=2 {
+                let a = ideal + f64::from(turn) * std::f64::consts::TAU;
+                let x = (a - self.min[0]) / self.step[0];
+                let lo = (x.floor() as i64).clamp(0, i64::from(self.count[0])) as i32;
+                let hi = (x.ceil() as i64).clamp(0, i64::from(self.count[0])) as i32;
+                for j in [lo, hi] {
+                    let d = self.distance_at(j, rho, h, rt, theta, dz);
+                    best = best.min(d);
+                    if d <= radius {
+                        // Walk outwards while still within the radius.
+                        for dir in [-1, 1] {
+                            let mut k = j;
+                            loop {
+                                let dk = self.distance_at(k, rho, h, rt, theta, dz);
+                                if dk > radius {
+                                    break;
+                                }
+                                let mut g = c;
+                                g[0] = k;
+                                within.push((dk, g));
+                                k += dir;
+                                if k < 0 || k > self.count[0] {
+                                    break;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            nearest = nearest.min(best);
+            // Next planar configuration (odometer over joints 2..n).
+            let mut i = 1;
+            loop {
+                if i >= self.n {
+                    within.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    within.dedup_by(|a, b| a.1 == b.1);
+                    return Some(Near { nearest, within });
+                }
+                if c[i] < self.count[i] {
+                    c[i] += 1;
+                    break;
+                }
+                c[i] = 0;
+                i += 1;
+            }
+        }
+    }
+
+    fn distance_at(&self, j1: i32, rho: f64, h: f64, rt: f64, theta: f64, dz: f64) -> f64 {
+        let q1 = self.min[0] + f64::from(j1) * self.step[0];
+        let d2 = rt * rt + rho * rho - 2.0 * rt * rho * (q1 - theta).cos() + (dz - h) * (dz - h);
+        d2.max(0.0).sqrt()
+    }
+}
+
+/// The answer of [`Arm::near`].
+#[derive(Clone, Debug)]
+pub struct Near {
+    /// The distance from the point to the nearest grid configuration's effector.
+    pub nearest: f64,
+    /// The configurations within the radius, nearest first.
+    pub within: Vec<(f64, Grid)>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell::{Joint, Link};
+
+    pub(crate) fn robot(steps_deg: f64) -> Robot {
+        let joint = |min: f64, max: f64| Joint {
+            min: min.to_radians(),
+            max: max.to_radians(),
+            step: steps_deg.to_radians(),
+            torque_max: 100.0,
+            friction: 0.0,
+            velocity_max: None,
+            rotor_inertia: 0.0,
+        };
+        let link = |length| Link {
+            length,
+            mass: 1.0,
+            com: 0.5,
+            inertia: 0.0,
+        };
+        Robot {
+            base_height: 0.5,
+            link_radius: 0.04,
+            pickup_time: 1.0,
+            place_time: 1.0,
+            parking: "parking".into(),
+            joints: vec![
+                joint(-180.0, 180.0),
+                joint(-30.0, 110.0),
+                joint(-160.0, 160.0),
+            ],
+            links: vec![link(0.7), link(0.6)],
+        }
+    }
+
+    #[test]
+    fn skeleton_follows_the_conventions_of_section_1a() {
+        let arm = Arm::new(&robot(1.0));
+        let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
+        // q1 = 90 deg: the arm plane holds +y; link 1 horizontal, link 2 up.
+        let q = [90f64.to_radians(), 0.0, 90f64.to_radians()];
+        arm.skeleton(&q, &mut p);
+        assert!((p[0] - Vector3::new(0.0, 0.0, 0.5)).norm() < 1e-12);
+        assert_eq!(p[0], p[1]);
+        assert!((p[2] - Vector3::new(0.0, 0.7, 0.5)).norm() < 1e-12);
+        assert!((p[3] - Vector3::new(0.0, 0.7, 1.1)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn table_effector_equals_the_skeleton() {
+        let arm = Arm::new(&robot(1.0));
+        let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
+        for c in [[10, 20, 30], [359, 0, 320], [180, 140, 1]] {
+            let mut g: Grid = [0; MAX_JOINTS];
+            g[..3].copy_from_slice(&c);
+            arm.skeleton(&arm.angles(&g), &mut p);
+            assert!((arm.effector(&g) - p[3]).norm() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn transition_clamps_at_the_joint_limits() {
+        let arm = Arm::new(&robot(1.0));
+        let mut c: Grid = [0; MAX_JOINTS];
+        c[1] = arm.grid_max(1);
+        let next = arm.transition(&c, &[-1, 1, 1]);
+        assert_eq!(&next[..3], &[0, arm.grid_max(1), 1]);
+    }
+
+    #[test]
+    fn every_reachable_point_has_a_grid_configuration_within_the_tolerance() {
+        let arm = Arm::new(&robot(1.0));
+        let eps = arm.tolerance();
+        let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
+        for q in [[0.3, 0.2, -0.7], [-2.0, 1.1, 0.4], [3.0, -0.3, 2.5]] {
+            arm.skeleton(&q, &mut p);
+            let near = arm.near(&p[3], eps, u64::MAX).unwrap();
+            assert!(near.nearest <= eps, "{} > {eps}", near.nearest);
+            assert!(!near.within.is_empty());
+        }
+        let far = arm
+            .near(&Vector3::new(3.0, 0.0, 0.5), eps, u64::MAX)
+            .unwrap();
+        assert!((far.nearest - 1.7).abs() < 1e-3 && far.within.is_empty());
+    }
+}

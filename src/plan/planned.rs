@@ -1,0 +1,583 @@
+//! Planned moves: the [`Planner`] of one cell (its workscene, its arm and the
+//! A* search of [`super::path`]) and [`PlannedMoves`], the move-time source of
+//! `torpl run` that plans each move and caches it.
+//!
+//! Start configurations (eq. 49, c_init = the previous move's c_final): the
+//! robot starts in the parking configuration c_park: among the collision-free
+//! grid configurations within ε of the parking position, the elbow-up one
+//! (its inner joint points P_3..P_n highest), then the nearest; every move then
+//! starts where the previous one ended. A move from a position the robot has
+//! not reached by a planned move (`torpl plan --from P`, or after an
+//! overridden move) starts in the configuration in which the EMPTY move from
+//! parking to P ends.
+//!
+//! The move time of a planned move, until the dynamic planner lands, is the
+//! trapezoidal estimate ([`trapezoid_time`]) over the planned effector path's
+//! length, with the cell's `max_speed` and `max_acceleration`.
+
+use super::estimate::{CellMoveTimes, trapezoid_time};
+use super::kinematics::{Arm, Grid, Near};
+use super::path::{Budget, EdgeCheck, Failure, PathStar, Search};
+use super::scene::{Hit, Owner, Probe, Workscene};
+use super::{MoveQuery, MoveSource, MoveTime, MoveTimeSource};
+use crate::cell::Cell;
+use crate::diag::{Code, Diagnostic, FileId, Span};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::{Duration, Instant};
+
+/// The target-position scan of [`Arm::near`] is skipped for arms whose
+/// planar grid (joints 2..n) is larger than this; the search then runs to its
+/// budget for an unreachable position.
+pub const NEAR_SCAN_LIMIT: u64 = 4_000_000;
+
+/// One planned move.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedMove {
+    pub path: PathStar,
+    /// Wall time of the search (the target scan included).
+    pub plan_time: Duration,
+}
+
+/// Everything needed to plan the moves of one cell.
+pub struct Planner {
+    file: FileId,
+    pub arm: Arm,
+    pub scene: Workscene,
+    /// Every position, devices first (the numbering of [`super`]).
+    points: Vec<Vector3<f64>>,
+    names: Vec<String>,
+    spans: Vec<Span>,
+    /// The device at each position, if it is one.
+    devices: usize,
+    /// Spans of the bodies' owners (device or obstacle names).
+    device_spans: Vec<Span>,
+    obstacle_spans: Vec<Span>,
+    /// Half extents of the held part: per axis, the largest of the cell's parts.
+    part_half: [f64; 3],
+    pub edge_empty: EdgeCheck,
+    pub edge_holding: EdgeCheck,
+    /// ε, the terminal tolerance.
+    pub tolerance: f64,
+    /// The approach radius: a start or target device's bodies are left out
+    /// while the effector is this near its position.
+    pub approach: f64,
+    parking: usize,
+    pub budget: Budget,
+    max_speed: f64,
+    max_acceleration: f64,
+    near: Vec<OnceLock<Option<Near>>>,
+    c_park: OnceLock<Result<Grid, Box<Diagnostic>>>,
+}
+
+impl Planner {
+    /// The planner of `cell`, whose text is file `file` (for diagnostics).
+    pub fn new(cell: &Cell, file: FileId) -> Planner {
+        let arm = Arm::new(&cell.robot);
+        let scene = Workscene::new(cell);
+        let points: Vec<Vector3<f64>> = cell
+            .devices
+            .iter()
+            .map(|d| Vector3::from(d.position))
+            .chain(cell.positions.iter().map(|p| Vector3::from(p.position)))
+            .collect();
+        let names: Vec<String> = cell.position_names().map(str::to_string).collect();
+        let spans = (0..cell.devices.len())
+            .map(|i| cell.device_position_span(i))
+            .chain((0..cell.positions.len()).map(|i| cell.position_value_span(i)))
+            .collect();
+        let mut part_half = [0.0f64; 3];
+        for p in &cell.parts {
+            for k in 0..3 {
+                part_half[k] = part_half[k].max(p.size[k] / 2.0);
+            }
+        }
+        let part_diag = Vector3::from(part_half).norm();
+        let edge_empty = EdgeCheck::new(&arm, 0.0);
+        let edge_holding = EdgeCheck::new(&arm, part_diag);
+        let tolerance = arm.tolerance();
+        let approach =
+            tolerance + arm.link_radius + edge_empty.margin.max(edge_holding.margin) + part_diag;
+        let parking = names
+            .iter()
+            .position(|n| *n == cell.robot.parking)
+            .unwrap_or(0);
+        Planner {
+            file,
+            near: (0..points.len()).map(|_| OnceLock::new()).collect(),
+            arm,
+            scene,
+            points,
+            names,
+            spans,
+            devices: cell.devices.len(),
+            device_spans: (0..cell.devices.len())
+                .map(|i| cell.device_span(i))
+                .collect(),
+            obstacle_spans: cell.spans.obstacles.clone(),
+            part_half,
+            edge_empty,
+            edge_holding,
+            tolerance,
+            approach,
+            parking,
+            budget: Budget::default(),
+            max_speed: cell.motion.max_speed,
+            max_acceleration: cell.motion.max_acceleration,
+            c_park: OnceLock::new(),
+        }
+    }
+
+    /// The number of positions.
+    pub fn positions(&self) -> usize {
+        self.points.len()
+    }
+
+    /// The index of the parking position.
+    pub fn parking(&self) -> usize {
+        self.parking
+    }
+
+    /// The position's coordinates.
+    pub fn point(&self, i: usize) -> Vector3<f64> {
+        self.points[i]
+    }
+
+    /// The move time of a path: the trapezoidal profile over its length.
+    pub fn duration(&self, length: f64) -> f64 {
+        trapezoid_time(length, self.max_speed, self.max_acceleration)
+    }
+
+    /// What a move from `from` to `to` checks: the devices whose bodies are
+    /// left out near their positions, the part, the edge margin.
+    pub fn probe(&self, from: usize, to: usize, holding: bool) -> Probe {
+        let near_devices = [from, to]
+            .into_iter()
+            .filter(|&p| p < self.devices)
+            .collect();
+        let edge = self.edge(holding);
+        Probe {
+            near_devices,
+            approach: self.approach,
+            part: holding.then_some(self.part_half),
+            margin: edge.margin,
+        }
+    }
+
+    /// The edge check of EMPTY or HOLDING moves.
+    pub fn edge(&self, holding: bool) -> EdgeCheck {
+        if holding {
+            self.edge_holding
+        } else {
+            self.edge_empty
+        }
+    }
+
+    fn near(&self, i: usize) -> Option<&Near> {
+        self.near[i]
+            .get_or_init(|| {
+                self.arm
+                    .near(&self.points[i], self.tolerance, NEAR_SCAN_LIMIT)
+            })
+            .as_ref()
+    }
+
+    /// c_park: the collision-free grid configuration nearest to the parking
+    /// position.
+    pub fn c_park(&self) -> Result<Grid, Box<Diagnostic>> {
+        self.c_park
+            .get_or_init(|| {
+                let p = self.parking;
+                let probe = self.probe(p, p, false);
+                let near = self.reachable(p)?;
+                // Elbow up: the free candidate whose inner joints P_3..P_n
+                // stand highest, then the nearest.
+                let mut first_hit = None;
+                let mut best: Option<(f64, f64, Grid)> = None;
+                let mut p3 = [Vector3::zeros(); crate::cell::MAX_JOINTS + 1];
+                for (d, c) in &near.within {
+                    match self.scene.collides_at(&self.arm, &probe, c) {
+                        None => {
+                            self.arm.skeleton(&self.arm.angles(c), &mut p3);
+                            let n = self.arm.joints();
+                            let height: f64 = p3[2..n].iter().map(|p| p.z).sum();
+                            let better = best.is_none_or(|(h, bd, _)| {
+                                height > h + 1e-9 || (height > h - 1e-9 && *d < bd)
+                            });
+                            if better {
+                                best = Some((height, *d, *c));
+                            }
+                        }
+                        Some(hit) => {
+                            first_hit.get_or_insert(hit);
+                        }
+                    }
+                }
+                if let Some((_, _, c)) = best {
+                    return Ok(c);
+                }
+                let Some(hit) = first_hit else {
+                    // No candidate: the arm's grid was too large to scan.
+                    return Err(Box::new(Diagnostic::new(
+                        Code::E4005,
+                        self.file,
+                        self.spans[p],
+                        format!(
+                            "the arm's joints 2..n have more than {NEAR_SCAN_LIMIT} grid configurations: the parking configuration cannot be searched for"
+                        ),
+                    )));
+                };
+                Err(self.collision(
+                    Code::E4002,
+                    p,
+                    hit,
+                    format!(
+                        "the robot cannot park at `{}`: every configuration there collides with {}",
+                        self.names[p],
+                        self.scene.describe(hit)
+                    ),
+                ))
+            })
+            .clone()
+    }
+
+    /// The start configuration of a move from `from` when the robot did not
+    /// get there by a planned move: c_park at the parking position, else where
+    /// the EMPTY move from parking to `from` ends.
+    pub fn start_at(&self, from: usize) -> Result<Grid, Box<Diagnostic>> {
+        let c_park = self.c_park()?;
+        if from == self.parking {
+            return Ok(c_park);
+        }
+        Ok(self
+            .plan(self.parking, from, false, &c_park)?
+            .path
+            .c_final())
+    }
+
+    /// The position's scan, or E4001 if it is out of reach.
+    fn reachable(&self, to: usize) -> Result<Near, Box<Diagnostic>> {
+        match self.near(to) {
+            Some(near) if near.within.is_empty() => Err(Box::new(
+                Diagnostic::new(
+                    Code::E4001,
+                    self.file,
+                    self.spans[to],
+                    format!(
+                        "`{}` is out of the arm's reach: the nearest configuration of the joint grid puts the effector {:.3} m from it",
+                        self.names[to], near.nearest
+                    ),
+                )
+                .primary(format!("{} m from the base joint", fmt_m(self.points[to].metric_distance(&self.arm.base()))))
+                .note(format!(
+                    "a position is reached when the effector comes within the terminal tolerance ε = {:.4} m (half a joint step's sweep); the arm's links reach {:.3} m from the base joint",
+                    self.tolerance,
+                    self.arm.reach()
+                )),
+            )),
+            Some(near) => Ok(near.clone()),
+            None => Ok(Near {
+                nearest: 0.0,
+                within: Vec::new(),
+            }),
+        }
+    }
+
+    /// Plans the move from position `from` to position `to` starting in
+    /// configuration `c_init`.
+    pub fn plan(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        c_init: &Grid,
+    ) -> Result<PlannedMove, Box<Diagnostic>> {
+        let started = Instant::now();
+        let probe = self.probe(from, to, holding);
+        let goal = self.points[to];
+        let near = self.reachable(to)?;
+        // The goal: is any terminal configuration free at all?
+        if !near.within.is_empty() {
+            let mut first_hit = None;
+            let mut any_free = false;
+            for (_, c) in &near.within {
+                match self.scene.collides_at(&self.arm, &probe, c) {
+                    None => {
+                        any_free = true;
+                        break;
+                    }
+                    Some(hit) => {
+                        first_hit.get_or_insert(hit);
+                    }
+                }
+            }
+            if let (false, Some(hit)) = (any_free, first_hit) {
+                return Err(self.collision(
+                    Code::E4003,
+                    to,
+                    hit,
+                    format!(
+                        "every configuration that reaches `{}` collides; the nearest one with {}",
+                        self.names[to],
+                        self.scene.describe(hit)
+                    ),
+                ));
+            }
+        }
+        let mut clear_probe = probe.clone();
+        clear_probe.margin = self.edge(holding).sweep();
+        let search = Search {
+            arm: &self.arm,
+            scene: &self.scene,
+            probe: &probe,
+            clear_probe,
+            edge: self.edge(holding),
+            goal,
+            tolerance: self.tolerance,
+            heuristic: true,
+        };
+        match search.run(c_init, self.budget) {
+            Ok(path) => Ok(PlannedMove {
+                path,
+                plan_time: started.elapsed(),
+            }),
+            Err(Failure::StartCollides(hit)) => Err(self.collision(
+                Code::E4002,
+                from,
+                hit,
+                format!(
+                    "the move from `{}` to `{}` starts in a collision with {}",
+                    self.names[from],
+                    self.names[to],
+                    self.scene.describe(hit)
+                ),
+            )),
+            Err(Failure::TooLarge) => Err(Box::new(Diagnostic::new(
+                Code::E4005,
+                self.file,
+                self.spans[to],
+                format!(
+                    "the arm has {} joints; the path planner takes at most {} joints, with at most 2^128 grid configurations",
+                    self.arm.joints(),
+                    super::path::MAX_PLAN_JOINTS
+                ),
+            ))),
+            Err(Failure::NoPath {
+                nodes_expanded,
+                exhausted,
+                elapsed,
+            }) => {
+                let why = if exhausted {
+                    format!(
+                        "every one of the {nodes_expanded} configurations reachable from the start was expanded: `{}` is walled in",
+                        self.names[to]
+                    )
+                } else {
+                    format!(
+                        "the search gave up after expanding {nodes_expanded} configurations in {:.1} s (budget: {} nodes, {} s)",
+                        elapsed.as_secs_f64(),
+                        self.budget.nodes,
+                        self.budget.time.as_secs_f64()
+                    )
+                };
+                Err(Box::new(
+                    Diagnostic::new(
+                        Code::E4004,
+                        self.file,
+                        self.spans[to],
+                        format!(
+                            "no collision-free path from `{}` to `{}` {}",
+                            self.names[from],
+                            self.names[to],
+                            if holding { "holding a part" } else { "empty" }
+                        ),
+                    )
+                    .label(self.spans[from], "the move starts here")
+                    .note(why),
+                ))
+            }
+        }
+    }
+
+    fn collision(&self, code: Code, at: usize, hit: Hit, message: String) -> Box<Diagnostic> {
+        let mut d = Diagnostic::new(code, self.file, self.spans[at], message);
+        if let Hit::Body(i) = hit {
+            let span = match self.scene.bodies[i].owner {
+                Owner::Device(k) => self.device_spans.get(k),
+                Owner::Obstacle(k) => self.obstacle_spans.get(k),
+            };
+            if let Some(&span) = span {
+                d = d.label(span, "the robot collides with this");
+            }
+        }
+        Box::new(d)
+    }
+
+    /// The position's name.
+    pub fn name(&self, i: usize) -> &str {
+        &self.names[i]
+    }
+}
+
+fn fmt_m(x: f64) -> String {
+    format!("{x:.3}")
+}
+
+/// (from, to, holding, c_init).
+type Key = (usize, usize, bool, Grid);
+
+/// The move-time source of `torpl run`: the cell's overrides, else the planned
+/// path. It follows the robot's configuration from move to move (eq. 49), so
+/// the interpreter must ask for the moves in the order it makes them; each
+/// (from, to, holding, c_init) is planned once and cached.
+pub struct PlannedMoves {
+    pub planner: Planner,
+    overrides: CellMoveTimes,
+    cache: Mutex<FxHashMap<Key, Result<Arc<PlannedMove>, Box<Diagnostic>>>>,
+    /// Where the robot is and in which configuration, after the last planned move.
+    current: Mutex<Option<(usize, Grid)>>,
+    /// Per (from, to, holding): moves made and their summed path length.
+    made: Mutex<FxHashMap<(usize, usize, bool), (u64, f64)>>,
+}
+
+impl PlannedMoves {
+    pub fn new(cell: &Cell, file: FileId) -> PlannedMoves {
+        PlannedMoves {
+            planner: Planner::new(cell, file),
+            overrides: CellMoveTimes::new(cell),
+            cache: Mutex::new(FxHashMap::default()),
+            current: Mutex::new(None),
+            made: Mutex::new(FxHashMap::default()),
+        }
+    }
+
+    fn overridden(&self, from: usize, to: usize, holding: bool) -> bool {
+        self.overrides
+            .move_time(MoveQuery {
+                from,
+                to,
+                holding,
+                criterion: super::Criterion::Time,
+            })
+            .is_ok_and(|t| t.source == MoveSource::Override)
+    }
+
+    fn cached(&self, key: &Key) -> Result<Arc<PlannedMove>, Box<Diagnostic>> {
+        if let Some(r) = lock(&self.cache).get(key) {
+            return r.clone();
+        }
+        let r = self.planner.plan(key.0, key.1, key.2, &key.3).map(Arc::new);
+        lock(&self.cache).insert(*key, r.clone());
+        r
+    }
+
+    /// Plans, in parallel, every move of `kinds` (from, to, holding) that the
+    /// robot can make from where it stands: from c_park at the parking
+    /// position, then from every c_final reached, round by round, until no
+    /// new start configuration appears (at most `rounds` rounds). Overridden
+    /// moves are not planned. Returns the number of moves planned.
+    pub fn prepare(&self, kinds: &[(usize, usize, bool)], rounds: usize) -> usize {
+        let Ok(c_park) = self.planner.c_park() else {
+            return 0;
+        };
+        let mut seen: FxHashSet<(usize, Grid)> = FxHashSet::default();
+        let mut frontier = vec![(self.planner.parking(), c_park)];
+        seen.insert(frontier[0]);
+        let mut planned = 0;
+        for _ in 0..rounds {
+            let jobs: Vec<Key> = frontier
+                .iter()
+                .flat_map(|&(p, c)| {
+                    kinds
+                        .iter()
+                        .filter(move |k| k.0 == p)
+                        .map(move |&(f, t, h)| (f, t, h, c))
+                })
+                .filter(|k| !self.overridden(k.0, k.1, k.2) && !lock(&self.cache).contains_key(k))
+                .collect();
+            if jobs.is_empty() {
+                break;
+            }
+            let results: Vec<(Key, Result<Arc<PlannedMove>, Box<Diagnostic>>)> = jobs
+                .par_iter()
+                .map(|k| (*k, self.planner.plan(k.0, k.1, k.2, &k.3).map(Arc::new)))
+                .collect();
+            planned += results.len();
+            frontier.clear();
+            let mut cache = lock(&self.cache);
+            for (k, r) in results {
+                if let Ok(m) = &r {
+                    let next = (k.1, m.path.c_final());
+                    if seen.insert(next) {
+                        frontier.push(next);
+                    }
+                }
+                cache.insert(k, r);
+            }
+        }
+        planned
+    }
+
+    /// The planned moves made so far: (from, to, holding) → (count, mean path length).
+    pub fn made(&self) -> Vec<((usize, usize, bool), (u64, f64))> {
+        let mut v: Vec<_> = lock(&self.made)
+            .iter()
+            .map(|(&k, &(n, total))| (k, (n, total / n as f64)))
+            .collect();
+        v.sort_by_key(|e| e.0);
+        v
+    }
+}
+
+/// A poisoned lock only means another thread panicked while planning; the
+/// map itself is still whole.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+impl MoveTimeSource for PlannedMoves {
+    fn positions(&self) -> usize {
+        self.planner.positions()
+    }
+
+    fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
+        if self.overridden(q.from, q.to, q.holding) {
+            // Where an overridden move ends is not planned: the next move from
+            // there starts as a move from a position not reached by planning.
+            *lock(&self.current) = None;
+            return self.overrides.move_time(q);
+        }
+        let here = *lock(&self.current);
+        let c_init = match here {
+            Some((p, c)) if p == q.from => c,
+            _ => self.planner.start_at(q.from)?,
+        };
+        let planned = self.cached(&(q.from, q.to, q.holding, c_init))?;
+        let length = planned.path.effector_length;
+        *lock(&self.current) = Some((q.to, planned.path.c_final()));
+        let mut made = lock(&self.made);
+        let e = made.entry((q.from, q.to, q.holding)).or_insert((0, 0.0));
+        e.0 += 1;
+        e.1 += length;
+        Ok(MoveTime {
+            duration: self.planner.duration(length),
+            path_length: length,
+            source: MoveSource::Planned,
+        })
+    }
+
+    fn summary(&self, q: MoveQuery) -> Option<MoveTime> {
+        if self.overridden(q.from, q.to, q.holding) {
+            return self.overrides.move_time(q).ok();
+        }
+        let (n, total) = *lock(&self.made).get(&(q.from, q.to, q.holding))?;
+        let length = total / n as f64;
+        Some(MoveTime {
+            duration: self.planner.duration(length),
+            path_length: length,
+            source: MoveSource::Planned,
+        })
+    }
+}

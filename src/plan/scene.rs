@@ -1,0 +1,484 @@
+//! The workscene (eq. 34): every body of every device and obstacle of the cell
+//! as a parry3d shape placed by its pose H_0i, built once per cell; and the
+//! collision test of the robot's skeleton against it and against itself.
+//!
+//! The robot is its skeleton (eq. 35) with each link a capsule of the cell's
+//! `link_radius`, and while HOLDING the part's box at the effector (upright,
+//! its x axis along the arm plane). A configuration is feasible (eq. 50, 52)
+//! when no link and no held part meets a body of the scene, no two links that
+//! do not share a joint meet, and the part meets no link but the last one
+//! (which holds it). While the effector is within the approach radius of the
+//! move's start or target device's position, that device's bodies are left
+//! out for the held part and for the end of the last link within the
+//! approach radius of the effector: the part sits on the device there. The
+//! rest of the arm is tested against them as everywhere.
+//!
+//! Kinematics is on nalgebra, parry3d is on glam: [`to_glam`] and
+//! `from_glam` are the one place where vectors cross over.
+//!
+//! Every test is first made on axis-aligned bounding boxes (the capsule's and
+//! the body's), then for a box body on the link's segment in the box's frame
+//! (apart if it misses the box grown by the radius, meeting if it crosses the
+//! box); parry's exact test runs only when neither settles it.
+
+use super::kinematics::{Arm, Grid};
+use crate::cell::{Body, Cell, MAX_JOINTS, Shape};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use parry3d_f64::math::{Pose, Rotation, Vector};
+use parry3d_f64::query::intersection_test;
+use parry3d_f64::shape::{Capsule, ConvexPolyhedron, Cuboid, Shape as ParryShape};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The one conversion from the kinematics' vectors to parry's.
+pub fn to_glam(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+fn from_glam(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// Who a body of the scene belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Owner {
+    /// Device `i` in line order.
+    Device(usize),
+    /// Obstacle `i` of the cell.
+    Obstacle(usize),
+}
+
+/// One body of the workscene, placed in E0.
+pub struct SceneBody {
+    pub owner: Owner,
+    /// The device's or obstacle's name.
+    pub name: String,
+    shape: Box<dyn ParryShape>,
+    pose: Pose,
+    aabb: Aabb,
+    /// A box's frame and half extents, for the cheap segment test.
+    frame: Option<BoxFrame>,
+}
+
+/// A box's frame: E0 to the box's frame is x -> rot^T (x - centre).
+#[derive(Clone, Copy, Debug)]
+struct BoxFrame {
+    rot_t: nalgebra::Matrix3<f64>,
+    centre: Vector3<f64>,
+    half: Vector3<f64>,
+}
+
+/// What the cheap test says about a capsule and a box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Cheap {
+    Apart,
+    Meet,
+    Unsure,
+}
+
+impl BoxFrame {
+    /// The segment [a, b] (radius r) against the box: apart when the segment
+    /// misses the box grown by r along each axis (which holds the box grown
+    /// by a ball of r), meeting when the segment crosses the box itself.
+    fn segment(&self, a: &Vector3<f64>, b: &Vector3<f64>, r: f64) -> Cheap {
+        let a = self.rot_t * (a - self.centre);
+        let b = self.rot_t * (b - self.centre);
+        let clip = |grow: f64| -> bool {
+            let (mut t0, mut t1) = (0.0f64, 1.0f64);
+            for k in 0..3 {
+                let (p, d, h) = (a[k], b[k] - a[k], self.half[k] + grow);
+                if d.abs() < 1e-15 {
+                    if p.abs() > h {
+                        return false;
+                    }
+                } else {
+                    let (mut lo, mut hi) = ((-h - p) / d, (h - p) / d);
+                    if lo > hi {
+                        std::mem::swap(&mut lo, &mut hi);
+                    }
+                    t0 = t0.max(lo);
+                    t1 = t1.min(hi);
+                    if t0 > t1 {
+                        return false;
+                    }
+                }
+            }
+            true
+        };
+        if !clip(r) {
+            Cheap::Apart
+        } else if clip(0.0) {
+            Cheap::Meet
+        } else {
+            Cheap::Unsure
+        }
+    }
+}
+
+/// An axis-aligned box, for the cheap first test.
+#[derive(Clone, Copy, Debug)]
+struct Aabb {
+    min: [f64; 3],
+    max: [f64; 3],
+}
+
+impl Aabb {
+    fn overlaps(&self, o: &Aabb) -> bool {
+        (0..3).all(|k| self.min[k] <= o.max[k] && o.min[k] <= self.max[k])
+    }
+
+    fn of_segment(a: &Vector3<f64>, b: &Vector3<f64>, r: f64) -> Aabb {
+        Aabb {
+            min: [a.x.min(b.x) - r, a.y.min(b.y) - r, a.z.min(b.z) - r],
+            max: [a.x.max(b.x) + r, a.y.max(b.y) + r, a.z.max(b.z) + r],
+        }
+    }
+}
+
+/// What a configuration collides with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hit {
+    /// Body `i` of [`Workscene::bodies`].
+    Body(usize),
+    /// Two links (1-based) that do not share a joint.
+    Links(usize, usize),
+    /// The held part and a link (1-based).
+    PartLink(usize),
+}
+
+/// The workscene W = (OBJECTS, H) of eq. 34.
+pub struct Workscene {
+    pub bodies: Vec<SceneBody>,
+    /// Every device's position, for the approach radius.
+    device_positions: Vec<Vector3<f64>>,
+    /// Exact (parry) tests made so far, over every query.
+    exact_tests: AtomicU64,
+}
+
+impl Workscene {
+    pub fn new(cell: &Cell) -> Workscene {
+        let mut bodies = Vec::new();
+        let mut add = |owner, name: &str, list: &[Body]| {
+            for b in list {
+                bodies.push(scene_body(owner, name, b));
+            }
+        };
+        for (i, d) in cell.devices.iter().enumerate() {
+            add(Owner::Device(i), &d.name, &d.bodies);
+        }
+        for (i, o) in cell.obstacles.iter().enumerate() {
+            add(Owner::Obstacle(i), &o.name, &o.bodies);
+        }
+        Workscene {
+            bodies,
+            device_positions: cell
+                .devices
+                .iter()
+                .map(|d| Vector3::from(d.position))
+                .collect(),
+            exact_tests: AtomicU64::new(0),
+        }
+    }
+
+    /// The number of exact (parry) tests made so far.
+    pub fn exact_tests(&self) -> u64 {
+        self.exact_tests.load(Ordering::Relaxed)
+    }
+}
+
+fn scene_body(owner: Owner, name: &str, b: &Body) -> SceneBody {
+    let [roll, pitch, yaw] = b.pose.rpy;
+    // Roll about x, then pitch about y, then yaw about z, about the fixed
+    // axes: R = Rz(yaw) Ry(pitch) Rx(roll).
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_euler_angles(roll, pitch, yaw));
+    let rotation = Rotation::from_xyzw(q.i, q.j, q.k, q.w);
+    let t = Vector3::from(b.pose.translation);
+    let pose = Pose::from_parts(to_glam(&t), rotation);
+    let mut frame = None;
+    let (shape, pose): (Box<dyn ParryShape>, Pose) = match &b.shape {
+        Shape::Box { size } => {
+            frame = Some(BoxFrame {
+                rot_t: q.to_rotation_matrix().matrix().transpose(),
+                centre: t,
+                half: Vector3::from(*size) / 2.0,
+            });
+            (
+                Box::new(Cuboid::new(Vector::new(
+                    size[0] / 2.0,
+                    size[1] / 2.0,
+                    size[2] / 2.0,
+                ))),
+                pose,
+            )
+        }
+        Shape::Convex { points } => {
+            let world: Vec<Vector> = points
+                .iter()
+                .map(|p| pose * Vector::from_array(*p))
+                .collect();
+            match ConvexPolyhedron::from_convex_hull(&world) {
+                Some(hull) => (Box::new(hull), Pose::IDENTITY),
+                // The validator refuses flat point sets; should the hull still
+                // fail numerically, the points' bounding box stands in for it
+                // (it holds the hull, so no collision is missed).
+                None => {
+                    let (mut lo, mut hi) = (world[0], world[0]);
+                    for p in &world {
+                        lo = lo.min(*p);
+                        hi = hi.max(*p);
+                    }
+                    (
+                        Box::new(Cuboid::new((hi - lo) / 2.0)),
+                        Pose::from_translation((hi + lo) / 2.0),
+                    )
+                }
+            }
+        }
+    };
+    let a = shape.compute_aabb(&pose);
+    SceneBody {
+        owner,
+        name: name.to_string(),
+        aabb: Aabb {
+            min: a.mins.to_array(),
+            max: a.maxs.to_array(),
+        },
+        shape,
+        pose,
+        frame,
+    }
+}
+
+/// The question asked of every configuration during one move: which devices'
+/// bodies are left out near their positions, the part held, and how much the
+/// robot's shapes are grown (the edge check's margin, see [`super::path`]).
+#[derive(Clone, Debug)]
+pub struct Probe {
+    /// Devices whose bodies are left out while the effector is within
+    /// `approach` of their position: the move's start and target devices.
+    pub near_devices: Vec<usize>,
+    pub approach: f64,
+    /// Half extents of the held part's box, if HOLDING.
+    pub part: Option<[f64; 3]>,
+    /// Added to the link radius and to the part's half extents.
+    pub margin: f64,
+}
+
+impl Workscene {
+    /// The first thing the arm at joint angles `q` collides with, if any.
+    pub fn collides(&self, arm: &Arm, probe: &Probe, q: &[f64]) -> Option<Hit> {
+        let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
+        arm.skeleton(q, &mut p);
+        let n = arm.joints();
+        let effector = p[n];
+        let r = arm.link_radius + probe.margin;
+        // Near its position, a start or target device's bodies are left out
+        // for the held part and for the last link's end within the approach
+        // radius of the effector; the rest of the arm is still tested.
+        let near = |owner: Owner| match owner {
+            Owner::Device(d) => {
+                probe.near_devices.contains(&d)
+                    && (effector - self.device_positions[d]).norm() <= probe.approach
+            }
+            Owner::Obstacle(_) => false,
+        };
+        // Links: segment P_{k+1} -> P_{k+2}, k = 1..n-1 (P_1 = P_2).
+        let links = n - 1;
+        let mut capsules: [Option<(Capsule, Aabb)>; MAX_JOINTS] = [None; MAX_JOINTS];
+        for k in 0..links {
+            let (a, b) = (&p[k + 1], &p[k + 2]);
+            capsules[k] = Some((
+                Capsule::new(to_glam(a), to_glam(b), r),
+                Aabb::of_segment(a, b, r),
+            ));
+        }
+        // The last link without its end within the approach radius.
+        let (la, lb) = (p[n - 1], p[n]);
+        let keep = 1.0 - probe.approach / (lb - la).norm().max(1e-12);
+        let short = (keep > 0.0).then(|| {
+            let b = la + keep * (lb - la);
+            (
+                Capsule::new(to_glam(&la), to_glam(&b), r),
+                Aabb::of_segment(&la, &b, r),
+            )
+        });
+        let part = probe.part.map(|h| {
+            let h = [
+                h[0] + probe.margin,
+                h[1] + probe.margin,
+                h[2] + probe.margin,
+            ];
+            let half_diagonal = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+            let pose = Pose::from_parts(to_glam(&effector), Rotation::from_rotation_z(q[0]));
+            (
+                Cuboid::new(Vector::from_array(h)),
+                pose,
+                Aabb::of_segment(&effector, &effector, half_diagonal),
+            )
+        });
+        for (i, body) in self.bodies.iter().enumerate() {
+            let near = near(body.owner);
+            let last = if near {
+                short.as_ref()
+            } else {
+                capsules[links - 1].as_ref()
+            };
+            for (cap, aabb) in capsules[..links - 1].iter().flatten().chain(last) {
+                if !aabb.overlaps(&body.aabb) {
+                    continue;
+                }
+                let cheap = match &body.frame {
+                    Some(f) => f.segment(&from_glam(cap.segment.a), &from_glam(cap.segment.b), r),
+                    None => Cheap::Unsure,
+                };
+                if cheap == Cheap::Meet
+                    || (cheap == Cheap::Unsure && self.exact(&Pose::IDENTITY, cap, body))
+                {
+                    return Some(Hit::Body(i));
+                }
+            }
+            if near {
+                continue;
+            }
+            if let Some((cuboid, pose, aabb)) = &part
+                && aabb.overlaps(&body.aabb)
+                && self.exact(pose, cuboid, body)
+            {
+                return Some(Hit::Body(i));
+            }
+        }
+        // Links that share no joint.
+        for i in 0..links {
+            for j in i + 2..links {
+                if let (Some((a, ba)), Some((b, bb))) = (&capsules[i], &capsules[j])
+                    && ba.overlaps(bb)
+                    && segment_distance(&a.segment.a, &a.segment.b, &b.segment.a, &b.segment.b)
+                        < 2.0 * r
+                {
+                    return Some(Hit::Links(i + 1, j + 1));
+                }
+            }
+        }
+        // The part against every link but the one that holds it.
+        if let Some((cuboid, pose, aabb)) = &part {
+            for (k, (cap, caabb)) in capsules[..links.saturating_sub(1)]
+                .iter()
+                .flatten()
+                .enumerate()
+            {
+                if caabb.overlaps(aabb) && self.exact_pair(pose, cuboid, cap) {
+                    return Some(Hit::PartLink(k + 1));
+                }
+            }
+        }
+        None
+    }
+
+    fn exact(&self, pose: &Pose, shape: &dyn ParryShape, body: &SceneBody) -> bool {
+        self.exact_tests.fetch_add(1, Ordering::Relaxed);
+        // Every pair of the shapes used here (capsule, cuboid, convex
+        // polyhedron) is supported; should one not be, count it as a
+        // collision, which is the safe side.
+        intersection_test(pose, shape, &body.pose, body.shape.as_ref())
+            .map_or(true, |x| x.intersecting)
+    }
+
+    fn exact_pair(&self, pose: &Pose, cuboid: &Cuboid, cap: &Capsule) -> bool {
+        self.exact_tests.fetch_add(1, Ordering::Relaxed);
+        intersection_test(pose, cuboid, &Pose::IDENTITY, cap).map_or(true, |x| x.intersecting)
+    }
+
+    /// [`Workscene::collides`] at a grid configuration.
+    pub fn collides_at(&self, arm: &Arm, probe: &Probe, c: &Grid) -> Option<Hit> {
+        let mut q = [0.0; MAX_JOINTS];
+        arm.between(c, c, 0.0, &mut q);
+        self.collides(arm, probe, &q[..arm.joints()])
+    }
+
+    /// A human name for a hit.
+    pub fn describe(&self, hit: Hit) -> String {
+        match hit {
+            Hit::Body(i) => {
+                let b = &self.bodies[i];
+                match b.owner {
+                    Owner::Device(_) => format!("the device `{}`", b.name),
+                    Owner::Obstacle(_) => format!("the obstacle `{}`", b.name),
+                }
+            }
+            Hit::Links(a, b) => format!("the robot itself (links {a} and {b})"),
+            Hit::PartLink(k) => format!("the robot itself (the held part and link {k})"),
+        }
+    }
+}
+
+/// The distance between segments [p1, q1] and [p2, q2] (Ericson, Real-Time
+/// Collision Detection, 5.1.9).
+fn segment_distance(p1: &Vector, q1: &Vector, p2: &Vector, q2: &Vector) -> f64 {
+    let (d1, d2, r) = (*q1 - *p1, *q2 - *p2, *p1 - *p2);
+    let (a, e, f) = (d1.dot(d1), d2.dot(d2), d2.dot(r));
+    let eps = 1e-12;
+    let (s, t);
+    if a <= eps && e <= eps {
+        return r.length();
+    }
+    if a <= eps {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(r);
+        if e <= eps {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let s0 = if denom > eps {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            } else {
+                t = t0;
+                s = s0;
+            }
+        }
+    }
+    ((*p1 + d1 * s) - (*p2 + d2 * t)).length()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_distance_of_crossing_parallel_and_apart_segments() {
+        let v = |x, y, z| Vector::new(x, y, z);
+        let d = segment_distance(
+            &v(0., 0., 0.),
+            &v(1., 0., 0.),
+            &v(0.5, -1., 1.),
+            &v(0.5, 1., 1.),
+        );
+        assert!((d - 1.0).abs() < 1e-12);
+        let d = segment_distance(
+            &v(0., 0., 0.),
+            &v(1., 0., 0.),
+            &v(2., 0., 0.),
+            &v(3., 0., 0.),
+        );
+        assert!((d - 1.0).abs() < 1e-12);
+        let d = segment_distance(
+            &v(0., 0., 0.),
+            &v(1., 0., 0.),
+            &v(0., 0.5, 0.),
+            &v(1., 0.5, 0.),
+        );
+        assert!((d - 0.5).abs() < 1e-12);
+    }
+}
