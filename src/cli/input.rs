@@ -96,4 +96,9 @@ impl Cells {
         });
         entry.as_ref().ok().map(|(c, _)| c)
     }
+
+    /// The file of the cell at `path`, once [`Cells::get`] loaded it.
+    pub fn file(&self, path: &Path) -> Option<FileId> {
+        self.loaded.get(path)?.as_ref().ok().map(|(_, f)| *f)
+    }
 }

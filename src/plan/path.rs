@@ -41,11 +41,11 @@ pub struct Budget {
 }
 
 impl Default for Budget {
-    /// 1,000,000 nodes or 20 s, whichever comes first.
+    /// 3,000,000 nodes or 60 s, whichever comes first.
     fn default() -> Budget {
         Budget {
-            nodes: 1_000_000,
-            time: Duration::from_secs(20),
+            nodes: 3_000_000,
+            time: Duration::from_secs(60),
         }
     }
 }

@@ -1,0 +1,435 @@
+//! The path planner (`src/plan`): A* paths on small scenes, checked
+//! independently of the planner: every configuration and every edge of a
+//! returned path is tested again at a finer interpolation with the shapes not
+//! grown, consecutive configurations differ by at most one step per joint,
+//! the free-space path is as long as the straight line up to the grid's
+//! error, A* costs what a plain Dijkstra over the same graph costs, and
+//! unreachable, colliding and walled-in targets give their diagnostics
+//! within the budget.
+
+use std::collections::{BinaryHeap, HashMap};
+use std::time::{Duration, Instant};
+use torpl::cell::{self, Cell, MAX_JOINTS};
+use torpl::diag::{Code, Diagnostic, FileId, Files};
+use torpl::plan::kinematics::Grid;
+use torpl::plan::path::{Budget, PathStar, Search};
+use torpl::plan::planned::{PlannedMoves, Planner};
+use torpl::plan::{Criterion, MoveQuery, MoveSource, MoveTimeSource};
+
+/// A cell of three devices around a 3-joint arm (links 0.7 m and 0.6 m, the
+/// shoulder 0.5 m up): I at yaw -90 deg, A at +90 deg, O at 180 deg, each
+/// 0.9 m out at 0.8 m high, with no bodies; `extra` is appended (obstacles,
+/// positions), `parking` is where the robot starts, `step` the joint step in
+/// degrees.
+fn cell_text(step: f64, parking: &str, extra: &str) -> String {
+    format!(
+        r#"
+name = "plan-test"
+[[part]]
+name = "p"
+mass = 1
+size = [0.08, 0.08, 0.12]
+[[device]]
+name = "I"
+kind = "feeder"
+position = [0.0, -0.9, 0.8]
+[[device]]
+name = "A"
+kind = "machine"
+position = [0.0, 0.9, 0.8]
+tooling_time = 60
+[[device]]
+name = "O"
+kind = "output"
+position = [-0.9, 0.0, 0.8]
+[[position]]
+name = "parking"
+position = [0.3, 0.0, 1.3]
+[[position]]
+name = "E"
+position = [0.9, 0.0, 0.8]
+{extra}
+[robot]
+base_height = 0.5
+link_radius = 0.04
+pickup_time = 1
+place_time = 1
+parking = "{parking}"
+[[robot.joint]]
+min_deg = -180
+max_deg = 180
+step_deg = {step}
+torque_max = 100
+[[robot.joint]]
+min_deg = -30
+max_deg = 80
+step_deg = {step}
+torque_max = 200
+[[robot.joint]]
+min_deg = -160
+max_deg = 160
+step_deg = {step}
+torque_max = 100
+[[robot.link]]
+length = 0.7
+mass = 8
+[[robot.link]]
+length = 0.6
+mass = 5
+"#
+    )
+}
+
+fn load(text: &str) -> Cell {
+    let mut files = Files::new();
+    let file = files.add("test.cell.toml", text);
+    match cell::parse(file, text) {
+        Ok(c) => c,
+        Err(d) => panic!("the test cell is valid: {d:?}"),
+    }
+}
+
+fn index(cell: &Cell, name: &str) -> usize {
+    cell.position_names()
+        .position(|n| n == name)
+        .unwrap_or_else(|| panic!("no position {name}"))
+}
+
+/// A wall across the straight line from A (yaw 90 deg) to E (yaw 0 deg):
+/// 0.1 m thick, from 0.35 m to 1.15 m out along yaw 45 deg, 2 m high (the arm
+/// reaches 1.8 m).
+const WALL: &str = r#"
+[[obstacle]]
+name = "wall"
+[[obstacle.body]]
+box = [0.1, 0.8, 2.0]
+at = [0.53, 0.53, 1.0]
+rpy_deg = [0, 0, -45]
+"#;
+
+fn plan(
+    cell: &Cell,
+    from: &str,
+    to: &str,
+    holding: bool,
+) -> (Planner, Result<PathStar, Box<Diagnostic>>) {
+    let planner = Planner::new(cell, FileId(0));
+    let (f, t) = (index(cell, from), index(cell, to));
+    let r = planner
+        .start_at(f)
+        .and_then(|c| planner.plan(f, t, holding, &c))
+        .map(|m| m.path);
+    (planner, r)
+}
+
+/// The independent check: every configuration, and every edge at 32 points,
+/// with the shapes at their true size, and at most one step per joint.
+fn check_path(
+    planner: &Planner,
+    cell: &Cell,
+    from: &str,
+    to: &str,
+    holding: bool,
+    path: &PathStar,
+) {
+    let n = planner.arm.joints();
+    let mut probe = planner.probe(index(cell, from), index(cell, to), holding);
+    probe.margin = 0.0;
+    let mut q = [0.0; MAX_JOINTS];
+    for (k, c) in path.configs.iter().enumerate() {
+        assert!(
+            planner.scene.collides_at(&planner.arm, &probe, c).is_none(),
+            "configuration {k} collides"
+        );
+        if k == 0 {
+            continue;
+        }
+        let b = &path.configs[k - 1];
+        for i in 0..n {
+            assert!(
+                (c[i] - b[i]).abs() <= 1,
+                "edge {k} moves joint {i} by more than a step"
+            );
+        }
+        assert_ne!(b, c, "edge {k} does not move");
+        for m in 1..32 {
+            planner.arm.between(b, c, f64::from(m) / 32.0, &mut q);
+            assert!(
+                planner
+                    .scene
+                    .collides(&planner.arm, &probe, &q[..n])
+                    .is_none(),
+                "edge {k} collides at {m}/32"
+            );
+        }
+    }
+    // The length is the effector's, summed along the path.
+    let length: f64 = path
+        .configs
+        .windows(2)
+        .map(|w| (planner.arm.effector(&w[1]) - planner.arm.effector(&w[0])).norm())
+        .sum();
+    assert!((length - path.effector_length).abs() < 1e-9);
+    let end = planner.arm.effector(&path.c_final());
+    assert!((end - planner.point(index(cell, to))).norm() <= planner.tolerance);
+}
+
+#[test]
+fn free_scene_path_is_the_straight_line_up_to_the_grid() {
+    let cell = load(&cell_text(2.0, "parking", ""));
+    for (from, to) in [("I", "A"), ("parking", "O"), ("O", "I")] {
+        let (planner, r) = plan(&cell, from, to, false);
+        let path = r.unwrap_or_else(|d| panic!("{from} -> {to}: {}", d.message));
+        check_path(&planner, &cell, from, to, false, &path);
+        let start = planner.arm.effector(&path.configs[0]);
+        let straight = (planner.point(index(&cell, to)) - start).norm();
+        // The effector ends within ε of the target; a grid path zigzags
+        // about the straight line by at most the chord of a step's sweep.
+        let eps = planner.tolerance;
+        assert!(
+            path.effector_length >= straight - eps - 1e-9,
+            "{from} -> {to}: {} < {straight} - {eps}",
+            path.effector_length
+        );
+        assert!(
+            path.effector_length <= 1.05 * straight + eps,
+            "{from} -> {to}: {} m against {straight} m straight",
+            path.effector_length
+        );
+    }
+}
+
+#[test]
+fn a_wall_between_two_positions_is_gone_around() {
+    let free = load(&cell_text(3.0, "parking", ""));
+    let walled = load(&cell_text(3.0, "parking", WALL));
+    for holding in [false, true] {
+        let (_, r) = plan(&free, "A", "E", holding);
+        let straight = r.unwrap_or_else(|d| panic!("{}", d.message));
+        let (planner, r) = plan(&walled, "A", "E", holding);
+        let around = r.unwrap_or_else(|d| panic!("{}", d.message));
+        check_path(&planner, &walled, "A", "E", holding, &around);
+        // The free path would run into the wall.
+        let probe = planner.probe(index(&walled, "A"), index(&walled, "E"), holding);
+        let hits = straight
+            .configs
+            .iter()
+            .filter(|c| planner.scene.collides_at(&planner.arm, &probe, c).is_some())
+            .count();
+        assert!(hits > 0, "the free path passes where the wall stands");
+        assert!(
+            around.effector_length > straight.effector_length + 0.05,
+            "{} against {}",
+            around.effector_length,
+            straight.effector_length
+        );
+    }
+}
+
+/// A plain Dijkstra over the same graph: a configuration is a node if it is
+/// free (with the planner's margin), an edge joins configurations one input
+/// apart when the points inside it are free at the planner's interpolation.
+fn dijkstra(planner: &Planner, from: usize, to: usize, start: &Grid) -> Option<f64> {
+    let probe = planner.probe(from, to, false);
+    let edge = planner.edge(false);
+    let arm = &planner.arm;
+    let n = arm.joints();
+    let goal = planner.point(to);
+    let free = |c: &Grid| planner.scene.collides_at(arm, &probe, c).is_none();
+    let mut dist: HashMap<Grid, f64> = HashMap::new();
+    let mut done: HashMap<Grid, ()> = HashMap::new();
+    let mut heap = BinaryHeap::new();
+    // Costs as integers of nanometres keep the heap's order total.
+    let key = |d: f64| std::cmp::Reverse((d * 1e9) as u64);
+    dist.insert(*start, 0.0);
+    heap.push((key(0.0), *start));
+    let mut q = [0.0; MAX_JOINTS];
+    while let Some((_, c)) = heap.pop() {
+        if done.insert(c, ()).is_some() {
+            continue;
+        }
+        let d = dist[&c];
+        if (arm.effector(&c) - goal).norm() <= planner.tolerance {
+            return Some(d);
+        }
+        for code in 0..3usize.pow(n as u32) {
+            let mut y = c;
+            let mut rest = code;
+            let mut ok = true;
+            for (i, yi) in y.iter_mut().enumerate().take(n) {
+                *yi += (rest % 3) as i32 - 1;
+                rest /= 3;
+                ok &= *yi >= 0 && *yi <= arm.grid_max(i);
+            }
+            if !ok || y == c || done.contains_key(&y) || !free(&y) {
+                continue;
+            }
+            let inside_free = (1..edge.steps).all(|m| {
+                arm.between(&c, &y, f64::from(m) / f64::from(edge.steps), &mut q);
+                planner.scene.collides(arm, &probe, &q[..n]).is_none()
+            });
+            if !inside_free {
+                continue;
+            }
+            let dy = d + (arm.effector(&y) - arm.effector(&c)).norm();
+            if dist.get(&y).is_none_or(|&old| dy < old) {
+                dist.insert(y, dy);
+                heap.push((key(dy), y));
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn a_star_costs_what_dijkstra_costs_on_small_grids() {
+    for (step, extra) in [(10.0, ""), (10.0, WALL), (15.0, WALL)] {
+        let cell = load(&cell_text(step, "parking", extra));
+        let planner = Planner::new(&cell, FileId(0));
+        let start = planner.c_park().unwrap_or_else(|d| panic!("{}", d.message));
+        let from = index(&cell, "parking");
+        for to in ["I", "A", "O"] {
+            let to = index(&cell, to);
+            let a_star = planner
+                .plan(from, to, false, &start)
+                .map(|m| m.path.effector_length);
+            let plain = dijkstra(&planner, from, to, &start);
+            match (a_star, plain) {
+                (Ok(a), Some(d)) => assert!(
+                    (a - d).abs() < 1e-6,
+                    "step {step}: A* {a} against Dijkstra {d}"
+                ),
+                (Err(e), None) => assert_eq!(e.code, Code::E4004),
+                (a, d) => panic!("step {step}: A* {a:?} against Dijkstra {d:?}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn search_without_heuristic_agrees() {
+    // The same search run as Dijkstra's (no heuristic) finds the same cost.
+    let cell = load(&cell_text(5.0, "parking", WALL));
+    let planner = Planner::new(&cell, FileId(0));
+    let start = planner.c_park().unwrap_or_else(|d| panic!("{}", d.message));
+    let (from, to) = (index(&cell, "parking"), index(&cell, "I"));
+    let probe = planner.probe(from, to, false);
+    let mut clear_probe = probe.clone();
+    clear_probe.margin = planner.edge(false).sweep();
+    let search = |heuristic| Search {
+        arm: &planner.arm,
+        scene: &planner.scene,
+        probe: &probe,
+        clear_probe: clear_probe.clone(),
+        edge: planner.edge(false),
+        goal: planner.point(to),
+        tolerance: planner.tolerance,
+        heuristic,
+    };
+    let a = search(true)
+        .run(&start, Budget::default())
+        .map(|p| p.effector_length);
+    let d = search(false)
+        .run(&start, Budget::default())
+        .map(|p| p.effector_length);
+    match (a, d) {
+        (Ok(a), Ok(d)) => assert!((a - d).abs() < 1e-6, "A* {a} against Dijkstra {d}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+fn diagnostic(text: &str, from: &str, to: &str) -> (Diagnostic, Duration) {
+    let cell = load(text);
+    let started = Instant::now();
+    let (_, r) = plan(&cell, from, to, false);
+    match r {
+        Err(d) => (*d, started.elapsed()),
+        Ok(p) => panic!(
+            "{from} -> {to} was planned: {} configurations",
+            p.configs.len()
+        ),
+    }
+}
+
+#[test]
+fn an_unreachable_position_is_e4001_with_the_nearest_distance() {
+    let text = cell_text(
+        1.0,
+        "parking",
+        "[[position]]\nname = \"far\"\nposition = [2.5, 0.0, 0.5]\n",
+    );
+    let (d, _) = diagnostic(&text, "parking", "far");
+    assert_eq!(d.code, Code::E4001);
+    // The arm reaches 1.3 m from the shoulder; the position is 2.5 m away.
+    assert!(d.message.contains("1.200 m"), "{}", d.message);
+}
+
+#[test]
+fn a_start_in_collision_is_e4002_naming_the_body() {
+    let block = "[[obstacle]]\nname = \"crate\"\n[[obstacle.body]]\nbox = [0.4, 0.4, 0.4]\nat = [0.3, 0.0, 1.3]\n";
+    let (d, _) = diagnostic(&cell_text(1.0, "parking", block), "parking", "I");
+    assert_eq!(d.code, Code::E4002);
+    assert!(d.message.contains("the obstacle `crate`"), "{}", d.message);
+    assert!(!d.labels.is_empty(), "the body is labelled");
+}
+
+#[test]
+fn a_goal_in_collision_is_e4003_naming_the_body() {
+    let block = "[[obstacle]]\nname = \"crate\"\n[[obstacle.body]]\nbox = [0.4, 0.4, 0.4]\nat = [-0.9, 0.0, 0.8]\n";
+    let (d, _) = diagnostic(&cell_text(1.0, "parking", block), "parking", "O");
+    assert_eq!(d.code, Code::E4003);
+    assert!(d.message.contains("the obstacle `crate`"), "{}", d.message);
+}
+
+#[test]
+fn a_walled_in_goal_is_e4004_within_the_budget() {
+    // A tall wall on the +x half of the plane y = 0, from 0.15 m out: with
+    // link 1 never leaning back (q2 <= 80 deg) every configuration with the
+    // arm plane near +x collides, and joint 1 cannot turn through 180 deg,
+    // so the y < 0 half (I) and the y > 0 half (A) are not connected.
+    let block = "[[obstacle]]\nname = \"divider\"\n[[obstacle.body]]\nbox = [1.9, 0.1, 3.0]\nat = [1.1, 0.0, 1.5]\n";
+    let text = cell_text(5.0, "I", block);
+    let (d, took) = diagnostic(&text, "I", "A");
+    assert_eq!(d.code, Code::E4004, "{}", d.message);
+    assert!(
+        d.notes.iter().any(|n| n.contains("walled in")),
+        "{:?}",
+        d.notes
+    );
+    assert!(took < Budget::default().time);
+}
+
+#[test]
+fn run_uses_planned_moves_and_caches_them() {
+    let cell = load(&cell_text(2.0, "parking", WALL));
+    let moves = PlannedMoves::new(&cell, FileId(0));
+    let q = |from, to, holding| MoveQuery {
+        from: index(&cell, from),
+        to: index(&cell, to),
+        holding,
+        criterion: Criterion::Time,
+    };
+    let kinds = [
+        (index(&cell, "parking"), index(&cell, "I"), false),
+        (index(&cell, "I"), index(&cell, "A"), true),
+        (index(&cell, "A"), index(&cell, "I"), false),
+    ];
+    let planned = moves.prepare(&kinds, 4);
+    assert!(planned >= 3, "{planned}");
+    let first = moves.move_time(q("parking", "I", false)).unwrap();
+    assert_eq!(first.source, MoveSource::Planned);
+    let there = moves.move_time(q("I", "A", true)).unwrap();
+    let back = moves.move_time(q("A", "I", false)).unwrap();
+    // The move time is the trapezoidal estimate over the planned length.
+    for t in [first, there, back] {
+        let expected = torpl::plan::estimate::trapezoid_time(t.path_length, 1.0, 2.0);
+        assert!((t.duration - expected).abs() < 1e-12);
+    }
+    let summary = moves.summary(q("I", "A", true)).unwrap();
+    assert!((summary.path_length - there.path_length).abs() < 1e-12);
+    // Planned moves are longer than the straight line (the wall is in the way
+    // of I -> A through +x, or the arm swings round).
+    let straight =
+        (moves.planner.point(index(&cell, "A")) - moves.planner.point(index(&cell, "I"))).norm();
+    assert!(there.path_length >= straight - moves.planner.tolerance);
+}
