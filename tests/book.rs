@@ -17,6 +17,8 @@
 //!   between pages reaches a page and a heading, and no fence opens a block
 //!   without a language (mdBook would take it for Rust).
 //!
+//! Plan times (`"plan_ms":` and `planned in ... ms`) are shown as `N`.
+//!
 //! `{{#include path}}` lines inside blocks are expanded as mdBook does (whole files only).
 
 use std::collections::BTreeSet;
@@ -371,7 +373,33 @@ fn run_torpl(dir: &Path, command: &str) -> (i32, String) {
         .expect("the torpl binary runs");
     let mut text = String::from_utf8_lossy(&output.stdout).into_owned();
     text.push_str(&String::from_utf8_lossy(&output.stderr));
-    (output.status.code().unwrap_or(-1), text)
+    (output.status.code().unwrap_or(-1), mask_timings(&text))
+}
+
+/// Wall times differ from run to run: the number after `"plan_ms":` and
+/// before ` ms` in `planned in ... ms` is shown as `N`.
+fn mask_timings(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    loop {
+        let next = ["\"plan_ms\":", "planned in "]
+            .iter()
+            .filter_map(|m| rest.find(m).map(|i| (i, m.len())))
+            .min();
+        let Some((i, len)) = next else {
+            out.push_str(rest);
+            return out;
+        };
+        out.push_str(&rest[..i + len]);
+        rest = &rest[i + len..];
+        let digits = rest
+            .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-'))
+            .unwrap_or(rest.len());
+        if digits > 0 {
+            out.push('N');
+        }
+        rest = &rest[digits..];
+    }
 }
 
 #[test]
