@@ -171,7 +171,7 @@ fn eight_machines_bound_by_the_robot_with_zero_times() {
     // Zero tooling and zero move times: a device that finishes at the
     // instant it is loaded must be seen before the robot decides.
     let tooling = [0.0, 1.0, 0.0, 2.0, 0.0, 1.0, 0.0, 3.0];
-    let tau = |i: usize, j: usize, _| if (i + j) % 3 == 0 { 0.0 } else { 1.0 };
+    let tau = |i: usize, j: usize, _| if (i + j).is_multiple_of(3) { 0.0 } else { 1.0 };
     assert_same(&Line::new(&tooling, 0.0, 0.5, &[4], tau), 300);
 }
 

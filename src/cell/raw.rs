@@ -176,12 +176,12 @@ pub(super) fn parse(file: FileId, text: &str, diagnostics: &mut Vec<Diagnostic>)
                 e.message().to_string(),
             ));
         }
-        if total > MAX_SYNTAX_ERRORS {
-            if let Some(last) = diagnostics.last_mut() {
-                let more = total - MAX_SYNTAX_ERRORS;
-                last.notes
-                    .push(format!("{more} more TOML syntax errors are not shown"));
-            }
+        if total > MAX_SYNTAX_ERRORS
+            && let Some(last) = diagnostics.last_mut()
+        {
+            let more = total - MAX_SYNTAX_ERRORS;
+            last.notes
+                .push(format!("{more} more TOML syntax errors are not shown"));
         }
         return None;
     }
@@ -370,15 +370,15 @@ fn shape_error(file: FileId, e: &toml::de::Error, text: &str) -> Diagnostic {
         }
         _ => Diagnostic::new(Code::E0803, file, span, message.clone()),
     };
-    if let Some(site) = site.filter(|s| !s.element && message.ends_with("expected an array")) {
-        if let Some((key, header)) = TABLE_LISTS.iter().find(|(k, _)| *k == site.key) {
-            let header = site
-                .header
-                .map_or(header.to_string(), |h| format!("[[{h}]]"));
-            d = d.help(format!(
+    if let Some(site) = site.filter(|s| !s.element && message.ends_with("expected an array"))
+        && let Some((key, header)) = TABLE_LISTS.iter().find(|(k, _)| *k == site.key)
+    {
+        let header = site
+            .header
+            .map_or(header.to_string(), |h| format!("[[{h}]]"));
+        d = d.help(format!(
                 "`{key}` is a list of tables: write a `{header}` table, with double brackets, for each entry"
             ));
-        }
     }
     d
 }

@@ -146,7 +146,7 @@ mod tests {
             x ^= x >> 7;
             x ^= x << 17;
             let i = (x % u64::from(n)) as usize;
-            let t = if x % 11 == 0 {
+            let t = if x.is_multiple_of(11) {
                 f64::INFINITY
             } else {
                 ((x >> 20) % 100) as f64

@@ -492,14 +492,14 @@ impl<'a> Compiler<'a> {
                 span: *span,
             }),
             Place::Named(n) => {
-                if !n.quoted {
-                    if let Some(slot) = self.var(&n.text) {
-                        let index = self.push_expr(Expr::Slot(slot), n.span);
-                        return Ok(Pos::Device {
-                            index,
-                            span: n.span,
-                        });
-                    }
+                if !n.quoted
+                    && let Some(slot) = self.var(&n.text)
+                {
+                    let index = self.push_expr(Expr::Slot(slot), n.span);
+                    return Ok(Pos::Device {
+                        index,
+                        span: n.span,
+                    });
                 }
                 let devices = &self.names.devices;
                 let found = devices.iter().position(|d| *d == *n.text).or_else(|| {

@@ -379,10 +379,10 @@ impl Transducer {
                 t.count += 1;
                 t.seconds += m.duration;
             }
-            if m.holding {
-                if let Some(p) = &mut s.hand {
-                    p.transfer(move_start, op_start);
-                }
+            if m.holding
+                && let Some(p) = &mut s.hand
+            {
+                p.transfer(move_start, op_start);
             }
         }
         let Some(op) = out.op else { return };
@@ -421,11 +421,12 @@ impl Transducer {
                 }
             }
             DeviceEvent::Start => {
-                if new == DeviceState::Working && old != DeviceState::Working {
-                    if let Some(p) = &mut s.parts[j] {
-                        p.waiting += now - p.mark;
-                        p.mark = now;
-                    }
+                if new == DeviceState::Working
+                    && old != DeviceState::Working
+                    && let Some(p) = &mut s.parts[j]
+                {
+                    p.waiting += now - p.mark;
+                    p.mark = now;
                 }
             }
         }

@@ -125,11 +125,15 @@ impl Arm {
     pub fn planar(&self, c: &Grid) -> (f64, f64) {
         let (mut cphi, mut sphi) = (1.0, 0.0);
         let (mut rho, mut h) = (0.0, 0.0);
-        for k in 1..self.n {
-            let (ck, sk) = self.trig[k][c[k] as usize];
+        for ((table, &j), &l) in self.trig[1..self.n]
+            .iter()
+            .zip(&c[1..self.n])
+            .zip(&self.lengths)
+        {
+            let (ck, sk) = table[j as usize];
             (cphi, sphi) = (cphi * ck - sphi * sk, sphi * ck + cphi * sk);
-            rho += self.lengths[k - 1] * cphi;
-            h += self.lengths[k - 1] * sphi;
+            rho += l * cphi;
+            h += l * sphi;
         }
         (rho, h)
     }

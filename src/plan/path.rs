@@ -262,9 +262,9 @@ impl Search<'_> {
         let key_of = |c: &Grid| -> u128 { (0..n).map(|i| c[i] as u128 * strides[i]).sum() };
         let decode = |mut k: u128| -> Grid {
             let mut c: Grid = [0; MAX_JOINTS];
-            for i in 0..n {
+            for (i, ci) in c.iter_mut().enumerate().take(n) {
                 let radix = self.arm.grid_max(i) as u128 + 1;
-                c[i] = (k % radix) as i32;
+                *ci = (k % radix) as i32;
                 k /= radix;
             }
             c
@@ -387,7 +387,9 @@ impl Search<'_> {
             if (node.effector - self.goal).norm() <= self.tolerance {
                 return Ok(self.path(&nodes, e.node, &decode, expanded, checks));
             }
-            if expanded > budget.nodes || (expanded % 256 == 0 && started.elapsed() > budget.time) {
+            if expanded > budget.nodes
+                || (expanded.is_multiple_of(256) && started.elapsed() > budget.time)
+            {
                 return Err(Failure::NoPath {
                     nodes_expanded: expanded,
                     exhausted: false,

@@ -5,7 +5,8 @@
 //! Start configurations (eq. 49, c_init = the previous move's c_final): the
 //! robot starts in the parking configuration c_park: among the collision-free
 //! grid configurations within ε of the parking position, the elbow-up one
-//! (its inner joint points P_3..P_n highest), then the nearest; every move then
+//! (its inner joint points P_3..P_n highest), then the nearest, then the
+//! lowest joint angles (joint 1 at -180 deg rather than +180); every move then
 //! starts where the previous one ended. A move from a position the robot has
 //! not reached by a planned move (`torpl plan --from P`, or after an
 //! overridden move) starts in the configuration in which the EMPTY move from
@@ -90,8 +91,8 @@ impl Planner {
             .collect();
         let mut part_half = [0.0f64; 3];
         for p in &cell.parts {
-            for k in 0..3 {
-                part_half[k] = part_half[k].max(p.size[k] / 2.0);
+            for (h, size) in part_half.iter_mut().zip(p.size) {
+                *h = h.max(size / 2.0);
             }
         }
         let part_diag = Vector3::from(part_half).norm();
@@ -203,8 +204,12 @@ impl Planner {
                             self.arm.skeleton(&self.arm.angles(c), &mut p3);
                             let n = self.arm.joints();
                             let height: f64 = p3[2..n].iter().map(|p| p.z).sum();
-                            let better = best.is_none_or(|(h, bd, _)| {
-                                height > h + 1e-9 || (height > h - 1e-9 && *d < bd)
+                            // Ties (equal within 1 nm, as joint 1 at -180
+                            // and +180 deg are) go to the lower grid indices.
+                            let better = best.is_none_or(|(h, bd, bc)| {
+                                height > h + 1e-9
+                                    || (height > h - 1e-9
+                                        && (*d < bd - 1e-9 || (*d < bd + 1e-9 && *c < bc)))
                             });
                             if better {
                                 best = Some((height, *d, *c));
@@ -427,6 +432,10 @@ fn fmt_m(x: f64) -> String {
 
 /// (from, to, holding, c_init).
 type Key = (usize, usize, bool, Grid);
+/// A planned move, or why it cannot be made.
+type Planned = Result<Arc<PlannedMove>, Box<Diagnostic>>;
+/// (from, to, holding): a kind of move.
+type Kind = (usize, usize, bool);
 
 /// The move-time source of `torpl run`: the cell's overrides, else the planned
 /// path. It follows the robot's configuration from move to move (eq. 49), so
@@ -435,11 +444,11 @@ type Key = (usize, usize, bool, Grid);
 pub struct PlannedMoves {
     pub planner: Planner,
     overrides: CellMoveTimes,
-    cache: Mutex<FxHashMap<Key, Result<Arc<PlannedMove>, Box<Diagnostic>>>>,
+    cache: Mutex<FxHashMap<Key, Planned>>,
     /// Where the robot is and in which configuration, after the last planned move.
     current: Mutex<Option<(usize, Grid)>>,
     /// Per (from, to, holding): moves made and their summed path length.
-    made: Mutex<FxHashMap<(usize, usize, bool), (u64, f64)>>,
+    made: Mutex<FxHashMap<Kind, (u64, f64)>>,
 }
 
 impl PlannedMoves {
@@ -464,7 +473,7 @@ impl PlannedMoves {
             .is_ok_and(|t| t.source == MoveSource::Override)
     }
 
-    fn cached(&self, key: &Key) -> Result<Arc<PlannedMove>, Box<Diagnostic>> {
+    fn cached(&self, key: &Key) -> Planned {
         if let Some(r) = lock(&self.cache).get(key) {
             return r.clone();
         }
@@ -478,7 +487,7 @@ impl PlannedMoves {
     /// position, then from every c_final reached, round by round, until no
     /// new start configuration appears (at most `rounds` rounds). Overridden
     /// moves are not planned. Returns the number of moves planned.
-    pub fn prepare(&self, kinds: &[(usize, usize, bool)], rounds: usize) -> usize {
+    pub fn prepare(&self, kinds: &[Kind], rounds: usize) -> usize {
         let Ok(c_park) = self.planner.c_park() else {
             return 0;
         };
@@ -500,7 +509,7 @@ impl PlannedMoves {
             if jobs.is_empty() {
                 break;
             }
-            let results: Vec<(Key, Result<Arc<PlannedMove>, Box<Diagnostic>>)> = jobs
+            let results: Vec<(Key, Planned)> = jobs
                 .par_iter()
                 .map(|k| (*k, self.planner.plan(k.0, k.1, k.2, &k.3).map(Arc::new)))
                 .collect();
@@ -521,7 +530,7 @@ impl PlannedMoves {
     }
 
     /// The planned moves made so far: (from, to, holding) → (count, mean path length).
-    pub fn made(&self) -> Vec<((usize, usize, bool), (u64, f64))> {
+    pub fn made(&self) -> Vec<(Kind, (u64, f64))> {
         let mut v: Vec<_> = lock(&self.made)
             .iter()
             .map(|(&k, &(n, total))| (k, (n, total / n as f64)))
