@@ -414,16 +414,27 @@ fn run_uses_planned_moves_and_caches_them() {
         (index(&cell, "I"), index(&cell, "A"), true),
         (index(&cell, "A"), index(&cell, "I"), false),
     ];
-    let planned = moves.prepare(&kinds, 4);
+    let planned = moves.prepare(&kinds, 4, Criterion::Time);
     assert!(planned >= 3, "{planned}");
     let first = moves.move_time(q("parking", "I", false)).unwrap();
     assert_eq!(first.source, MoveSource::Planned);
     let there = moves.move_time(q("I", "A", true)).unwrap();
     let back = moves.move_time(q("A", "I", false)).unwrap();
-    // The move time is the trapezoidal estimate over the planned length.
-    for t in [first, there, back] {
-        let expected = torpl::plan::estimate::trapezoid_time(t.path_length, 1.0, 2.0);
-        assert!((t.duration - expected).abs() < 1e-12);
+    // The move time is the duration of the time-optimal trajectory along the
+    // planned path, from the configuration the previous move ended in.
+    let c_park = moves.planner.c_park().unwrap();
+    let mut c = c_park;
+    for (t, (from, to, holding)) in [first, there, back].into_iter().zip(kinds) {
+        let path = moves.planner.plan(from, to, holding, &c).unwrap().path;
+        let motion = moves
+            .planner
+            .motion(from, to, holding, &path, Criterion::Time)
+            .unwrap();
+        assert!(t.duration > 0.0);
+        assert_eq!(t.duration, motion.trajectory.duration);
+        assert_eq!(t.energy, Some(motion.trajectory.energy));
+        assert!((t.path_length - path.effector_length).abs() < 1e-12);
+        c = path.c_final();
     }
     let summary = moves.summary(q("I", "A", true)).unwrap();
     assert!((summary.path_length - there.path_length).abs() < 1e-12);

@@ -82,7 +82,9 @@ fn a_program_without_a_cell_is_bad_input() {
 /// `torpl check` finds each runtime error before the run, as a reachable
 /// state with its trace (snapshots `verify-*.snap`). A WAIT's TIMEOUT is the
 /// one exception: verification covers every timing, so it does not report
-/// timeouts; that program never delivers a part (E3008) instead.
+/// timeouts; that program never delivers a part (E3008) instead. Geometry
+/// and dynamics (E4xxx, E5xxx) are the planners' to find: `torpl check`
+/// does not plan moves, so those programs check clean.
 #[test]
 fn every_runtime_error_is_found_by_check_with_its_trace() {
     for path in cases() {
@@ -91,6 +93,13 @@ fn every_runtime_error_is_found_by_check_with_its_trace() {
             .and_then(|s| s.to_str())
             .expect("an ASCII file name")
             .to_string();
+        if name.starts_with("E4") || name.starts_with("E5") {
+            let (_, diags, outcome) =
+                torpl::cli::check::check_files(std::slice::from_ref(&path), None);
+            assert!(diags.iter().all(|d| !d.is_error()), "{name}: {diags:?}");
+            assert_eq!(outcome, Outcome::Ok, "{name}");
+            continue;
+        }
         let code = match name
             .split('-')
             .next()

@@ -118,13 +118,24 @@ fn assert_optimal_claim<M: MoveTimeSource>(cell: &Cell, moves: &M, s: &Synthesis
     );
     let best = s.best.as_ref().expect("optimal states its best cycle");
     let d = &run.deliveries;
-    let last = d[d.len() - 1] - d[d.len() - 2];
     // A loop policy's program (when it beats every 1-unit cycle) may repeat
-    // over several parts; a cycle's program repeats every part.
+    // over several parts. A cycle's program settles into a periodic steady
+    // state whose mean interval is the claim: its period is the cyclicity of
+    // the max-plus pass matrix, often 1 part but not always (e.g. intervals
+    // alternating about the mean), so the last p intervals average to the
+    // claim for some period p of at most 6 parts.
+    let periodic = (1..=6).any(|p| {
+        let mean = (d[d.len() - 1] - d[d.len() - 1 - p]) / p as f64;
+        (mean - s.cycle_time).abs() <= 1e-6 * s.cycle_time.max(1.0)
+    });
     assert!(
-        best.cycle_time != s.cycle_time
-            || (last - s.cycle_time).abs() <= 1e-6 * s.cycle_time.max(1.0),
-        "last interval {last} claimed {}",
+        best.cycle_time != s.cycle_time || periodic,
+        "last intervals {:?} claimed {}",
+        d.windows(2)
+            .rev()
+            .take(6)
+            .map(|w| w[1] - w[0])
+            .collect::<Vec<_>>(),
         s.cycle_time
     );
     let slack = 1e-9 * s.scan.max(s.nearest).max(1.0);

@@ -1,13 +1,14 @@
 //! `torpl plan CELL --from P --to Q [--holding] [--criterion time|energy]
 //! [--format human|json]`: one move's collision-free path (A*, eq. 49-53)
-//! and its summary (TORPL.md section 5, the `path` part of the JSON; the
-//! trajectory comes with the dynamic planner and is `null` until then).
+//! and the optimal trajectory along it (eq. 54-59), with a summary (TORPL.md
+//! section 5).
 
 use super::check::print_diagnostics;
 use super::{Format, Outcome};
 use crate::cell::{self, Cell, Criterion, Robot};
 use crate::diag::{Code, Diagnostic, FileId, Files, Span, render};
-use crate::plan::planned::{PlannedMove, Planner};
+use crate::plan::planned::{Motion, PlannedMove, Planner};
+use crate::plan::trajectory::{ENERGY_GRID, ENERGY_TIME_WEIGHT, Sample, TIME_GRID};
 use serde::Serialize;
 use std::path::Path;
 
@@ -35,6 +36,31 @@ pub struct PathJson {
     pub plan_ms: f64,
 }
 
+/// The `trajectory` object of TORPL.md section 5.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrajectoryJson<'a> {
+    pub criterion: Criterion,
+    /// Seconds, from rest to rest.
+    pub duration: f64,
+    /// ∫ Σ_i (u_i / u_max,i)² dt (s), without the time weight.
+    pub energy: f64,
+    /// The configurations the spline q(s) passes through (rad): path*
+    /// shortcut.
+    pub waypoints: &'a [Vec<f64>],
+    /// Whether the whole spline passed the planner's collision check.
+    pub verified: bool,
+    /// The grid: `segments` of s (and `levels` of ṡ for `energy`).
+    pub segments: usize,
+    pub levels: Option<usize>,
+    /// The time weight w of the energy criterion.
+    pub time_weight: f64,
+    /// Wall time of smoothing and the trajectory.
+    pub plan_ms: f64,
+    /// The time history at every grid point: t (s), s (rad), sdot (rad/s),
+    /// q (rad), qd (rad/s), qdd (rad/s²), torque (N m).
+    pub samples: &'a [Sample],
+}
+
 /// The planner's settings, derived from the cell.
 #[derive(Clone, Debug, Serialize)]
 pub struct PlannerJson {
@@ -60,8 +86,8 @@ pub struct PlanJson<'a> {
     pub holding: bool,
     pub criterion: Criterion,
     pub path: PathJson,
-    /// Always `null`: the dynamic planner is not there yet.
-    pub trajectory: Option<()>,
+    /// `null` when the arm cannot follow the path (E5001).
+    pub trajectory: Option<TrajectoryJson<'a>>,
     pub robot: &'a Robot,
     pub planner: PlannerJson,
 }
@@ -132,24 +158,51 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
         Err(d) => return done(files, vec![*d], Outcome::ProgramErrors),
     };
     let criterion = args.criterion.unwrap_or(cell.motion.criterion);
+    let motion = planner.motion(from, to, args.holding, &planned.path, criterion);
+    let (motion, outcome) = match motion {
+        Ok(m) => (Some(m), Outcome::Ok),
+        Err(d) => {
+            diagnostics.push(*d);
+            (None, Outcome::ProgramErrors)
+        }
+    };
     let json = PlanJson {
         from: args.from,
         to: args.to,
         holding: args.holding,
         criterion,
         path: path_json(&planner, &planned),
-        trajectory: None,
+        trajectory: motion.as_ref().map(trajectory_json),
         robot: &cell.robot,
         planner: planner_json(&planner, args.holding),
     };
-    let human = human(&planner, &json, &planned);
+    let human = human(&planner, &json);
     // Plain data (numbers, strings, lists) always serialises.
     let value = serde_json::to_value(&json).unwrap_or_default();
     PlanResult {
         files,
         diagnostics,
         output: Some((value, human)),
-        outcome: Outcome::Ok,
+        outcome,
+    }
+}
+
+fn trajectory_json(m: &Motion) -> TrajectoryJson<'_> {
+    let t = &m.trajectory;
+    TrajectoryJson {
+        criterion: t.criterion,
+        duration: t.duration,
+        energy: t.energy,
+        waypoints: &m.waypoints,
+        verified: m.verified,
+        segments: match t.criterion {
+            Criterion::Time => TIME_GRID,
+            Criterion::Energy => ENERGY_GRID.0,
+        },
+        levels: (t.criterion == Criterion::Energy).then_some(ENERGY_GRID.1),
+        time_weight: ENERGY_TIME_WEIGHT,
+        plan_ms: m.plan_time.as_secs_f64() * 1000.0,
+        samples: &t.samples,
     }
 }
 
@@ -180,7 +233,7 @@ fn planner_json(planner: &Planner, holding: bool) -> PlannerJson {
     }
 }
 
-fn human(planner: &Planner, j: &PlanJson, m: &PlannedMove) -> String {
+fn human(planner: &Planner, j: &PlanJson) -> String {
     use std::fmt::Write;
     let deg = |q: &[f64]| {
         q.iter()
@@ -217,15 +270,47 @@ fn human(planner: &Planner, j: &PlanJson, m: &PlannedMove) -> String {
     );
     let _ = writeln!(
         s,
-        "  move time      {:.3} s (trapezoidal estimate over the path)",
-        planner.duration(m.path.effector_length)
-    );
-    let _ = writeln!(
-        s,
         "  search         {} nodes expanded, {} collision checks, planned in {:.1} ms",
         j.path.nodes_expanded, j.path.collision_checks, j.path.plan_ms
     );
+    if let Some(t) = &j.trajectory {
+        let _ = writeln!(
+            s,
+            "  trajectory     {:.3} s, effort {:.3} ({} optimal, through {} waypoints{}), planned in {:.1} ms",
+            t.duration,
+            t.energy,
+            match t.criterion {
+                Criterion::Time => "time",
+                Criterion::Energy => "energy",
+            },
+            t.waypoints.len(),
+            if t.verified {
+                ""
+            } else {
+                ", spline not verified"
+            },
+            t.plan_ms
+        );
+        if let Some(peak) = peak_torques(t.samples) {
+            let _ = writeln!(s, "  peak torque    {peak} N m");
+        }
+    }
     s
+}
+
+/// The largest |torque| of each joint along the trajectory.
+fn peak_torques(samples: &[Sample]) -> Option<String> {
+    let n = samples.first()?.torque.len();
+    let peaks: Vec<String> = (0..n)
+        .map(|i| {
+            let p = samples
+                .iter()
+                .map(|x| x.torque[i].abs())
+                .fold(0.0, f64::max);
+            format!("{p:.1}")
+        })
+        .collect();
+    Some(peaks.join(", "))
 }
 
 fn planner_index(planner: &Planner, name: &str) -> usize {

@@ -198,10 +198,20 @@ pub fn execute(args: &RunArgs) -> RunResult {
     }
 }
 
-/// The move times `torpl run` uses for `cell` (and `torpl synth`, so that the
-/// cycle times it states are the ones `torpl run` measures).
-pub fn move_source(cell: &Cell) -> CellMoveTimes {
-    CellMoveTimes::new(cell)
+/// The move times `torpl synth` uses for `cell`: the ones `torpl run` uses
+/// (the overrides, else planned trajectories under the cell's criterion),
+/// one move of every kind the synthesiser asks for planned in parallel
+/// first, so that the cycle times it states are the ones `torpl run`
+/// measures.
+pub fn planned_source(cell: &Cell, cell_file: crate::diag::FileId) -> PlannedMoves {
+    let moves = PlannedMoves::new(cell, cell_file);
+    let k = cell.devices.len();
+    let mut kinds: Vec<(usize, usize, bool)> = (0..k)
+        .flat_map(|a| (0..k).filter(move |&b| b != a).map(move |b| (a, b, false)))
+        .collect();
+    kinds.extend((0..k.saturating_sub(1)).map(|i| (i, i + 1, true)));
+    moves.prepare_from_starts(&kinds, cell.motion.criterion);
+    moves
 }
 
 /// The move-time source of the run: the cell's overrides, else planned paths.
@@ -237,7 +247,7 @@ fn planned_moves(
         .into_iter()
         .collect();
     let moves = PlannedMoves::new(cell, cell_file);
-    moves.prepare(&kinds, PREPARE_ROUNDS);
+    moves.prepare(&kinds, PREPARE_ROUNDS, criterion);
     moves
 }
 

@@ -55,8 +55,9 @@ pub fn execute(args: &SynthArgs, files: &mut Files) -> Result<Synthesis, Vec<Dia
     let Some(cell) = cells.get(files, &args.cell, &mut diags).cloned() else {
         return Err(diags);
     };
+    let cell_text_file = cells.file(&args.cell).unwrap_or_default();
     let cell_file = cell_reference(&args.cell, args.output.as_deref());
-    let moves = super::run::move_source(&cell);
+    let moves = super::run::planned_source(&cell, cell_text_file);
     // The generated programs are added as the next file, for the spans of
     // a diagnostic in one of them.
     let file = FileId(files.iter().count() as u32);

@@ -341,4 +341,19 @@ codes! {
     /// The planner takes arms of at most 8 joints whose joint grid (the product
     /// of the joints' step counts) can be indexed in 128 bits.
     E4005 "arm-too-large-to-plan" Error "the arm is too large for the path planner";
+
+    // ---- E5xxx: dynamics ----------------------------------------------------------
+    //
+    // The trajectory planner (`torpl plan`, and `torpl run` for every planned
+    // MOVE) reports these at the move's target position in the cell file.
+
+    /// No torque within the joints' limits can move the arm along the planned
+    /// path: somewhere on it a joint cannot even hold the arm at rest (gravity
+    /// alone, with the payload while HOLDING, exceeds its torque limit), or
+    /// the limits leave no acceleration that keeps to the path. The message
+    /// names the joint, the point of the path (its joint angles) and the
+    /// torque it would need against its limit. Raise the limit, lighten the
+    /// part or the links, or move the position so that the arm is less
+    /// stretched.
+    E5001 "trajectory-infeasible" Error "no torque within the limits can follow the path";
 }

@@ -24,7 +24,7 @@
 use super::compile::{Code, Cond, CondId, Expr, ExprId, Instr, Pc, Pos};
 use crate::cell::Criterion;
 use crate::devs::Atomic;
-use crate::diag::{Code as DiagCode, Diagnostic, FileId, Span};
+use crate::diag::{Code as DiagCode, Diagnostic, FileId, Loc, Span};
 use crate::line::{
     DeviceEvent, DeviceKind, DeviceOp, DeviceState, LineView, Move, RobotInput, RobotModel,
     RobotOutput, RobotTimes, device_start,
@@ -382,7 +382,19 @@ impl<M: MoveTimeSource> Interpreter<M> {
                     };
                     let duration = match self.moves.move_time(query) {
                         Ok(t) => t.duration,
-                        Err(d) => return self.fail(s, *d),
+                        Err(d) => {
+                            // The planner points into the cell; show the MOVE too.
+                            let at = Loc {
+                                file: self.file,
+                                span,
+                            };
+                            let d = if d.loc == at {
+                                *d
+                            } else {
+                                d.label_at(at, "this MOVE cannot be made")
+                            };
+                            return self.fail(s, d);
+                        }
                     };
                     s.pc += 1;
                     if to == s.position && duration == 0.0 {

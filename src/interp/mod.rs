@@ -56,6 +56,7 @@ pub fn interpreter<M: MoveTimeSource>(
         .position_names()
         .position(|n| n == cell.robot.parking)
         .unwrap_or(0);
+    moves.restart();
     Interpreter::new(
         file,
         program,

@@ -91,11 +91,13 @@ impl MoveTimeSource for CellMoveTimes {
             Some(&duration) => MoveTime {
                 duration,
                 path_length,
+                energy: None,
                 source: MoveSource::Override,
             },
             None => MoveTime {
                 duration: trapezoid_time(path_length, self.max_speed, self.max_acceleration),
                 path_length,
+                energy: None,
                 source: MoveSource::Estimate,
             },
         })
@@ -129,6 +131,7 @@ impl MoveTimeSource for MoveTable {
         Ok(MoveTime {
             duration: self.times[(q.from * self.positions + q.to) * 2 + usize::from(q.holding)],
             path_length: 0.0,
+            energy: None,
             source: MoveSource::Table,
         })
     }

@@ -8,12 +8,15 @@
 //!
 //! - [`estimate`]: the cell's override table τ_m(i, j) and, for the other
 //!   pairs, a trapezoidal-profile estimate from the straight-line distance.
-//!   The geometric and dynamic planners replace the estimate when they land;
-//!   the override table stays.
+//!   `torpl run` uses the planners below instead of the estimate; the
+//!   override table stays.
 //! - [`kinematics`], [`scene`], [`path`]: the discrete kinematic model of the
 //!   arm, the workscene and the A* collision-free path planner (eq. 34-53).
+//! - [`smooth`], [`dynamics`], [`trajectory`]: path* shortcut and splined
+//!   (eq. 54), the arm's dynamics (eq. 55) and the time- or energy-optimal
+//!   motion along the path in the phase plane (eq. 56-59).
 //! - [`planned`]: the planner of a cell and the move-time source of planned
-//!   paths.
+//!   moves: the path, then the trajectory, whose duration is τ_m.
 
 pub mod dynamics;
 pub mod estimate;
@@ -21,6 +24,7 @@ pub mod kinematics;
 pub mod path;
 pub mod planned;
 pub mod scene;
+pub mod smooth;
 pub mod trajectory;
 
 pub use crate::cell::Criterion;
@@ -38,8 +42,8 @@ pub enum MoveSource {
     Estimate,
     /// A fixed table given by the caller (benchmarks, tests).
     Table,
-    /// The planned collision-free path ([`planned`]): its effector length,
-    /// timed by the trapezoidal profile.
+    /// The planned collision-free path and its optimal trajectory
+    /// ([`planned`]): the trajectory's duration under the move's criterion.
     Planned,
 }
 
@@ -71,6 +75,10 @@ pub struct MoveTime {
     pub duration: f64,
     /// The effector's path length (m): the planned path, else the straight line.
     pub path_length: f64,
+    /// The trajectory's effort ∫ Σ_i (u_i / u_max,i)² dt (s) for a planned
+    /// move ([`trajectory::Trajectory::energy`]); `None` where no trajectory
+    /// was planned.
+    pub energy: Option<f64>,
     pub source: MoveSource,
 }
 
@@ -91,6 +99,11 @@ pub trait MoveTimeSource {
     fn summary(&self, q: MoveQuery) -> Option<MoveTime> {
         self.move_time(q).ok()
     }
+
+    /// A new run begins with the robot at its parking position: a source that
+    /// follows the robot from move to move starts again there (and forgets
+    /// the moves made). By default nothing to do.
+    fn restart(&self) {}
 }
 
 impl<T: MoveTimeSource + ?Sized> MoveTimeSource for &T {
@@ -104,5 +117,9 @@ impl<T: MoveTimeSource + ?Sized> MoveTimeSource for &T {
 
     fn summary(&self, q: MoveQuery) -> Option<MoveTime> {
         (**self).summary(q)
+    }
+
+    fn restart(&self) {
+        (**self).restart()
     }
 }

@@ -12,16 +12,22 @@
 //! overridden move) starts in the configuration in which the EMPTY move from
 //! parking to P ends.
 //!
-//! The move time of a planned move, until the dynamic planner lands, is the
-//! trapezoidal estimate ([`trapezoid_time`]) over the planned effector path's
-//! length, with the cell's `max_speed` and `max_acceleration`.
+//! The move time of a planned move is the duration of its trajectory
+//! ([`Motion`]): path* shortcut and splined ([`super::smooth`]), then the
+//! time- or energy-optimal motion along it under the joints' torque limits
+//! ([`super::trajectory`]), the arm's dynamics carrying the payload while
+//! HOLDING (the heaviest of the cell's parts, as the held part's body is the
+//! largest: a move does not know which part it holds).
 
-use super::estimate::{CellMoveTimes, trapezoid_time};
+use super::dynamics;
+use super::estimate::CellMoveTimes;
 use super::kinematics::{Arm, Grid, Near};
 use super::path::{Budget, EdgeCheck, Failure, PathStar, Search};
 use super::scene::{Hit, Owner, Probe, Workscene};
+use super::smooth::smooth;
+use super::trajectory::{self, Trajectory};
 use super::{MoveQuery, MoveSource, MoveTime, MoveTimeSource};
-use crate::cell::Cell;
+use crate::cell::{Cell, Criterion};
 use crate::diag::{Code, Diagnostic, FileId, Span};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -39,6 +45,22 @@ pub const NEAR_SCAN_LIMIT: u64 = 4_000_000;
 pub struct PlannedMove {
     pub path: PathStar,
     /// Wall time of the search (the target scan included).
+    pub plan_time: Duration,
+}
+
+/// How the robot makes a planned move: the path it follows and the motion
+/// along it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Motion {
+    /// The configurations the trajectory's spline passes through (rad):
+    /// path* shortcut ([`super::smooth`]).
+    pub waypoints: Vec<Vec<f64>>,
+    /// Whether the whole spline passed the collision check ([`super::smooth::Smoothed::verified`]).
+    pub verified: bool,
+    /// Collision tests made while smoothing.
+    pub collision_tests: u64,
+    pub trajectory: Trajectory,
+    /// Wall time of smoothing and the trajectory.
     pub plan_time: Duration,
 }
 
@@ -67,10 +89,13 @@ pub struct Planner {
     pub approach: f64,
     parking: usize,
     pub budget: Budget,
-    max_speed: f64,
-    max_acceleration: f64,
+    /// The arm's dynamics, EMPTY and HOLDING.
+    pub dynamics_empty: dynamics::Arm,
+    pub dynamics_holding: dynamics::Arm,
     near: Vec<OnceLock<Option<Near>>>,
     c_park: OnceLock<Result<Grid, Box<Diagnostic>>>,
+    /// [`Planner::start_at`] of every position, once found.
+    starts: Vec<OnceLock<Result<Grid, Box<Diagnostic>>>>,
 }
 
 impl Planner {
@@ -96,6 +121,7 @@ impl Planner {
             }
         }
         let part_diag = Vector3::from(part_half).norm();
+        let payload = cell.parts.iter().map(|p| p.mass).fold(0.0, f64::max);
         let edge_empty = EdgeCheck::new(&arm, 0.0);
         let edge_holding = EdgeCheck::new(&arm, part_diag);
         let tolerance = arm.tolerance();
@@ -108,6 +134,7 @@ impl Planner {
         Planner {
             file,
             near: (0..points.len()).map(|_| OnceLock::new()).collect(),
+            starts: (0..points.len()).map(|_| OnceLock::new()).collect(),
             arm,
             scene,
             points,
@@ -125,8 +152,8 @@ impl Planner {
             approach,
             parking,
             budget: Budget::default(),
-            max_speed: cell.motion.max_speed,
-            max_acceleration: cell.motion.max_acceleration,
+            dynamics_empty: dynamics::Arm::from_robot(&cell.robot, 0.0),
+            dynamics_holding: dynamics::Arm::from_robot(&cell.robot, payload),
             c_park: OnceLock::new(),
         }
     }
@@ -146,9 +173,93 @@ impl Planner {
         self.points[i]
     }
 
-    /// The move time of a path: the trapezoidal profile over its length.
-    pub fn duration(&self, length: f64) -> f64 {
-        trapezoid_time(length, self.max_speed, self.max_acceleration)
+    /// The motion of a planned move from `from` to `to` along `path` under
+    /// `criterion`: E5001 where the arm cannot follow the path.
+    pub fn motion(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        path: &PathStar,
+        criterion: Criterion,
+    ) -> Result<Motion, Box<Diagnostic>> {
+        let started = Instant::now();
+        let probe = self.probe(from, to, holding);
+        let arm = if holding {
+            &self.dynamics_holding
+        } else {
+            &self.dynamics_empty
+        };
+        let smoothed = smooth(
+            &self.arm,
+            &self.scene,
+            &probe,
+            self.edge(holding),
+            &path.configs,
+        );
+        let Some(smoothed) = smoothed else {
+            // A path of one configuration: the robot is where the move goes.
+            let q = self.arm.angles(&path.c_final());
+            let zero = vec![0.0; q.len()];
+            let torque = arm.inverse(&q, &zero, &zero).iter().copied().collect();
+            return Ok(Motion {
+                waypoints: vec![q.clone()],
+                verified: true,
+                collision_tests: 0,
+                trajectory: Trajectory {
+                    criterion,
+                    duration: 0.0,
+                    energy: 0.0,
+                    samples: vec![trajectory::Sample {
+                        t: 0.0,
+                        s: 0.0,
+                        sdot: 0.0,
+                        q,
+                        qd: zero.clone(),
+                        qdd: zero,
+                        torque,
+                    }],
+                },
+                plan_time: started.elapsed(),
+            });
+        };
+        match trajectory::optimal(arm, &smoothed.spline, criterion) {
+            Ok(trajectory) => Ok(Motion {
+                waypoints: smoothed.waypoints,
+                verified: smoothed.verified,
+                collision_tests: smoothed.collision_tests,
+                trajectory,
+                plan_time: started.elapsed(),
+            }),
+            Err(e) => {
+                let deg: Vec<String> =
+                    e.q.iter()
+                        .map(|q| format!("{:.1}", q.to_degrees()))
+                        .collect();
+                Err(Box::new(
+                    Diagnostic::new(
+                        Code::E5001,
+                        self.file,
+                        self.spans[to],
+                        format!(
+                            "no torque within the limits moves the arm from `{}` to `{}` {}: joint {} needs {:.1} N m where its limit is {:.1} N m",
+                            self.names[from],
+                            self.names[to],
+                            if holding { "holding a part" } else { "empty" },
+                            e.joint + 1,
+                            e.needed,
+                            e.limit
+                        ),
+                    )
+                    .label(self.spans[from], "the move starts here")
+                    .note(format!(
+                        "at s = {:.3} rad along the path, the joint angles ({}) deg",
+                        e.s,
+                        deg.join(", ")
+                    )),
+                ))
+            }
+        }
     }
 
     /// What a move from `from` to `to` checks: the devices whose bodies are
@@ -252,14 +363,18 @@ impl Planner {
     /// get there by a planned move: c_park at the parking position, else where
     /// the EMPTY move from parking to `from` ends.
     pub fn start_at(&self, from: usize) -> Result<Grid, Box<Diagnostic>> {
-        let c_park = self.c_park()?;
-        if from == self.parking {
-            return Ok(c_park);
-        }
-        Ok(self
-            .plan(self.parking, from, false, &c_park)?
-            .path
-            .c_final())
+        self.starts[from]
+            .get_or_init(|| {
+                let c_park = self.c_park()?;
+                if from == self.parking {
+                    return Ok(c_park);
+                }
+                Ok(self
+                    .plan(self.parking, from, false, &c_park)?
+                    .path
+                    .c_final())
+            })
+            .clone()
     }
 
     /// The position's scan, or E4001 if it is out of reach.
@@ -437,18 +552,33 @@ type Planned = Result<Arc<PlannedMove>, Box<Diagnostic>>;
 /// (from, to, holding): a kind of move.
 type Kind = (usize, usize, bool);
 
-/// The move-time source of `torpl run`: the cell's overrides, else the planned
-/// path. It follows the robot's configuration from move to move (eq. 49), so
-/// the interpreter must ask for the moves in the order it makes them; each
-/// (from, to, holding, c_init) is planned once and cached.
+/// A move's motion under one criterion, or why there is none.
+type Moved = Result<Arc<Motion>, Box<Diagnostic>>;
+
+/// Per (from, to, holding): the moves made, and their summed path length,
+/// duration and energy.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Made {
+    pub count: u64,
+    pub path_length: f64,
+    pub duration: f64,
+    pub energy: f64,
+}
+
+/// The move-time source of `torpl run`: the cell's overrides, else the
+/// planned move's trajectory under the move's criterion. It follows the
+/// robot's configuration from move to move (eq. 49), so the interpreter must
+/// ask for the moves in the order it makes them; each (from, to, holding,
+/// c_init) is planned once, and each trajectory computed once per criterion,
+/// and cached.
 pub struct PlannedMoves {
     pub planner: Planner,
     overrides: CellMoveTimes,
     cache: Mutex<FxHashMap<Key, Planned>>,
+    motions: Mutex<FxHashMap<(Key, Criterion), Moved>>,
     /// Where the robot is and in which configuration, after the last planned move.
     current: Mutex<Option<(usize, Grid)>>,
-    /// Per (from, to, holding): moves made and their summed path length.
-    made: Mutex<FxHashMap<Kind, (u64, f64)>>,
+    made: Mutex<FxHashMap<Kind, Made>>,
 }
 
 impl PlannedMoves {
@@ -457,6 +587,7 @@ impl PlannedMoves {
             planner: Planner::new(cell, file),
             overrides: CellMoveTimes::new(cell),
             cache: Mutex::new(FxHashMap::default()),
+            motions: Mutex::new(FxHashMap::default()),
             current: Mutex::new(None),
             made: Mutex::new(FxHashMap::default()),
         }
@@ -482,12 +613,25 @@ impl PlannedMoves {
         r
     }
 
+    fn moved(&self, key: &Key, planned: &PlannedMove, criterion: Criterion) -> Moved {
+        if let Some(r) = lock(&self.motions).get(&(*key, criterion)) {
+            return r.clone();
+        }
+        let r = self
+            .planner
+            .motion(key.0, key.1, key.2, &planned.path, criterion)
+            .map(Arc::new);
+        lock(&self.motions).insert((*key, criterion), r.clone());
+        r
+    }
+
     /// Plans, in parallel, every move of `kinds` (from, to, holding) that the
-    /// robot can make from where it stands: from c_park at the parking
-    /// position, then from every c_final reached, round by round, until no
-    /// new start configuration appears (at most `rounds` rounds). Overridden
-    /// moves are not planned. Returns the number of moves planned.
-    pub fn prepare(&self, kinds: &[Kind], rounds: usize) -> usize {
+    /// robot can make from where it stands, with its trajectory under
+    /// `criterion`: from c_park at the parking position, then from every
+    /// c_final reached, round by round, until no new start configuration
+    /// appears (at most `rounds` rounds). Overridden moves are not planned.
+    /// Returns the number of moves planned.
+    pub fn prepare(&self, kinds: &[Kind], rounds: usize, criterion: Criterion) -> usize {
         let Ok(c_park) = self.planner.c_park() else {
             return 0;
         };
@@ -509,14 +653,26 @@ impl PlannedMoves {
             if jobs.is_empty() {
                 break;
             }
-            let results: Vec<(Key, Planned)> = jobs
+            let results: Vec<(Key, Planned, Option<Moved>)> = jobs
                 .par_iter()
-                .map(|k| (*k, self.planner.plan(k.0, k.1, k.2, &k.3).map(Arc::new)))
+                .map(|k| {
+                    let planned = self.planner.plan(k.0, k.1, k.2, &k.3).map(Arc::new);
+                    let moved = planned.as_ref().ok().map(|p| {
+                        self.planner
+                            .motion(k.0, k.1, k.2, &p.path, criterion)
+                            .map(Arc::new)
+                    });
+                    (*k, planned, moved)
+                })
                 .collect();
             planned += results.len();
             frontier.clear();
             let mut cache = lock(&self.cache);
-            for (k, r) in results {
+            let mut motions = lock(&self.motions);
+            for (k, r, moved) in results {
+                if let Some(moved) = moved {
+                    motions.insert((k, criterion), moved);
+                }
                 if let Ok(m) = &r {
                     let next = (k.1, m.path.c_final());
                     if seen.insert(next) {
@@ -529,12 +685,35 @@ impl PlannedMoves {
         planned
     }
 
-    /// The planned moves made so far: (from, to, holding) → (count, mean path length).
-    pub fn made(&self) -> Vec<(Kind, (u64, f64))> {
-        let mut v: Vec<_> = lock(&self.made)
+    /// Plans, in parallel, every move of `kinds` from the start configuration
+    /// of a move from a position the robot has not reached by planning
+    /// ([`Planner::start_at`]), with its trajectory under `criterion`: the
+    /// moves `torpl synth` asks for, one of each kind, before it knows the
+    /// order in which the robot makes them. Returns the number planned.
+    pub fn prepare_from_starts(&self, kinds: &[Kind], criterion: Criterion) -> usize {
+        let mut froms: Vec<usize> = kinds.iter().map(|k| k.0).collect();
+        froms.sort_unstable();
+        froms.dedup();
+        // The start configurations first (each one plans a move from parking).
+        froms.par_iter().for_each(|&f| {
+            let _ = self.planner.start_at(f);
+        });
+        let jobs: Vec<Key> = kinds
             .iter()
-            .map(|(&k, &(n, total))| (k, (n, total / n as f64)))
+            .filter(|k| !self.overridden(k.0, k.1, k.2))
+            .filter_map(|&(f, t, h)| Some((f, t, h, self.planner.start_at(f).ok()?)))
             .collect();
+        jobs.par_iter().for_each(|k| {
+            if let Ok(p) = self.cached(k) {
+                let _ = self.moved(k, &p, criterion);
+            }
+        });
+        jobs.len()
+    }
+
+    /// The planned moves made so far, by (from, to, holding), with their sums.
+    pub fn made(&self) -> Vec<(Kind, Made)> {
+        let mut v: Vec<_> = lock(&self.made).iter().map(|(&k, &m)| (k, m)).collect();
         v.sort_by_key(|e| e.0);
         v
     }
@@ -563,29 +742,41 @@ impl MoveTimeSource for PlannedMoves {
             Some((p, c)) if p == q.from => c,
             _ => self.planner.start_at(q.from)?,
         };
-        let planned = self.cached(&(q.from, q.to, q.holding, c_init))?;
+        let key = (q.from, q.to, q.holding, c_init);
+        let planned = self.cached(&key)?;
+        let motion = self.moved(&key, &planned, q.criterion)?;
         let length = planned.path.effector_length;
         *lock(&self.current) = Some((q.to, planned.path.c_final()));
+        let (duration, energy) = (motion.trajectory.duration, motion.trajectory.energy);
         let mut made = lock(&self.made);
-        let e = made.entry((q.from, q.to, q.holding)).or_insert((0, 0.0));
-        e.0 += 1;
-        e.1 += length;
+        let e = made.entry((q.from, q.to, q.holding)).or_default();
+        e.count += 1;
+        e.path_length += length;
+        e.duration += duration;
+        e.energy += energy;
         Ok(MoveTime {
-            duration: self.planner.duration(length),
+            duration,
             path_length: length,
+            energy: Some(energy),
             source: MoveSource::Planned,
         })
+    }
+
+    fn restart(&self) {
+        *lock(&self.current) = None;
+        lock(&self.made).clear();
     }
 
     fn summary(&self, q: MoveQuery) -> Option<MoveTime> {
         if self.overridden(q.from, q.to, q.holding) {
             return self.overrides.move_time(q).ok();
         }
-        let (n, total) = *lock(&self.made).get(&(q.from, q.to, q.holding))?;
-        let length = total / n as f64;
+        let m = *lock(&self.made).get(&(q.from, q.to, q.holding))?;
+        let n = m.count as f64;
         Some(MoveTime {
-            duration: self.planner.duration(length),
-            path_length: length,
+            duration: m.duration / n,
+            path_length: m.path_length / n,
+            energy: Some(m.energy / n),
             source: MoveSource::Planned,
         })
     }

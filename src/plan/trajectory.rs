@@ -73,13 +73,19 @@ impl Spline {
         self.knots[self.knots.len() - 1]
     }
 
+    /// The index k of the knot interval [s_k, s_k+1] that holds s.
+    pub fn interval(&self, s: f64) -> usize {
+        let s = s.clamp(0.0, self.length());
+        match self.knots.binary_search_by(|x| x.total_cmp(&s)) {
+            Ok(i) => i.min(self.knots.len() - 2),
+            Err(i) => i.saturating_sub(1).min(self.knots.len() - 2),
+        }
+    }
+
     /// q(s), q_s(s), q_ss(s).
     pub fn eval(&self, s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let s = s.clamp(0.0, self.length());
-        let k = match self.knots.binary_search_by(|x| x.total_cmp(&s)) {
-            Ok(i) => i.min(self.knots.len() - 2),
-            Err(i) => i.saturating_sub(1).min(self.knots.len() - 2),
-        };
+        let k = self.interval(s);
         let (x0, x1) = (self.knots[k], self.knots[k + 1]);
         let h = x1 - x0;
         let (a, b) = ((x1 - s) / h, (s - x0) / h);
@@ -328,7 +334,10 @@ impl<'a> Plane<'a> {
         for k in 0..last {
             let (lo, hi) = self.bounds(k, x[k]).map_err(|j| self.infeasible(k, j))?;
             let next = (x[k] + two_ds * hi).min(back[k + 1]);
-            x[k + 1] = next.max((x[k] + two_ds * lo).max(0.0));
+            // Held on the backward curve where rounding (or the grid) puts
+            // even the hardest deceleration a hair above it: above it lies
+            // the maximum velocity curve, where no torque is admissible.
+            x[k + 1] = next.max((x[k] + two_ds * lo).max(0.0)).min(back[k + 1]);
         }
         x[last] = 0.0;
         Ok(x)

@@ -31,6 +31,9 @@ pub struct MoveRow {
     pub duration: f64,
     /// The effector's path length (m): planned, else the straight line.
     pub path_length: f64,
+    /// Mean effort per move, ∫ Σ_i (u_i / u_max,i)² dt (s), for planned
+    /// moves; `null` otherwise.
+    pub energy: Option<f64>,
     /// Where the move time came from: `override`, `planned`, `estimate` (or `table`).
     pub source: MoveSource,
 }
@@ -103,10 +106,10 @@ impl RunReport {
                     holding: m.holding,
                     criterion,
                 });
-                let (path_length, source) = match answer {
-                    Some(t) => (t.path_length, t.source),
+                let (path_length, energy, source) = match answer {
+                    Some(t) => (t.path_length, t.energy, t.source),
                     // The run made this move, so the source answered before.
-                    None => (0.0, MoveSource::Estimate),
+                    None => (0.0, None, MoveSource::Estimate),
                 };
                 MoveRow {
                     from: name(m.from),
@@ -115,6 +118,7 @@ impl RunReport {
                     count: m.count,
                     duration: m.duration,
                     path_length,
+                    energy,
                     source,
                 }
             })
@@ -241,15 +245,16 @@ impl RunReport {
                 .max(4);
             let _ = writeln!(
                 o,
-                "\n  {:<w$}  {:<7}  {:>7}  {:>8}  {:>7}  source",
-                "move", "", "count", "mean s", "path m"
+                "\n  {:<w$}  {:<7}  {:>7}  {:>8}  {:>7}  {:>7}  source",
+                "move", "", "count", "mean s", "path m", "effort"
             );
             for m in &self.moves {
                 let label = format!("{} -> {}", m.from, m.to);
                 let how = if m.holding { "holding" } else { "empty" };
+                let effort = m.energy.map_or("-".to_string(), |e| format!("{e:.3}"));
                 let _ = writeln!(
                     o,
-                    "  {label:<w$}  {how:<7}  {:>7}  {:>8.3}  {:>7.3}  {}",
+                    "  {label:<w$}  {how:<7}  {:>7}  {:>8.3}  {:>7.3}  {effort:>7}  {}",
                     m.count,
                     m.duration,
                     m.path_length,

@@ -356,6 +356,19 @@ pub fn synthesise<M: MoveTimeSource>(
             );
             let text = emit::cycle_program(&header, policy.program_name(), &names, &best.cycle);
             let t = best.cycle_time;
+            // Planned move times depend a little on the configuration a move
+            // starts in; the evaluation takes one time per kind of move, so
+            // the header says what the run itself measures where they differ.
+            let measured = run(&text)?.cycle_time;
+            if (measured - t).abs() > 1e-6 * t {
+                let header = format!(
+                    "{header}
+Measured by the interpreter: {} per part. The steady state above                      takes one time per kind of move (planned from where the robot stands after                      a first move to its start); a planned move's time depends a little on the                      configuration it starts in.",
+                    seconds(measured)
+                );
+                let text = emit::cycle_program(&header, policy.program_name(), &names, &best.cycle);
+                return Ok(done(text, t, Some(best), Some(bound)));
+            }
             Ok(done(text, t, Some(best), Some(bound)))
         }
     }
