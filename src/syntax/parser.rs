@@ -48,6 +48,12 @@ trait ParseError<'t, 's: 't>:
 {
     /// A custom error carrying its code (see [`coded`]).
     fn coded(code: Code, span: Span, message: String) -> Self;
+
+    /// Whether this is the first pass's error type, which only tells whether a
+    /// file parses: that pass may pick a statement's parser by its first token,
+    /// where the second tries each in turn so that the expected tokens of all
+    /// are reported.
+    const FAST: bool = false;
 }
 
 impl<'t, 's: 't> ParseError<'t, 's> for Rich<'t, Token<'s>, Span> {
@@ -60,6 +66,8 @@ impl<'t, 's: 't> ParseError<'t, 's> for EmptyErr {
     fn coded(_: Code, _: Span, _: String) -> Self {
         EmptyErr::default()
     }
+
+    const FAST: bool = true;
 }
 
 /// A custom error carrying its code as a `E0000: ` prefix of the message
@@ -503,26 +511,52 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             .map(|(name, args)| StmtKind::Call { name, args });
         let halt = just(Token::Halt).to(StmtKind::Halt);
 
-        let stmt = choice((
-            mv,
-            pickup,
-            place_stmt,
-            wait,
-            start,
-            pnp,
-            if_stmt,
-            loop_stmt,
-            for_stmt,
-            select_stmt,
-            halt,
-            call,
-        ))
-        .map_with(|kind, e| Stmt {
-            kind,
-            span: e.span(),
-        })
-        .labelled("statement")
-        .boxed();
+        // Each statement starts with its own token (a call with a name), so at
+        // most one alternative gets past the first token: choosing it by that
+        // token gives the same tree as trying them in turn, without the failed
+        // attempts. Only the first pass does; the second reports what each
+        // alternative expected.
+        let kinds = if E::FAST {
+            custom(move |inp| match inp.peek() {
+                Some(Token::Move) => inp.parse(&mv),
+                Some(Token::Pickup) => inp.parse(&pickup),
+                Some(Token::Place) => inp.parse(&place_stmt),
+                Some(Token::Wait) => inp.parse(&wait),
+                Some(Token::Start) => inp.parse(&start),
+                Some(Token::PickAndPlace) => inp.parse(&pnp),
+                Some(Token::If) => inp.parse(&if_stmt),
+                Some(Token::Loop) => inp.parse(&loop_stmt),
+                Some(Token::For) => inp.parse(&for_stmt),
+                Some(Token::Select) => inp.parse(&select_stmt),
+                Some(Token::Halt) => inp.parse(&halt),
+                Some(Token::Ident(_) | Token::Str(_)) => inp.parse(&call),
+                _ => Err(E::coded(Code::E0101, Span::default(), String::new())),
+            })
+            .boxed()
+        } else {
+            choice((
+                mv,
+                pickup,
+                place_stmt,
+                wait,
+                start,
+                pnp,
+                if_stmt,
+                loop_stmt,
+                for_stmt,
+                select_stmt,
+                halt,
+                call,
+            ))
+            .boxed()
+        };
+        let stmt = kinds
+            .map_with(|kind, e| Stmt {
+                kind,
+                span: e.span(),
+            })
+            .labelled("statement")
+            .boxed();
 
         let macro_def = just(Token::Macro)
             .ignore_then(name.clone())
