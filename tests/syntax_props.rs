@@ -15,13 +15,13 @@ fn z() -> Span {
 fn name() -> impl Strategy<Value = Name> {
     prop_oneof![
         prop::sample::select(vec!["part", "A", "lathe_B", "parking", "x1"]).prop_map(|s| Name {
-            text: s.to_string(),
+            text: s.into(),
             quoted: false,
             span: z()
         }),
         prop::sample::select(vec!["0-position", "not a keyword", "i-th position", "FREE"])
             .prop_map(|s| Name {
-                text: s.to_string(),
+                text: s.into(),
                 quoted: true,
                 span: z()
             }),
@@ -30,7 +30,7 @@ fn name() -> impl Strategy<Value = Name> {
 
 fn var() -> impl Strategy<Value = Name> {
     prop::sample::select(vec!["i", "j", "k"]).prop_map(|s| Name {
-        text: s.to_string(),
+        text: s.into(),
         quoted: false,
         span: z(),
     })
@@ -61,7 +61,7 @@ fn paren_if(x: Expr, needed: bool) -> Box<Expr> {
 fn expr() -> impl Strategy<Value = Expr> {
     let leaf = prop_oneof![
         (0i64..1000).prop_map(|v| e(ExprKind::Int(v))),
-        prop::sample::select(vec!["i", "N", "F"]).prop_map(|s| e(ExprKind::Var(s.to_string()))),
+        prop::sample::select(vec!["i", "N", "F"]).prop_map(|s| e(ExprKind::Var(s.into()))),
     ];
     leaf.prop_recursive(4, 24, 2, |inner| {
         prop_oneof![

@@ -345,7 +345,7 @@ impl<'a> Checker<'a> {
         let Some(names) = self.names.filter(|_| report) else {
             return;
         };
-        if names.parts.contains(&part.text) {
+        if names.parts.iter().any(|p| *p == part.text) {
             return;
         }
         let mut d = Diagnostic::new(
@@ -382,8 +382,8 @@ impl<'a> Checker<'a> {
                 let Some(names) = self.names.filter(|_| report) else {
                     return;
                 };
-                let is_device = names.devices.contains(&n.text);
-                let is_position = names.positions.contains(&n.text);
+                let is_device = names.devices.iter().any(|d| *d == n.text);
+                let is_position = names.positions.iter().any(|p| *p == n.text);
                 if is_device || (is_position && !device) {
                     return;
                 }

@@ -2,6 +2,7 @@
 //! parts that did not parse are `Error` nodes, so a tree always exists.
 
 use crate::diag::Span;
+use smol_str::SmolStr;
 
 /// A whole program (TORPL.md section 2, `program`).
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -18,7 +19,8 @@ pub struct Program {
 /// A name as written: bare (`lathe_B`) or quoted (`"0-position"`, without the quotes).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Name {
-    pub text: String,
+    /// Inline up to 23 bytes, as nearly every name is: no allocation per name.
+    pub text: SmolStr,
     pub quoted: bool,
     pub span: Span,
 }
@@ -234,7 +236,7 @@ pub enum BinOp {
 pub enum ExprKind {
     Int(i64),
     /// A loop, SELECT or macro variable, or `N` / `F`.
-    Var(String),
+    Var(SmolStr),
     Neg(Box<Expr>),
     Binary(BinOp, Box<Expr>, Box<Expr>),
     Paren(Box<Expr>),

@@ -363,7 +363,7 @@ pub fn name_text(name: &Name) -> String {
     if name.quoted || !is_bare_name(&name.text) {
         format!("\"{}\"", name.text)
     } else {
-        name.text.clone()
+        name.text.to_string()
     }
 }
 
@@ -377,7 +377,7 @@ pub fn place_text(place: &Place) -> String {
 pub fn expr_text(e: &Expr, compact: bool) -> String {
     match &e.kind {
         ExprKind::Int(v) => v.to_string(),
-        ExprKind::Var(v) => v.clone(),
+        ExprKind::Var(v) => v.to_string(),
         ExprKind::Neg(a) => format!("-{}", expr_text(a, compact)),
         ExprKind::Paren(a) => format!("({})", expr_text(a, compact)),
         ExprKind::Binary(op, a, b) => {

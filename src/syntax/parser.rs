@@ -12,6 +12,7 @@ use crate::diag::{Code, Diagnostic, FileId, Span};
 use chumsky::error::{EmptyErr, LabelError};
 use chumsky::input::{Input as _, MappedInput};
 use chumsky::prelude::*;
+use smol_str::SmolStr;
 
 /// The parser's input: the balanced tokens with their spans.
 type Tokens<'t, 's> = MappedInput<'t, Token<'s>, Span, &'t [(Token<'s>, Span)]>;
@@ -93,8 +94,8 @@ enum Item {
 fn name_parser<'t, 's: 't, E: ParseError<'t, 's>>()
 -> impl Parser<'t, Tokens<'t, 's>, Name, extra::Err<E>> + Clone {
     select! {
-        Token::Ident(s) => (s.to_string(), false),
-        Token::Str(s) => (s[1..s.len() - 1].to_string(), true),
+        Token::Ident(s) => (SmolStr::new(s), false),
+        Token::Str(s) => (SmolStr::new(&s[1..s.len() - 1]), true),
     }
     .map_with(|(text, quoted), e| Name {
         text,
@@ -132,7 +133,7 @@ fn expr_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                     ExprKind::Error
                 }
             },
-            Leaf::Var(s) => ExprKind::Var(s.to_string()),
+            Leaf::Var(s) => ExprKind::Var(SmolStr::new(s)),
         });
         let atom = choice((
             leaf,
