@@ -170,7 +170,7 @@ fn simple_stmt() -> impl Strategy<Value = Stmt> {
         )
             .prop_map(|(holding, from, to, via, minimize)| st(StmtKind::Move {
                 holding,
-                from,
+                from: from.map(Box::new),
                 to,
                 via,
                 minimize
@@ -210,8 +210,8 @@ fn stmt() -> impl Strategy<Value = Stmt> {
             (var(), expr(), expr(), block.clone()).prop_map(|(var, from, to, body)| st(
                 StmtKind::For {
                     var,
-                    from,
-                    to,
+                    from: Box::new(from),
+                    to: Box::new(to),
                     body
                 }
             )),
@@ -226,9 +226,9 @@ fn stmt() -> impl Strategy<Value = Stmt> {
                 .prop_map(|(var, from, to, cond, body, otherwise)| st(
                     StmtKind::Select {
                         var,
-                        from,
-                        to,
-                        cond,
+                        from: Box::new(from),
+                        to: Box::new(to),
+                        cond: Box::new(cond),
                         body,
                         otherwise
                     }

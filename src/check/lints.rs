@@ -179,7 +179,8 @@ fn unused_positions(
     for body in bodies {
         walk(body, &mut |s| match &s.kind {
             StmtKind::Move { from, to, via, .. } => {
-                from.iter()
+                from.as_deref()
+                    .into_iter()
                     .chain(std::iter::once(to))
                     .chain(via)
                     .for_each(&mut add);

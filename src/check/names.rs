@@ -196,7 +196,12 @@ impl<'a> Checker<'a> {
                 if let Some(part) = holding {
                     self.part(part, report);
                 }
-                for p in from.iter().chain(std::iter::once(to)).chain(via) {
+                for p in from
+                    .as_deref()
+                    .into_iter()
+                    .chain(std::iter::once(to))
+                    .chain(via)
+                {
                     self.place(p, scope, report, call, false);
                 }
             }

@@ -53,7 +53,10 @@ pub enum StmtKind {
     /// `None` for EMPTY.
     Move {
         holding: Option<Name>,
-        from: Option<Place>,
+        /// Boxed, as are the bounds and condition of FOR and SELECT below: rare
+        /// or few, they would otherwise make every statement of a block as
+        /// large as the largest (240 bytes, against 136).
+        from: Option<Box<Place>>,
         to: Place,
         via: Vec<Place>,
         minimize: Option<Criterion>,
@@ -90,16 +93,16 @@ pub enum StmtKind {
     },
     For {
         var: Name,
-        from: Expr,
-        to: Expr,
+        from: Box<Expr>,
+        to: Box<Expr>,
         body: Vec<Stmt>,
     },
     /// `SELECT var IN from..to NEAREST WHERE cond body [ELSE ...] END SELECT`.
     Select {
         var: Name,
-        from: Expr,
-        to: Expr,
-        cond: Cond,
+        from: Box<Expr>,
+        to: Box<Expr>,
+        cond: Box<Cond>,
         body: Vec<Stmt>,
         otherwise: Option<Vec<Stmt>>,
     },
@@ -296,7 +299,7 @@ pub fn erase_spans(program: &mut Program) {
                 ..
             } => {
                 holding.iter_mut().for_each(name);
-                from.iter_mut().for_each(place);
+                from.iter_mut().for_each(|p| place(p));
                 place(to);
                 via.iter_mut().for_each(place);
             }

@@ -381,7 +381,11 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
         ));
         let mv = just(Token::Move)
             .ignore_then(holding_part)
-            .then(just(Token::From).ignore_then(place.clone()).or_not())
+            .then(
+                just(Token::From)
+                    .ignore_then(place.clone().map(Box::new))
+                    .or_not(),
+            )
             .then(just(Token::To).ignore_then(place.clone()))
             .then(
                 just(Token::Via)
@@ -476,8 +480,8 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             .then_ignore(end_kw(Token::For))
             .map(|(((var, from), to), body)| StmtKind::For {
                 var,
-                from,
-                to,
+                from: Box::new(from),
+                to: Box::new(to),
                 body,
             });
         let select_stmt = just(Token::Select)
@@ -494,9 +498,9 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             .map(
                 |(((((var, from), to), cond), body), otherwise)| StmtKind::Select {
                     var,
-                    from,
-                    to,
-                    cond,
+                    from: Box::new(from),
+                    to: Box::new(to),
+                    cond: Box::new(cond),
                     body,
                     otherwise,
                 },
