@@ -223,18 +223,25 @@ fn cond_parser<'t, 's: 't, E: ParseError<'t, 's>>(
                 },
                 None => CondKind::Error,
             });
-        let atom = choice((
-            cond.delimited_by(just(Token::LParen), just(Token::RParen))
-                .map(|c| CondKind::Paren(Box::new(c))),
-            just(Token::Holding).to(CondKind::Holding),
-            just(Token::Empty).to(CondKind::Empty),
-            is,
-        ))
-        .map_with(|kind, e| Cond {
-            kind,
-            span: e.span(),
-        })
-        .labelled("condition");
+        let paren = cond
+            .delimited_by(just(Token::LParen), just(Token::RParen))
+            .map(|c| CondKind::Paren(Box::new(c)));
+        let holding = just(Token::Holding).to(CondKind::Holding);
+        let empty = just(Token::Empty).to(CondKind::Empty);
+        // The alternatives start with different tokens, so their order decides
+        // nothing but the work: the first pass tries the common `dev EQ state`
+        // first; the second keeps the order its expected tokens are merged in.
+        let atom = if E::FAST {
+            choice((is, paren, holding, empty)).boxed()
+        } else {
+            choice((paren, holding, empty, is)).boxed()
+        };
+        let atom = atom
+            .map_with(|kind, e| Cond {
+                kind,
+                span: e.span(),
+            })
+            .labelled("condition");
         let not =
             just(Token::Not)
                 .map_with(|_, e| e.span())
