@@ -196,7 +196,12 @@ impl<'a> Checker<'a> {
                 if let Some(part) = holding {
                     self.part(part, report);
                 }
-                for p in from.iter().chain(std::iter::once(to)).chain(via) {
+                for p in from
+                    .as_deref()
+                    .into_iter()
+                    .chain(std::iter::once(to))
+                    .chain(via)
+                {
                     self.place(p, scope, report, call, false);
                 }
             }
@@ -345,7 +350,7 @@ impl<'a> Checker<'a> {
         let Some(names) = self.names.filter(|_| report) else {
             return;
         };
-        if names.parts.contains(&part.text) {
+        if names.parts.iter().any(|p| *p == part.text) {
             return;
         }
         let mut d = Diagnostic::new(
@@ -382,8 +387,8 @@ impl<'a> Checker<'a> {
                 let Some(names) = self.names.filter(|_| report) else {
                     return;
                 };
-                let is_device = names.devices.contains(&n.text);
-                let is_position = names.positions.contains(&n.text);
+                let is_device = names.devices.iter().any(|d| *d == n.text);
+                let is_position = names.positions.iter().any(|p| *p == n.text);
                 if is_device || (is_position && !device) {
                     return;
                 }

@@ -2,6 +2,7 @@
 //! parts that did not parse are `Error` nodes, so a tree always exists.
 
 use crate::diag::Span;
+use smol_str::SmolStr;
 
 /// A whole program (TORPL.md section 2, `program`).
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -18,7 +19,8 @@ pub struct Program {
 /// A name as written: bare (`lathe_B`) or quoted (`"0-position"`, without the quotes).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Name {
-    pub text: String,
+    /// Inline up to 23 bytes, as nearly every name is: no allocation per name.
+    pub text: SmolStr,
     pub quoted: bool,
     pub span: Span,
 }
@@ -51,7 +53,10 @@ pub enum StmtKind {
     /// `None` for EMPTY.
     Move {
         holding: Option<Name>,
-        from: Option<Place>,
+        /// Boxed, as are the bounds and condition of FOR and SELECT below: rare
+        /// or few, they would otherwise make every statement of a block as
+        /// large as the largest (240 bytes, against 136).
+        from: Option<Box<Place>>,
         to: Place,
         via: Vec<Place>,
         minimize: Option<Criterion>,
@@ -88,16 +93,16 @@ pub enum StmtKind {
     },
     For {
         var: Name,
-        from: Expr,
-        to: Expr,
+        from: Box<Expr>,
+        to: Box<Expr>,
         body: Vec<Stmt>,
     },
     /// `SELECT var IN from..to NEAREST WHERE cond body [ELSE ...] END SELECT`.
     Select {
         var: Name,
-        from: Expr,
-        to: Expr,
-        cond: Cond,
+        from: Box<Expr>,
+        to: Box<Expr>,
+        cond: Box<Cond>,
         body: Vec<Stmt>,
         otherwise: Option<Vec<Stmt>>,
     },
@@ -234,7 +239,7 @@ pub enum BinOp {
 pub enum ExprKind {
     Int(i64),
     /// A loop, SELECT or macro variable, or `N` / `F`.
-    Var(String),
+    Var(SmolStr),
     Neg(Box<Expr>),
     Binary(BinOp, Box<Expr>, Box<Expr>),
     Paren(Box<Expr>),
@@ -294,7 +299,7 @@ pub fn erase_spans(program: &mut Program) {
                 ..
             } => {
                 holding.iter_mut().for_each(name);
-                from.iter_mut().for_each(place);
+                from.iter_mut().for_each(|p| place(p));
                 place(to);
                 via.iter_mut().for_each(place);
             }

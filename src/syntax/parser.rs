@@ -12,6 +12,7 @@ use crate::diag::{Code, Diagnostic, FileId, Span};
 use chumsky::error::{EmptyErr, LabelError};
 use chumsky::input::{Input as _, MappedInput};
 use chumsky::prelude::*;
+use smol_str::SmolStr;
 
 /// The parser's input: the balanced tokens with their spans.
 type Tokens<'t, 's> = MappedInput<'t, Token<'s>, Span, &'t [(Token<'s>, Span)]>;
@@ -48,6 +49,12 @@ trait ParseError<'t, 's: 't>:
 {
     /// A custom error carrying its code (see [`coded`]).
     fn coded(code: Code, span: Span, message: String) -> Self;
+
+    /// Whether this is the first pass's error type, which only tells whether a
+    /// file parses: that pass may pick a statement's parser by its first token,
+    /// where the second tries each in turn so that the expected tokens of all
+    /// are reported.
+    const FAST: bool = false;
 }
 
 impl<'t, 's: 't> ParseError<'t, 's> for Rich<'t, Token<'s>, Span> {
@@ -60,6 +67,8 @@ impl<'t, 's: 't> ParseError<'t, 's> for EmptyErr {
     fn coded(_: Code, _: Span, _: String) -> Self {
         EmptyErr::default()
     }
+
+    const FAST: bool = true;
 }
 
 /// A custom error carrying its code as a `E0000: ` prefix of the message
@@ -85,8 +94,8 @@ enum Item {
 fn name_parser<'t, 's: 't, E: ParseError<'t, 's>>()
 -> impl Parser<'t, Tokens<'t, 's>, Name, extra::Err<E>> + Clone {
     select! {
-        Token::Ident(s) => (s.to_string(), false),
-        Token::Str(s) => (s[1..s.len() - 1].to_string(), true),
+        Token::Ident(s) => (SmolStr::new(s), false),
+        Token::Str(s) => (SmolStr::new(&s[1..s.len() - 1]), true),
     }
     .map_with(|(text, quoted), e| Name {
         text,
@@ -124,7 +133,7 @@ fn expr_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                     ExprKind::Error
                 }
             },
-            Leaf::Var(s) => ExprKind::Var(s.to_string()),
+            Leaf::Var(s) => ExprKind::Var(SmolStr::new(s)),
         });
         let atom = choice((
             leaf,
@@ -214,18 +223,25 @@ fn cond_parser<'t, 's: 't, E: ParseError<'t, 's>>(
                 },
                 None => CondKind::Error,
             });
-        let atom = choice((
-            cond.delimited_by(just(Token::LParen), just(Token::RParen))
-                .map(|c| CondKind::Paren(Box::new(c))),
-            just(Token::Holding).to(CondKind::Holding),
-            just(Token::Empty).to(CondKind::Empty),
-            is,
-        ))
-        .map_with(|kind, e| Cond {
-            kind,
-            span: e.span(),
-        })
-        .labelled("condition");
+        let paren = cond
+            .delimited_by(just(Token::LParen), just(Token::RParen))
+            .map(|c| CondKind::Paren(Box::new(c)));
+        let holding = just(Token::Holding).to(CondKind::Holding);
+        let empty = just(Token::Empty).to(CondKind::Empty);
+        // The alternatives start with different tokens, so their order decides
+        // nothing but the work: the first pass tries the common `dev EQ state`
+        // first; the second keeps the order its expected tokens are merged in.
+        let atom = if E::FAST {
+            choice((is, paren, holding, empty)).boxed()
+        } else {
+            choice((paren, holding, empty, is)).boxed()
+        };
+        let atom = atom
+            .map_with(|kind, e| Cond {
+                kind,
+                span: e.span(),
+            })
+            .labelled("condition");
         let not =
             just(Token::Not)
                 .map_with(|_, e| e.span())
@@ -372,7 +388,11 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
         ));
         let mv = just(Token::Move)
             .ignore_then(holding_part)
-            .then(just(Token::From).ignore_then(place.clone()).or_not())
+            .then(
+                just(Token::From)
+                    .ignore_then(place.clone().map(Box::new))
+                    .or_not(),
+            )
             .then(just(Token::To).ignore_then(place.clone()))
             .then(
                 just(Token::Via)
@@ -467,8 +487,8 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             .then_ignore(end_kw(Token::For))
             .map(|(((var, from), to), body)| StmtKind::For {
                 var,
-                from,
-                to,
+                from: Box::new(from),
+                to: Box::new(to),
                 body,
             });
         let select_stmt = just(Token::Select)
@@ -485,9 +505,9 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             .map(
                 |(((((var, from), to), cond), body), otherwise)| StmtKind::Select {
                     var,
-                    from,
-                    to,
-                    cond,
+                    from: Box::new(from),
+                    to: Box::new(to),
+                    cond: Box::new(cond),
                     body,
                     otherwise,
                 },
@@ -503,26 +523,52 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             .map(|(name, args)| StmtKind::Call { name, args });
         let halt = just(Token::Halt).to(StmtKind::Halt);
 
-        let stmt = choice((
-            mv,
-            pickup,
-            place_stmt,
-            wait,
-            start,
-            pnp,
-            if_stmt,
-            loop_stmt,
-            for_stmt,
-            select_stmt,
-            halt,
-            call,
-        ))
-        .map_with(|kind, e| Stmt {
-            kind,
-            span: e.span(),
-        })
-        .labelled("statement")
-        .boxed();
+        // Each statement starts with its own token (a call with a name), so at
+        // most one alternative gets past the first token: choosing it by that
+        // token gives the same tree as trying them in turn, without the failed
+        // attempts. Only the first pass does; the second reports what each
+        // alternative expected.
+        let kinds = if E::FAST {
+            custom(move |inp| match inp.peek() {
+                Some(Token::Move) => inp.parse(&mv),
+                Some(Token::Pickup) => inp.parse(&pickup),
+                Some(Token::Place) => inp.parse(&place_stmt),
+                Some(Token::Wait) => inp.parse(&wait),
+                Some(Token::Start) => inp.parse(&start),
+                Some(Token::PickAndPlace) => inp.parse(&pnp),
+                Some(Token::If) => inp.parse(&if_stmt),
+                Some(Token::Loop) => inp.parse(&loop_stmt),
+                Some(Token::For) => inp.parse(&for_stmt),
+                Some(Token::Select) => inp.parse(&select_stmt),
+                Some(Token::Halt) => inp.parse(&halt),
+                Some(Token::Ident(_) | Token::Str(_)) => inp.parse(&call),
+                _ => Err(E::coded(Code::E0101, Span::default(), String::new())),
+            })
+            .boxed()
+        } else {
+            choice((
+                mv,
+                pickup,
+                place_stmt,
+                wait,
+                start,
+                pnp,
+                if_stmt,
+                loop_stmt,
+                for_stmt,
+                select_stmt,
+                halt,
+                call,
+            ))
+            .boxed()
+        };
+        let stmt = kinds
+            .map_with(|kind, e| Stmt {
+                kind,
+                span: e.span(),
+            })
+            .labelled("statement")
+            .boxed();
 
         let macro_def = just(Token::Macro)
             .ignore_then(name.clone())
