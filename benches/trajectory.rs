@@ -1,48 +1,115 @@
-//! Trajectory speed: the time-optimal and energy-optimal motions of the
-//! mill-lathe arm along a swing from the miller to the lathe (a path of 81
-//! configurations, base, shoulder and elbow all moving), at the default grids.
+//! Trajectory speed: the time-optimal and energy-optimal motions along every
+//! move of the mill-lathe example (the kinds of move its programs make, each
+//! planned from where the previous one ended, eq. 49), at the default grids.
+//! Each move's duration, effort and the time of smoothing plus trajectory
+//! are printed once; criterion times the trajectory alone per move (the
+//! spline is made once), and the whole `Planner::motion` (smoothing, its
+//! collision check and the trajectory) for the set.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use std::time::Instant;
 use torpl::cell::Criterion as Goal;
 use torpl::diag::Files;
-use torpl::plan::dynamics::Arm;
+use torpl::plan::path::PathStar;
+use torpl::plan::planned::Planner;
 use torpl::plan::trajectory::{ENERGY_GRID, Spline, TIME_GRID, optimal};
+
+const CELL: &str = "programs/mill-lathe/mill-lathe.cell.toml";
+
+/// The paper's cycle, as in benches/plan.rs.
+const MOVES: &[(&str, &str, bool)] = &[
+    ("parking", "I", false),
+    ("I", "A", true),
+    ("A", "B", false),
+    ("A", "B", true),
+    ("B", "O", true),
+    ("O", "A", false),
+    ("A", "I", false),
+    ("B", "I", false),
+    ("O", "I", false),
+];
+
+struct Planned {
+    label: String,
+    from: usize,
+    to: usize,
+    holding: bool,
+    path: PathStar,
+}
 
 fn bench(c: &mut Criterion) {
     let mut files = Files::new();
-    let (cell, _) = torpl::cell::load(&mut files, "programs/mill-lathe/mill-lathe.cell.toml")
-        .expect("the example cell");
-    let arm = Arm::from_robot(&cell.robot, cell.parts[0].mass);
-    let path: Vec<Vec<f64>> = (0..=80)
-        .map(|k| {
-            let f = k as f64 / 80.0;
-            vec![
-                -0.44 + 1.4 * f,
-                0.75 - 0.2 * (3.0 * f).sin(),
-                -1.2 + 0.3 * f,
-            ]
-        })
-        .collect();
-    let spline = Spline::through(&path).expect("a path");
-    for goal in [Goal::Time, Goal::Energy] {
-        let t = optimal(&arm, &spline, goal).expect("feasible");
-        println!(
-            "{goal:?}: {:.3} s, effort {:.3}, grid {}",
-            t.duration,
-            t.energy,
-            match goal {
-                Goal::Time => format!("{TIME_GRID} segments"),
-                Goal::Energy => format!("{} x {}", ENERGY_GRID.0, ENERGY_GRID.1),
-            }
-        );
+    let (cell, file) = torpl::cell::load(&mut files, CELL).expect("the example cell");
+    let planner = Planner::new(&cell, file);
+    let idx = |n: &str| cell.position_names().position(|p| p == n).unwrap_or(0);
+    let mut here = (planner.parking(), planner.c_park().ok());
+    let mut moves = Vec::new();
+    for &(from, to, holding) in MOVES {
+        let (f, t) = (idx(from), idx(to));
+        let c_init = match here {
+            (p, Some(c)) if p == f => c,
+            _ => planner.start_at(f).expect("a start configuration"),
+        };
+        let path = planner.plan(f, t, holding, &c_init).expect("a path").path;
+        here = (t, Some(path.c_final()));
+        let how = if holding { "holding" } else { "empty" };
+        moves.push(Planned {
+            label: format!("{from}->{to}-{how}"),
+            from: f,
+            to: t,
+            holding,
+            path,
+        });
     }
-    let mut group = c.benchmark_group("trajectory/mill-lathe-swing");
-    group.bench_function("time-optimal", |b| {
-        b.iter(|| black_box(optimal(&arm, &spline, Goal::Time).map(|t| t.duration)))
-    });
-    group.bench_function("energy-optimal", |b| {
-        b.iter(|| black_box(optimal(&arm, &spline, Goal::Energy).map(|t| t.duration)))
+    println!(
+        "grids: time {TIME_GRID} segments, energy {} x {} levels",
+        ENERGY_GRID.0,
+        ENERGY_GRID.1 + 1
+    );
+    let mut splines = Vec::new();
+    for m in &moves {
+        for goal in [Goal::Time, Goal::Energy] {
+            let started = Instant::now();
+            let motion = planner
+                .motion(m.from, m.to, m.holding, &m.path, goal)
+                .expect("feasible");
+            println!(
+                "{:<18} {:<6}  {:.3} s  effort {:.3}  {} waypoints  smoothing + trajectory {:.2} ms",
+                m.label,
+                format!("{goal:?}"),
+                motion.trajectory.duration,
+                motion.trajectory.energy,
+                motion.waypoints.len(),
+                started.elapsed().as_secs_f64() * 1e3
+            );
+            if goal == Goal::Time {
+                let arm = if m.holding {
+                    planner.dynamics_holding.clone()
+                } else {
+                    planner.dynamics_empty.clone()
+                };
+                let spline = Spline::through(&motion.waypoints).expect("a path");
+                splines.push((m.label.clone(), arm, spline));
+            }
+        }
+    }
+    let mut group = c.benchmark_group("trajectory/mill-lathe");
+    group.sample_size(20);
+    for (label, arm, spline) in &splines {
+        for goal in [Goal::Time, Goal::Energy] {
+            group.bench_function(format!("{label}/{goal:?}"), |b| {
+                b.iter(|| black_box(optimal(arm, spline, goal).map(|t| t.duration)))
+            });
+        }
+    }
+    group.bench_function("every-move/motion/Time", |b| {
+        b.iter(|| {
+            for m in &moves {
+                let r = planner.motion(m.from, m.to, m.holding, &m.path, Goal::Time);
+                black_box(r.map(|t| t.trajectory.duration).ok());
+            }
+        })
     });
     group.finish();
 }
