@@ -180,6 +180,47 @@ class BatchedTorqueConstraint(constraint.JointTorqueConstraint):
         return a, b, c, F, g, None, None
 
 
+class ViscousTorqueConstraint(BatchedTorqueConstraint):
+    """Option (b): torques with torpl's viscous friction R q' = R p'(s) s'.
+    The term is linear in s', not in (s'', s'^2), so TOPP-RA's linear
+    constraint cannot hold it exactly; we freeze s' at the previous
+    iteration's profile, sd_prev (one value per grid point), and put
+    R p'(s) sd_prev(s) into c(s). Iterated to a fixed point, the constraint
+    holds exactly at the grid points for the profile it produces."""
+
+    def __init__(self, arm, tau_lim, sd_prev):
+        super().__init__(arm, tau_lim)
+        self.sd_prev = np.asarray(sd_prev)
+
+    def compute_constraint_params(self, path, gridpoints):
+        a, b, c, F, g, _, _ = super().compute_constraint_params(path, gridpoints)
+        c = c + self.arm.friction * path.evald(gridpoints) * self.sd_prev[:, None]
+        return a, b, c, F, g, None, None
+
+
+def run_toppra_viscous(arm, path, gridpoints, tol=1e-10, max_iter=40):
+    """Fixed-point iteration of option (b); returns (duration, iterations,
+    total ms of all the iterations)."""
+    tau = np.stack([-arm.torque_max, arm.torque_max], axis=1)
+    vel = np.stack([-arm.velocity_max, arm.velocity_max], axis=1)
+    grid = np.linspace(path.path_interval[0], path.path_interval[1], gridpoints)
+    sd = np.zeros(gridpoints)
+    dur_prev, t0 = math.nan, time.perf_counter()
+    for it in range(1, max_iter + 1):
+        instance = algo.TOPPRA(
+            [constraint.JointVelocityConstraint(vel), ViscousTorqueConstraint(arm, tau, sd)],
+            path, gridpoints=grid, solver_wrapper="seidel", parametrizer="ParametrizeConstAccel",
+        )
+        traj = instance.compute_trajectory(0.0, 0.0)
+        if traj is None:
+            return math.nan, it, (time.perf_counter() - t0) * 1e3
+        dur, sd = float(traj.duration), np.array(instance.problem_data.sd_vec)
+        if abs(dur - dur_prev) < tol * dur:
+            break
+        dur_prev = dur
+    return dur, it, (time.perf_counter() - t0) * 1e3
+
+
 # --------------------------------------------------------------------------
 # The path: torpl's natural cubic spline through the waypoints, chord length
 # --------------------------------------------------------------------------
@@ -351,6 +392,11 @@ def main():
             row[f"toppra_{g}_mid_torque"], row[f"toppra_{g}_mid_vel"] = midpoint_overshoot(arm, path, *run_toppra.last)
             row[f"toppra_{g}_s"], row[f"toppra_{g}_ms"] = dur, tw * 1e3
             row[f"toppra_{g}_setup_ms"] = setup * 1e3
+        # option (b): viscous friction included, against torpl on the original cell
+        path_f = NaturalChordSpline(d_f["trajectory"]["waypoints"])
+        for g in (COARSE_GRID, FINE_GRIDS[-1]):
+            dur, its, ms = run_toppra_viscous(arm_f, path_f, g)
+            row[f"visc_{g}_s"], row[f"visc_{g}_iter"], row[f"visc_{g}_ms"] = dur, its, ms
         # cross-check toppra's stock JointTorqueConstraint (per-point ID) once
         dur, tw, setup = run_toppra(arm, path, COARSE_GRID, batched=False)
         row["toppra_stock_401_s"], row["toppra_stock_401_ms"] = dur, (tw + setup) * 1e3
@@ -378,12 +424,23 @@ def main():
     print("stock JointTorqueConstraint at 401 vs batched: max |diff| "
           f"{max(abs(r['toppra_stock_401_s'] - r['toppra_401_s']) for r in rows):.2e} s; "
           "stock ms: " + ", ".join(f"{r['toppra_stock_401_ms']:.0f}" for r in rows))
-    print("torpl with friction (original cell), s: "
-          + ", ".join(f"{r['torpl_friction_s']:.4f}" for r in rows))
+    print()
+    print("option (b), viscous friction kept (original cell), TOPP-RA by fixed-point iteration on s':")
+    hdr = (f"| move | torpl s | TOPP-RA s ({fine}) | diff % | TOPP-RA s ({COARSE_GRID}) | torpl vs {COARSE_GRID} % "
+           f"| iterations ({fine}) | TOPP-RA ms ({fine}, all iterations) |")
+    print(hdr)
+    print("|" + "|".join(["---"] * (hdr.count("|") - 1)) + "|")
+    for r in rows:
+        t, f, c = r["torpl_friction_s"], r[f"visc_{fine}_s"], r[f"visc_{COARSE_GRID}_s"]
+        print(f"| {r['move']} | {t:.5f} | {f:.5f} | {100 * (t - f) / f:+.3f} | {c:.5f} | "
+              f"{100 * (t - c) / c:+.4f} | {r[f'visc_{fine}_iter']} | {r[f'visc_{fine}_ms']:.0f} |")
+    print()
     for key, label in [("torpl", "torpl"), (f"toppra_{COARSE_GRID}", f"TOPP-RA {COARSE_GRID}"),
                        (f"toppra_{fine}", f"TOPP-RA {fine}")]:
         print(f"{label}: worst mid-segment |u|/u_max {max(r[key + '_mid_torque'] for r in rows):.5f}, "
               f"|qd|/v_max {max(r[key + '_mid_vel'] for r in rows):.5f}")
+    print("torpl process wall ms (friction-free cell; includes start-up and the A* path): "
+          + ", ".join(f"{r['torpl_wall_ms']:.0f}" for r in rows))
     print("max path errors (q rad, qd rad/s): "
           f"{max(r['path_q_err'] for r in rows):.1e}, {max(r['path_qd_err'] for r in rows):.1e}")
     if args.json:
