@@ -19,6 +19,12 @@
 //!   remembered, and its end is offered again from its other closed
 //!   neighbours, so that laziness loses no path.
 //! - A node budget and a time budget end a hopeless search.
+//!
+//! The search state (g, the collision and clear flags, the input from the
+//! parent) is kept per configuration in flat arrays indexed by the
+//! configuration's mixed-radix key, for grids of up to 2^25 configurations:
+//! a node's successors are then a few cache lines apart, not scattered over
+//! a hash table. Larger grids fall back to a hash map from keys to ids.
 
 use super::kinematics::{Arm, Grid};
 use super::scene::{Hit, Probe, Workscene};
@@ -124,38 +130,93 @@ pub enum Failure {
     },
 }
 
-/// Node indices by key: a dense table for grids of at most 2^26
-/// configurations (its pages are only allocated where the search goes), a
-/// hash map beyond.
-enum Index {
-    Dense(Vec<u32>),
-    Hash(FxHashMap<u128, u32>),
+/// The dense store is used for grids of at most this many configurations
+/// (12 bytes each, allocated zeroed: the pages the search never touches are
+/// never mapped); a hash map beyond.
+const DENSE_LIMIT: u128 = 1 << 25;
+
+/// Bits of a configuration's search state ([`Store::meta`]); the low 16 bits
+/// are 1 + the input code Σ (u_i + 1) 3^i of the edge from its parent, once
+/// closed (0: none, c_init).
+const CODE: u32 = 0xFFFF;
+/// `g` holds the best known cost (unset: infinite).
+const SEEN: u32 = 1 << 16;
+const CLOSED: u32 = 1 << 17;
+/// Checked for collision: free.
+const FREE: u32 = 1 << 18;
+/// Checked for collision: collides.
+const COLLIDES: u32 = 1 << 19;
+/// Clear (free with every shape grown by the whole edge sweep, so that every
+/// edge from it is free without interpolating): checked, yes.
+const CLEAR: u32 = 1 << 20;
+/// Clear checked: no.
+const NOT_CLEAR: u32 = 1 << 21;
+
+/// The search state of every configuration: g and the state bits by node id.
+/// Dense: the id is the configuration's key, the arrays cover the grid.
+/// Sparse: ids are given out in order of discovery.
+struct Store {
+    g: Vec<f64>,
+    meta: Vec<u32>,
+    /// Sparse only: ids by key and keys by id.
+    ids: Option<(FxHashMap<u128, u32>, Vec<u128>)>,
 }
 
-impl Index {
-    fn new(size: u128) -> Index {
-        if size <= 1 << 26 {
-            // Zeroed memory comes from the allocator untouched; 0 is "absent".
-            Index::Dense(vec![0; size as usize])
-        } else {
-            Index::Hash(FxHashMap::default())
-        }
-    }
-
-    fn get(&self, key: u128) -> Option<u32> {
-        match self {
-            Index::Dense(v) => v.get(key as usize).and_then(|&i| i.checked_sub(1)),
-            Index::Hash(m) => m.get(&key).copied(),
-        }
-    }
-
-    fn insert(&mut self, key: u128, i: u32) {
-        match self {
-            // Stored as i + 1; the node count stays below u32::MAX by the budget.
-            Index::Dense(v) => v[key as usize] = i + 1,
-            Index::Hash(m) => {
-                m.insert(key, i);
+impl Store {
+    fn new(size: u128) -> Store {
+        if size <= DENSE_LIMIT {
+            // Zeroed memory comes from the allocator untouched; meta 0 is
+            // "never seen".
+            Store {
+                g: vec![0.0; size as usize],
+                meta: vec![0; size as usize],
+                ids: None,
             }
+        } else {
+            Store {
+                g: Vec::new(),
+                meta: Vec::new(),
+                ids: Some((FxHashMap::default(), Vec::new())),
+            }
+        }
+    }
+
+    /// The id of the configuration `key`, given out if it has none yet.
+    fn id(&mut self, key: u128) -> u32 {
+        match &mut self.ids {
+            // Dense keys are below DENSE_LIMIT < u32::MAX.
+            None => key as u32,
+            Some((ids, keys)) => *ids.entry(key).or_insert_with(|| {
+                // The node count stays below u32::MAX by the budget.
+                keys.push(key);
+                self.g.push(0.0);
+                self.meta.push(0);
+                (keys.len() - 1) as u32
+            }),
+        }
+    }
+
+    /// The id of `key` if it has been seen.
+    fn find(&self, key: u128) -> Option<u32> {
+        match &self.ids {
+            None => Some(key as u32),
+            Some((ids, _)) => ids.get(&key).copied(),
+        }
+    }
+
+    fn key(&self, id: u32) -> u128 {
+        match &self.ids {
+            None => u128::from(id),
+            Some((_, keys)) => keys[id as usize],
+        }
+    }
+
+    /// g, or infinity if never reached.
+    fn g(&self, id: u32) -> f64 {
+        if self.meta[id as usize] & SEEN != 0 {
+            self.g[id as usize]
+        } else {
+            f64::INFINITY
         }
     }
 }
@@ -173,33 +234,6 @@ pub struct Search<'a> {
     pub tolerance: f64,
     /// Use the heuristic (A*); without it the search is Dijkstra's.
     pub heuristic: bool,
-}
-
-#[derive(Clone, Copy)]
-struct Node {
-    key: u128,
-    effector: Vector3<f64>,
-    g: f64,
-    parent: u32,
-    state: State,
-    clear: Clear,
-    closed: bool,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum State {
-    Unknown,
-    Free,
-    Collides,
-}
-
-/// Whether a node is clear: free with every shape grown by the whole edge
-/// sweep, so that every edge from it is free without interpolating.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Clear {
-    Unknown,
-    Yes,
-    No,
 }
 
 #[derive(Clone, Copy)]
@@ -233,6 +267,14 @@ impl Ord for Entry {
 
 const NO_PARENT: u32 = u32::MAX;
 
+/// One input u of eq. 52: its joint steps, 1 + its code Σ (u_i + 1) 3^i, and
+/// the change of the key it makes (two's complement).
+struct Input {
+    u: [i8; MAX_JOINTS],
+    code: u32,
+    delta: u128,
+}
+
 impl Search<'_> {
     fn h(&self, e: &Vector3<f64>) -> f64 {
         if self.heuristic {
@@ -260,84 +302,112 @@ impl Search<'_> {
             }
         }
         let key_of = |c: &Grid| -> u128 { (0..n).map(|i| c[i] as u128 * strides[i]).sum() };
-        let decode = |mut k: u128| -> Grid {
+        let decode = |k: u128| -> Grid {
             let mut c: Grid = [0; MAX_JOINTS];
-            for (i, ci) in c.iter_mut().enumerate().take(n) {
-                let radix = self.arm.grid_max(i) as u128 + 1;
-                *ci = (k % radix) as i32;
-                k /= radix;
+            // Most grids' keys fit 64 bits, whose division is much cheaper.
+            if let Ok(mut k) = u64::try_from(k) {
+                for (i, ci) in c.iter_mut().enumerate().take(n) {
+                    let radix = self.arm.grid_max(i) as u64 + 1;
+                    *ci = (k % radix) as i32;
+                    k /= radix;
+                }
+            } else {
+                let mut k = k;
+                for (i, ci) in c.iter_mut().enumerate().take(n) {
+                    let radix = self.arm.grid_max(i) as u128 + 1;
+                    *ci = (k % radix) as i32;
+                    k /= radix;
+                }
             }
             c
         };
         // Every input but 0.
-        let inputs: Vec<[i8; MAX_JOINTS]> = (1..3usize.pow(n as u32))
-            .map(|mut code| {
+        let inputs: Vec<Input> = (0..3u32.pow(n as u32))
+            .map(|code| {
                 let mut u = [0i8; MAX_JOINTS];
-                for ui in u.iter_mut().take(n) {
-                    *ui = (code % 3) as i8 - 1;
-                    code /= 3;
+                let mut delta = 0u128;
+                let mut rest = code;
+                for (i, ui) in u.iter_mut().enumerate().take(n) {
+                    *ui = (rest % 3) as i8 - 1;
+                    rest /= 3;
+                    delta = match *ui {
+                        1 => delta.wrapping_add(strides[i]),
+                        -1 => delta.wrapping_sub(strides[i]),
+                        _ => delta,
+                    };
                 }
-                u
+                // 0 is "no parent".
+                Input {
+                    u,
+                    code: code + 1,
+                    delta,
+                }
             })
-            .filter(|u| u.iter().any(|&x| x != 0))
+            .filter(|x| x.u.iter().any(|&v| v != 0))
             .collect();
+        // The code of the edge from p to c (one step apart).
+        let code_of = |p: &Grid, c: &Grid| -> u32 {
+            (0..n)
+                .rev()
+                .fold(0, |a, i| 3 * a + (c[i] - p[i] + 1) as u32)
+                + 1
+        };
 
         let mut checks = 0u64;
         if let Some(hit) = self.scene.collides_at(self.arm, self.probe, c_init) {
             return Err(Failure::StartCollides(hit));
         }
         checks += 1;
+        let mut store = Store::new(s);
+        let start = store.id(key_of(c_init));
+        store.g[start as usize] = 0.0;
+        store.meta[start as usize] = SEEN | FREE;
         let start_eff = self.arm.effector(c_init);
-        let mut nodes = vec![Node {
-            key: key_of(c_init),
-            effector: start_eff,
-            g: 0.0,
-            parent: NO_PARENT,
-            state: State::Free,
-            clear: Clear::Unknown,
-            closed: false,
-        }];
-        let mut index = Index::new(s);
-        index.insert(nodes[0].key, 0);
         let mut failed_edges: FxHashSet<(u32, u32)> = FxHashSet::default();
         let mut heap = BinaryHeap::new();
         heap.push(Entry {
             f: self.h(&start_eff),
             g: 0.0,
-            node: 0,
+            node: start,
             parent: NO_PARENT,
         });
         let mut expanded = 0u64;
         let mut q = [0.0; MAX_JOINTS];
         while let Some(e) = heap.pop() {
-            let node = nodes[e.node as usize];
-            if node.closed || node.state == State::Collides || e.g > node.g {
+            let at = e.node as usize;
+            let meta = store.meta[at];
+            if meta & (CLOSED | COLLIDES) != 0 || e.g > store.g[at] {
                 continue;
             }
-            let c = decode(node.key);
+            let key = store.key(e.node);
+            let c = decode(key);
+            let effector = self.arm.effector(&c);
+            let mut code = 0;
             if e.parent != NO_PARENT {
                 // The lazy check: the configuration, then the edge's inside.
-                if node.state == State::Unknown {
+                if meta & FREE == 0 {
                     checks += 1;
-                    let free = self.scene.collides_at(self.arm, self.probe, &c).is_none();
-                    nodes[e.node as usize].state = if free { State::Free } else { State::Collides };
-                    if !free {
+                    if self.scene.collides_at(self.arm, self.probe, &c).is_some() {
+                        store.meta[at] |= COLLIDES;
                         continue;
                     }
+                    store.meta[at] |= FREE;
                 }
-                let pc = decode(nodes[e.parent as usize].key);
-                let parent_clear = match nodes[e.parent as usize].clear {
-                    Clear::Yes => true,
-                    Clear::No => false,
-                    Clear::Unknown => {
-                        checks += 1;
-                        let clear = self
-                            .scene
-                            .collides_at(self.arm, &self.clear_probe, &pc)
-                            .is_none();
-                        nodes[e.parent as usize].clear = if clear { Clear::Yes } else { Clear::No };
-                        clear
-                    }
+                let pi = e.parent as usize;
+                let pc = decode(store.key(e.parent));
+                code = code_of(&pc, &c);
+                let parent_clear = if store.meta[pi] & CLEAR != 0 {
+                    true
+                } else if store.meta[pi] & NOT_CLEAR != 0 {
+                    false
+                } else {
+                    checks += 1;
+                    let clear = self
+                        .scene
+                        .collides_at(self.arm, &self.clear_probe, &pc)
+                        .is_none();
+                    store.meta[pi] |= if clear { CLEAR } else { NOT_CLEAR };
+                    clear
                 };
                 let mut edge_free = true;
                 for m in (1..self.edge.steps).filter(|_| !parent_clear) {
@@ -352,23 +422,25 @@ impl Search<'_> {
                 if !edge_free {
                     failed_edges.insert((e.parent, e.node));
                     // Offer the node again from its other closed neighbours.
-                    nodes[e.node as usize].g = f64::INFINITY;
+                    store.g[at] = f64::INFINITY;
+                    let h = self.h(&effector);
                     for u in &inputs {
-                        let Some(y) = self.neighbour(&c, u) else {
+                        let Some(y) = self.neighbour(&c, &u.u) else {
                             continue;
                         };
-                        let Some(yi) = index.get(key_of(&y)) else {
+                        let Some(yi) = store.find(key_of(&y)) else {
                             continue;
                         };
-                        let yn = nodes[yi as usize];
-                        if !yn.closed || failed_edges.contains(&(yi, e.node)) {
+                        if store.meta[yi as usize] & CLOSED == 0
+                            || failed_edges.contains(&(yi, e.node))
+                        {
                             continue;
                         }
-                        let g = yn.g + (node.effector - yn.effector).norm();
-                        if g < nodes[e.node as usize].g {
-                            nodes[e.node as usize].g = g;
+                        let g = store.g[yi as usize] + (effector - self.arm.effector(&y)).norm();
+                        if g < store.g(e.node) {
+                            store.g[at] = g;
                             heap.push(Entry {
-                                f: g + self.h(&node.effector),
+                                f: g + h,
                                 g,
                                 node: e.node,
                                 parent: yi,
@@ -379,13 +451,11 @@ impl Search<'_> {
                 }
             }
             // Close and expand.
-            let here = &mut nodes[e.node as usize];
-            here.closed = true;
-            here.parent = e.parent;
-            here.g = e.g;
+            store.meta[at] = (store.meta[at] & !CODE) | CLOSED | code;
+            store.g[at] = e.g;
             expanded += 1;
-            if (node.effector - self.goal).norm() <= self.tolerance {
-                return Ok(self.path(&nodes, e.node, &decode, expanded, checks));
+            if (effector - self.goal).norm() <= self.tolerance {
+                return Ok(self.path(&store, e.node, &decode, &inputs, expanded, checks));
             }
             if expanded > budget.nodes
                 || (expanded.is_multiple_of(256) && started.elapsed() > budget.time)
@@ -397,37 +467,21 @@ impl Search<'_> {
                 });
             }
             for u in &inputs {
-                let Some(y) = self.neighbour(&c, u) else {
+                let Some(y) = self.neighbour(&c, &u.u) else {
                     continue;
                 };
-                let ykey = key_of(&y);
-                let yi = match index.get(ykey) {
-                    Some(yi) => yi,
-                    None => {
-                        let yi = nodes.len() as u32;
-                        nodes.push(Node {
-                            key: ykey,
-                            effector: self.arm.effector(&y),
-                            g: f64::INFINITY,
-                            parent: NO_PARENT,
-                            state: State::Unknown,
-                            clear: Clear::Unknown,
-                            closed: false,
-                        });
-                        index.insert(ykey, yi);
-                        yi
-                    }
-                };
-                let yn = &mut nodes[yi as usize];
-                if yn.closed || yn.state == State::Collides {
+                let yi = store.id(key.wrapping_add(u.delta));
+                let ym = store.meta[yi as usize];
+                if ym & (CLOSED | COLLIDES) != 0 {
                     continue;
                 }
-                let g = e.g + (yn.effector - node.effector).norm();
-                if g < yn.g {
-                    yn.g = g;
-                    let f = g + self.h(&yn.effector);
+                let ye = self.arm.effector(&y);
+                let g = e.g + (ye - effector).norm();
+                if ym & SEEN == 0 || g < store.g[yi as usize] {
+                    store.g[yi as usize] = g;
+                    store.meta[yi as usize] = ym | SEEN;
                     heap.push(Entry {
-                        f,
+                        f: g + self.h(&ye),
                         g,
                         node: yi,
                         parent: e.node,
@@ -457,22 +511,28 @@ impl Search<'_> {
 
     fn path(
         &self,
-        nodes: &[Node],
+        store: &Store,
         last: u32,
         decode: &impl Fn(u128) -> Grid,
+        inputs: &[Input],
         expanded: u64,
         checks: u64,
     ) -> PathStar {
-        let mut configs = Vec::new();
-        let mut at = last;
-        while at != NO_PARENT {
-            configs.push(decode(nodes[at as usize].key));
-            at = nodes[at as usize].parent;
+        // Back from c_F by each closed node's input code; c_init has none.
+        let mut key = store.key(last);
+        let mut configs = vec![decode(key)];
+        while let Some(u) = store.find(key).and_then(|id| {
+            inputs
+                .iter()
+                .find(|u| u.code == store.meta[id as usize] & CODE)
+        }) {
+            key = key.wrapping_sub(u.delta);
+            configs.push(decode(key));
         }
         configs.reverse();
         PathStar {
             configs,
-            effector_length: nodes[last as usize].g,
+            effector_length: store.g[last as usize],
             nodes_expanded: expanded,
             collision_checks: checks,
         }
