@@ -31,8 +31,6 @@ use super::scene::{Hit, Probe, Workscene};
 use crate::cell::MAX_JOINTS;
 use nalgebra::Vector3;
 use rustc_hash::{FxHashMap, FxHashSet};
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 use std::time::{Duration, Instant};
 
 /// The most joints the planner takes: 3^8 - 1 = 6,560 successors per node.
@@ -244,24 +242,52 @@ struct Entry {
     parent: u32,
 }
 
-impl PartialEq for Entry {
-    fn eq(&self, o: &Entry) -> bool {
-        self.cmp(o) == Ordering::Equal
-    }
+/// The open list: a radix heap (Ahuja, Mehlhorn, Orlin and Tarjan 1990) on
+/// the bits of f, which order as integers for f >= 0. It needs the keys taken
+/// out to never decrease, which a consistent heuristic gives: every f pushed
+/// is at least the f last taken (a push below it by rounding is taken as
+/// equal). A push appends to a bucket; a node is moved between buckets at
+/// most 64 times, in practice a few; that is cheaper than a binary heap's
+/// sifting through millions of entries scattered in memory. Among equal f
+/// the last pushed comes out first.
+struct RadixHeap {
+    last: u64,
+    /// Bucket b holds the keys whose highest bit differing from `last` is
+    /// bit b - 1 (bucket 0: equal to `last`).
+    buckets: Vec<Vec<(u64, Entry)>>,
 }
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Entry) -> Option<Ordering> {
-        Some(self.cmp(o))
+
+impl RadixHeap {
+    fn new() -> RadixHeap {
+        RadixHeap {
+            last: 0,
+            buckets: (0..=64).map(|_| Vec::new()).collect(),
+        }
     }
-}
-impl Ord for Entry {
-    /// The max-heap's top is the smallest f, then the largest g (deeper
-    /// nodes first among equal f, which shortens plateaus).
-    fn cmp(&self, o: &Entry) -> Ordering {
-        o.f.total_cmp(&self.f)
-            .then(self.g.total_cmp(&o.g))
-            .then(o.node.cmp(&self.node))
+
+    fn bucket(&self, k: u64) -> usize {
+        (64 - (k ^ self.last).leading_zeros()) as usize
+    }
+
+    fn push(&mut self, e: Entry) {
+        let k = e.f.to_bits().max(self.last);
+        let b = self.bucket(k);
+        self.buckets[b].push((k, e));
+    }
+
+    fn pop(&mut self) -> Option<Entry> {
+        if self.buckets[0].is_empty() {
+            let i = (1..self.buckets.len()).find(|&i| !self.buckets[i].is_empty())?;
+            let mut moved = std::mem::take(&mut self.buckets[i]);
+            self.last = moved.iter().map(|x| x.0).min()?;
+            // Every key of bucket i now differs from `last` below bit i - 1.
+            for x in moved.drain(..) {
+                let b = self.bucket(x.0);
+                self.buckets[b].push(x);
+            }
+            self.buckets[i] = moved;
+        }
+        self.buckets[0].pop().map(|x| x.1)
     }
 }
 
@@ -364,7 +390,7 @@ impl Search<'_> {
         store.meta[start as usize] = SEEN | FREE;
         let start_eff = self.arm.effector(c_init);
         let mut failed_edges: FxHashSet<(u32, u32)> = FxHashSet::default();
-        let mut heap = BinaryHeap::new();
+        let mut heap = RadixHeap::new();
         heap.push(Entry {
             f: self.h(&start_eff),
             g: 0.0,
