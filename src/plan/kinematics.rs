@@ -85,6 +85,16 @@ impl Arm {
         self.step[i]
     }
 
+    /// q_i at grid index j (rad).
+    pub fn angle(&self, i: usize, j: i32) -> f64 {
+        self.min[i] + f64::from(j) * self.step[i]
+    }
+
+    /// cos and sin of q_i at grid index j, from the tables.
+    pub fn cos_sin(&self, i: usize, j: i32) -> (f64, f64) {
+        self.trig[i][j as usize]
+    }
+
     /// The sum of the link lengths: the arm's reach from the base point.
     pub fn reach(&self) -> f64 {
         self.lengths.iter().sum()

@@ -7,9 +7,22 @@
 //!   state that another input gives too).
 //! - Arc cost: the Euclidean distance between the effector's positions at c
 //!   and f(c, u); k(c) is their sum along the path (eq. 53).
-//! - Heuristic: h(c) = max(0, |P_{n+1}(c) - P_final| - ε), the straight-line
-//!   distance less the terminal tolerance ε: it never overestimates and is
-//!   consistent (1-Lipschitz in the effector's position), so the first
+//! - Heuristic: h(c) = max(0, max(|P_{n+1}(c) - P_final|, swing(c)) - ε).
+//!   The straight-line distance alone is weak for a swing that joint 1's
+//!   limits force the long way round (from yaw 130 deg to -100 deg through
+//!   0, not through ±180). The swing bound measures the effector in
+//!   cylindrical coordinates about the base axis with the angle unwrapped,
+//!   φ = q1 (ρ >= 0) or q1 + π (ρ < 0, the arm bent back over its base),
+//!   and the radius shrunk by R0 = the step sweep (r' = max(|ρ| - R0, 0)),
+//!   under the metric of the Euclidean cone over the line times the height:
+//!   d² = r'² + r_F'² - 2 r' r_F' cos(min(|φ - φ_F|, π)) + Δz², to the
+//!   nearest unwrapped target angle φ_F next to which a terminal
+//!   configuration may lie (joint 1's range, the signs of ρ that reach the
+//!   target). No edge is shorter than the d between its ends: along an edge
+//!   φ moves with q1 by less than π, shrinking the radius only shortens
+//!   paths, and an edge along which ρ changes sign has both ends within R0
+//!   of the axis, where r' = 0. Both bounds are 1-Lipschitz along edges and
+//!   at most ε on C_F, so h is consistent and admissible, and the first
 //!   terminal configuration taken from the queue ends a shortest path.
 //! - Terminal set C_F (eq. 49): the configurations whose effector lies within
 //!   ε of P_final, ε = [`Arm::tolerance`].
@@ -31,6 +44,7 @@ use super::scene::{Hit, Probe, Workscene};
 use crate::cell::MAX_JOINTS;
 use nalgebra::Vector3;
 use rustc_hash::{FxHashMap, FxHashSet};
+use std::f64::consts::{PI, TAU};
 use std::time::{Duration, Instant};
 
 /// The most joints the planner takes: 3^8 - 1 = 6,560 successors per node.
@@ -219,6 +233,163 @@ impl Store {
     }
 }
 
+/// The planar grids (joints 2..n) scanned for the sheets of the swing bound;
+/// larger ones take both.
+const SHEET_SCAN_LIMIT: u64 = 1 << 20;
+
+/// The heuristic h of the module docs: the straight-line bound and the swing
+/// bound, less ε, whichever is larger.
+pub(crate) struct Heuristic {
+    goal: Vector3<f64>,
+    tolerance: f64,
+    /// Off: h = 0 (Dijkstra's search).
+    on: bool,
+    swing: Option<Swing>,
+}
+
+/// The swing bound: distances in the space of (r', φ, z), the effector's
+/// cylindrical coordinates about the base axis with the angle unwrapped
+/// (φ = q1, or q1 + π where ρ < 0) and the radius shrunk by R0 (r' =
+/// max(|ρ| - R0, 0)), under the metric of the Euclidean cone over the line
+/// times the height: d² = r'² + r_F'² - 2 r' r_F' cos(min(|φ - φ_F|, π)) + Δz².
+struct Swing {
+    /// R0: no edge moves the effector's ρ by more (the step sweep), so an
+    /// edge along which ρ changes sign has both ends within R0 of the axis.
+    shrink: f64,
+    /// The target's r' and height above the base point.
+    r_goal: f64,
+    z_goal: f64,
+    /// The unwrapped target angles φ_F a terminal configuration may lie
+    /// next to, with their cos and sin.
+    lifts: Vec<(f64, f64, f64)>,
+}
+
+impl Heuristic {
+    pub(crate) fn new(arm: &Arm, goal: Vector3<f64>, tolerance: f64, on: bool) -> Heuristic {
+        Heuristic {
+            goal,
+            tolerance,
+            on,
+            swing: if on {
+                Swing::new(arm, &goal, tolerance)
+            } else {
+                None
+            },
+        }
+    }
+
+    /// The effector P_{n+1}(c) and h(c).
+    pub(crate) fn eval(&self, arm: &Arm, c: &Grid) -> (Vector3<f64>, f64) {
+        let (rho, z) = arm.planar(c);
+        let (c1, s1) = arm.cos_sin(0, c[0]);
+        let e = Vector3::new(rho * c1, rho * s1, arm.base().z + z);
+        if !self.on {
+            return (e, 0.0);
+        }
+        let mut d = (e - self.goal).norm();
+        if let Some(s) = &self.swing {
+            d = d.max(s.bound(rho, z, arm.angle(0, c[0]), c1, s1));
+        }
+        (e, (d - self.tolerance).max(0.0))
+    }
+}
+
+impl Swing {
+    fn new(arm: &Arm, goal: &Vector3<f64>, tolerance: f64) -> Option<Swing> {
+        // An edge must turn the arm plane by less than π for φ to follow q1.
+        if arm.joints() < 2 || arm.step(0) >= std::f64::consts::FRAC_PI_2 {
+            return None;
+        }
+        let shrink = arm.step_sweep(0.0);
+        let r_f = goal.x.hypot(goal.y);
+        let theta = goal.y.atan2(goal.x);
+        let z_f = goal.z - arm.base().z;
+        // A terminal effector (within ε of the target) is seen from the axis
+        // within α of the target's direction.
+        let alpha = if r_f > tolerance {
+            (tolerance / r_f).asin()
+        } else {
+            PI
+        } + 1e-9;
+        // Which signs of ρ a terminal configuration may have: its (|ρ|, z)
+        // lies within ε of (r_F, z_F).
+        let (mut pos, mut neg) = (true, true);
+        if arm.planar_size() <= SHEET_SCAN_LIMIT {
+            (pos, neg) = (false, false);
+            let mut c: Grid = [0; MAX_JOINTS];
+            let eps2 = (tolerance + 1e-9).powi(2);
+            'scan: loop {
+                let (rho, z) = arm.planar(&c);
+                if (rho.abs() - r_f).powi(2) + (z - z_f).powi(2) <= eps2 {
+                    if rho < 0.0 {
+                        neg = true;
+                    } else {
+                        pos = true;
+                    }
+                }
+                let mut i = 1;
+                loop {
+                    if i >= arm.joints() {
+                        break 'scan;
+                    }
+                    if c[i] < arm.grid_max(i) {
+                        c[i] += 1;
+                        break;
+                    }
+                    c[i] = 0;
+                    i += 1;
+                }
+            }
+        }
+        let (lo, hi) = (arm.angle(0, 0), arm.angle(0, arm.grid_max(0)));
+        let mut lifts: Vec<(f64, f64, f64)> = Vec::new();
+        for (on, off) in [(pos, 0.0), (neg, PI)] {
+            if !on {
+                continue;
+            }
+            // φ of this sign's configurations lies in [lo, hi] + off.
+            let (a, b) = (lo + off, hi + off);
+            let k0 = ((a - alpha - theta) / TAU).floor() as i64;
+            let k1 = ((b + alpha - theta) / TAU).ceil() as i64;
+            for k in k0..=k1 {
+                let phi = theta + TAU * k as f64;
+                if phi + alpha >= a && phi - alpha <= b && !lifts.iter().any(|l| l.0 == phi) {
+                    lifts.push((phi, phi.cos(), phi.sin()));
+                }
+            }
+        }
+        (!lifts.is_empty()).then_some(Swing {
+            shrink,
+            r_goal: (r_f - shrink).max(0.0),
+            z_goal: z_f,
+            lifts,
+        })
+    }
+
+    /// The cone distance from (ρ, z, q1) (cos and sin of q1 given) to the
+    /// nearest lifted target.
+    fn bound(&self, rho: f64, z: f64, q1: f64, c1: f64, s1: f64) -> f64 {
+        let r = (rho.abs() - self.shrink).max(0.0);
+        let (phi, c, s) = if rho < 0.0 {
+            (q1 + PI, -c1, -s1)
+        } else {
+            (q1, c1, s1)
+        };
+        let dz = z - self.z_goal;
+        let mut best = f64::INFINITY;
+        for &(pk, ck, sk) in &self.lifts {
+            // cos(φ - φ_F), or -1 beyond π (the way through the axis).
+            let cos = if (phi - pk).abs() >= PI {
+                -1.0
+            } else {
+                c * ck + s * sk
+            };
+            best = best.min(r * r + self.r_goal * self.r_goal - 2.0 * r * self.r_goal * cos);
+        }
+        (best.max(0.0) + dz * dz).sqrt()
+    }
+}
+
 /// One move's search problem.
 pub struct Search<'a> {
     pub arm: &'a Arm,
@@ -302,14 +473,6 @@ struct Input {
 }
 
 impl Search<'_> {
-    fn h(&self, e: &Vector3<f64>) -> f64 {
-        if self.heuristic {
-            ((e - self.goal).norm() - self.tolerance).max(0.0)
-        } else {
-            0.0
-        }
-    }
-
     /// path* from `c_init`, or why there is none.
     pub fn run(&self, c_init: &Grid, budget: Budget) -> Result<PathStar, Failure> {
         let started = Instant::now();
@@ -384,15 +547,16 @@ impl Search<'_> {
             return Err(Failure::StartCollides(hit));
         }
         checks += 1;
+        let heuristic = Heuristic::new(self.arm, self.goal, self.tolerance, self.heuristic);
         let mut store = Store::new(s);
         let start = store.id(key_of(c_init));
         store.g[start as usize] = 0.0;
         store.meta[start as usize] = SEEN | FREE;
-        let start_eff = self.arm.effector(c_init);
+        let (_, start_h) = heuristic.eval(self.arm, c_init);
         let mut failed_edges: FxHashSet<(u32, u32)> = FxHashSet::default();
         let mut heap = RadixHeap::new();
         heap.push(Entry {
-            f: self.h(&start_eff),
+            f: start_h,
             g: 0.0,
             node: start,
             parent: NO_PARENT,
@@ -407,7 +571,7 @@ impl Search<'_> {
             }
             let key = store.key(e.node);
             let c = decode(key);
-            let effector = self.arm.effector(&c);
+            let (effector, h) = heuristic.eval(self.arm, &c);
             let mut code = 0;
             if e.parent != NO_PARENT {
                 // The lazy check: the configuration, then the edge's inside.
@@ -449,7 +613,6 @@ impl Search<'_> {
                     failed_edges.insert((e.parent, e.node));
                     // Offer the node again from its other closed neighbours.
                     store.g[at] = f64::INFINITY;
-                    let h = self.h(&effector);
                     for u in &inputs {
                         let Some(y) = self.neighbour(&c, &u.u) else {
                             continue;
@@ -501,13 +664,13 @@ impl Search<'_> {
                 if ym & (CLOSED | COLLIDES) != 0 {
                     continue;
                 }
-                let ye = self.arm.effector(&y);
+                let (ye, yh) = heuristic.eval(self.arm, &y);
                 let g = e.g + (ye - effector).norm();
                 if ym & SEEN == 0 || g < store.g[yi as usize] {
                     store.g[yi as usize] = g;
                     store.meta[yi as usize] = ym | SEEN;
                     heap.push(Entry {
-                        f: g + self.h(&ye),
+                        f: g + yh,
                         g,
                         node: yi,
                         parent: e.node,
@@ -562,5 +725,165 @@ impl Search<'_> {
             nodes_expanded: expanded,
             collision_checks: checks,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell::{Joint, Link, Robot};
+
+    /// The mill-lathe arm's shape (its joint ranges, links and base) at
+    /// coarse steps.
+    fn arm(step_deg: f64) -> Arm {
+        let joint = |min: f64, max: f64| Joint {
+            min: min.to_radians(),
+            max: max.to_radians(),
+            step: step_deg.to_radians(),
+            torque_max: 100.0,
+            friction: 0.0,
+            velocity_max: None,
+            rotor_inertia: 0.0,
+        };
+        let link = |length| Link {
+            length,
+            mass: 1.0,
+            com: 0.5,
+            inertia: 0.0,
+        };
+        Arm::new(&Robot {
+            base_height: 0.5,
+            link_radius: 0.04,
+            pickup_time: 1.0,
+            place_time: 1.0,
+            parking: "parking".into(),
+            joints: vec![
+                joint(-180.0, 180.0),
+                joint(-30.0, 110.0),
+                joint(-160.0, 160.0),
+            ],
+            links: vec![link(0.7), link(0.6)],
+        })
+    }
+
+    /// Every configuration of a 3-joint grid.
+    fn grid(arm: &Arm) -> Vec<Grid> {
+        let mut all = Vec::new();
+        for a in 0..=arm.grid_max(0) {
+            for b in 0..=arm.grid_max(1) {
+                for c in 0..=arm.grid_max(2) {
+                    let mut g: Grid = [0; MAX_JOINTS];
+                    g[..3].copy_from_slice(&[a, b, c]);
+                    all.push(g);
+                }
+            }
+        }
+        all
+    }
+
+    fn neighbours(arm: &Arm, c: &Grid) -> Vec<Grid> {
+        let mut out = Vec::new();
+        for code in 0..27 {
+            let mut y = *c;
+            let mut rest = code;
+            let mut ok = true;
+            for (i, yi) in y.iter_mut().enumerate().take(3) {
+                *yi += rest % 3 - 1;
+                rest /= 3;
+                ok &= *yi >= 0 && *yi <= arm.grid_max(i);
+            }
+            if ok && y != *c {
+                out.push(y);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_heuristic_is_consistent_zero_on_the_terminal_set_and_admissible() {
+        // Targets like the mill-lathe devices' (0.9 m out, 0.3 m above the
+        // shoulder, at yaws all round, -100 deg as I's), one behind the
+        // base, one near the axis and one above the shoulder.
+        let targets = [
+            (-100.0, 0.9, 0.8),
+            (130.0, 0.9, 0.8),
+            (-25.0, 0.9, 0.85),
+            (179.0, 0.9, 0.8),
+            (-179.0, 0.5, 1.4),
+            (40.0, 0.03, 1.2),
+        ];
+        for step in [10.0, 15.0] {
+            let arm = arm(step);
+            let eps = arm.tolerance();
+            let all = grid(&arm);
+            for &(yaw, out, z) in &targets {
+                let yaw = f64::to_radians(yaw);
+                let goal = Vector3::new(out * yaw.cos(), out * yaw.sin(), z);
+                let h = Heuristic::new(&arm, goal, eps, true);
+                let mut dist: FxHashMap<Grid, f64> = FxHashMap::default();
+                for c in &all {
+                    let (e, hc) = h.eval(&arm, c);
+                    assert!((e - arm.effector(c)).norm() < 1e-12);
+                    let straight = ((e - goal).norm() - eps).max(0.0);
+                    assert!(hc >= straight);
+                    if (e - goal).norm() <= eps {
+                        assert_eq!(hc, 0.0, "h > 0 on the terminal set");
+                        dist.insert(*c, 0.0);
+                    }
+                    for y in neighbours(&arm, c) {
+                        let (ey, hy) = h.eval(&arm, &y);
+                        let k = (e - ey).norm();
+                        assert!(
+                            hc <= k + hy + 1e-12,
+                            "step {step}: h({c:?}) = {hc} > {k} + h({y:?}) = {hy}"
+                        );
+                    }
+                }
+                // Admissible: h <= the exact cost-to-go of the free grid
+                // (Dijkstra from the terminal set; the graph is symmetric).
+                let mut heap: Vec<(f64, Grid)> = dist.iter().map(|(c, d)| (*d, *c)).collect();
+                while let Some(i) = (0..heap.len()).min_by(|&a, &b| heap[a].0.total_cmp(&heap[b].0))
+                {
+                    let (d, c) = heap.swap_remove(i);
+                    if d > dist[&c] {
+                        continue;
+                    }
+                    for y in neighbours(&arm, &c) {
+                        let dy = d + (arm.effector(&c) - arm.effector(&y)).norm();
+                        if dist.get(&y).is_none_or(|&old| dy < old) {
+                            dist.insert(y, dy);
+                            heap.push((dy, y));
+                        }
+                    }
+                    if heap.len() > 4096 {
+                        heap.retain(|(d, c)| *d <= dist[c]);
+                    }
+                }
+                for (c, d) in &dist {
+                    let (_, hc) = h.eval(&arm, c);
+                    assert!(hc <= d + 1e-9, "h({c:?}) = {hc} > cost-to-go {d}");
+                }
+            }
+        }
+        // At the mill-lathe's 1-degree steps the swing bound is stronger
+        // than the straight line for the swing from O (yaw 130 deg) to I
+        // (yaw -100 deg), which must go the long way round.
+        let arm = arm(1.0);
+        let yaw = f64::to_radians(-100.0);
+        let goal = Vector3::new(0.9 * yaw.cos(), 0.9 * yaw.sin(), 0.8);
+        let h = Heuristic::new(&arm, goal, arm.tolerance(), true);
+        let mut c: Grid = [0; MAX_JOINTS];
+        c[0] = 310;
+        let mut stronger = false;
+        for b in 0..=arm.grid_max(1) {
+            for k in 0..=arm.grid_max(2) {
+                (c[1], c[2]) = (b, k);
+                let (e, hc) = h.eval(&arm, &c);
+                if ((e.x.hypot(e.y)) - 0.9).abs() < 0.02 {
+                    stronger |= hc > (e - goal).norm() - arm.tolerance() + 0.05;
+                }
+            }
+        }
+        assert!(stronger, "the swing bound adds nothing from O to I");
     }
 }
