@@ -7,9 +7,22 @@
 //!   state that another input gives too).
 //! - Arc cost: the Euclidean distance between the effector's positions at c
 //!   and f(c, u); k(c) is their sum along the path (eq. 53).
-//! - Heuristic: h(c) = max(0, |P_{n+1}(c) - P_final| - ε), the straight-line
-//!   distance less the terminal tolerance ε: it never overestimates and is
-//!   consistent (1-Lipschitz in the effector's position), so the first
+//! - Heuristic: h(c) = max(0, max(|P_{n+1}(c) - P_final|, swing(c)) - ε).
+//!   The straight-line distance alone is weak for a swing that joint 1's
+//!   limits force the long way round (from yaw 130 deg to -100 deg through
+//!   0, not through ±180). The swing bound measures the effector in
+//!   cylindrical coordinates about the base axis with the angle unwrapped,
+//!   φ = q1 (ρ >= 0) or q1 + π (ρ < 0, the arm bent back over its base),
+//!   and the radius shrunk by R0 = the step sweep (r' = max(|ρ| - R0, 0)),
+//!   under the metric of the Euclidean cone over the line times the height:
+//!   d² = r'² + r_F'² - 2 r' r_F' cos(min(|φ - φ_F|, π)) + Δz², to the
+//!   nearest unwrapped target angle φ_F next to which a terminal
+//!   configuration may lie (joint 1's range, the signs of ρ that reach the
+//!   target). No edge is shorter than the d between its ends: along an edge
+//!   φ moves with q1 by less than π, shrinking the radius only shortens
+//!   paths, and an edge along which ρ changes sign has both ends within R0
+//!   of the axis, where r' = 0. Both bounds are 1-Lipschitz along edges and
+//!   at most ε on C_F, so h is consistent and admissible, and the first
 //!   terminal configuration taken from the queue ends a shortest path.
 //! - Terminal set C_F (eq. 49): the configurations whose effector lies within
 //!   ε of P_final, ε = [`Arm::tolerance`].
@@ -19,14 +32,19 @@
 //!   remembered, and its end is offered again from its other closed
 //!   neighbours, so that laziness loses no path.
 //! - A node budget and a time budget end a hopeless search.
+//!
+//! The search state (g, the collision and clear flags, the input from the
+//! parent) is kept per configuration in flat arrays indexed by the
+//! configuration's mixed-radix key, for grids of up to 2^25 configurations:
+//! a node's successors are then a few cache lines apart, not scattered over
+//! a hash table. Larger grids fall back to a hash map from keys to ids.
 
 use super::kinematics::{Arm, Grid};
 use super::scene::{Hit, Probe, Workscene};
 use crate::cell::MAX_JOINTS;
 use nalgebra::Vector3;
 use rustc_hash::{FxHashMap, FxHashSet};
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+use std::f64::consts::{PI, TAU};
 use std::time::{Duration, Instant};
 
 /// The most joints the planner takes: 3^8 - 1 = 6,560 successors per node.
@@ -124,39 +142,251 @@ pub enum Failure {
     },
 }
 
-/// Node indices by key: a dense table for grids of at most 2^26
-/// configurations (its pages are only allocated where the search goes), a
-/// hash map beyond.
-enum Index {
-    Dense(Vec<u32>),
-    Hash(FxHashMap<u128, u32>),
+/// The dense store is used for grids of at most this many configurations
+/// (12 bytes each, allocated zeroed: the pages the search never touches are
+/// never mapped); a hash map beyond.
+const DENSE_LIMIT: u128 = 1 << 25;
+
+/// Bits of a configuration's search state ([`Store::meta`]); the low 16 bits
+/// are 1 + the input code Σ (u_i + 1) 3^i of the edge from its parent, once
+/// closed (0: none, c_init).
+const CODE: u32 = 0xFFFF;
+/// `g` holds the best known cost (unset: infinite).
+const SEEN: u32 = 1 << 16;
+const CLOSED: u32 = 1 << 17;
+/// Checked for collision: free.
+const FREE: u32 = 1 << 18;
+/// Checked for collision: collides.
+const COLLIDES: u32 = 1 << 19;
+/// Clear (free with every shape grown by the whole edge sweep, so that every
+/// edge from it is free without interpolating): checked, yes.
+const CLEAR: u32 = 1 << 20;
+/// Clear checked: no.
+const NOT_CLEAR: u32 = 1 << 21;
+
+/// The search state of every configuration: g and the state bits by node id.
+/// Dense: the id is the configuration's key, the arrays cover the grid.
+/// Sparse: ids are given out in order of discovery.
+struct Store {
+    g: Vec<f64>,
+    meta: Vec<u32>,
+    /// Sparse only: ids by key and keys by id.
+    ids: Option<(FxHashMap<u128, u32>, Vec<u128>)>,
 }
 
-impl Index {
-    fn new(size: u128) -> Index {
-        if size <= 1 << 26 {
-            // Zeroed memory comes from the allocator untouched; 0 is "absent".
-            Index::Dense(vec![0; size as usize])
+impl Store {
+    fn new(size: u128) -> Store {
+        if size <= DENSE_LIMIT {
+            // Zeroed memory comes from the allocator untouched; meta 0 is
+            // "never seen".
+            Store {
+                g: vec![0.0; size as usize],
+                meta: vec![0; size as usize],
+                ids: None,
+            }
         } else {
-            Index::Hash(FxHashMap::default())
-        }
-    }
-
-    fn get(&self, key: u128) -> Option<u32> {
-        match self {
-            Index::Dense(v) => v.get(key as usize).and_then(|&i| i.checked_sub(1)),
-            Index::Hash(m) => m.get(&key).copied(),
-        }
-    }
-
-    fn insert(&mut self, key: u128, i: u32) {
-        match self {
-            // Stored as i + 1; the node count stays below u32::MAX by the budget.
-            Index::Dense(v) => v[key as usize] = i + 1,
-            Index::Hash(m) => {
-                m.insert(key, i);
+            Store {
+                g: Vec::new(),
+                meta: Vec::new(),
+                ids: Some((FxHashMap::default(), Vec::new())),
             }
         }
+    }
+
+    /// The id of the configuration `key`, given out if it has none yet.
+    fn id(&mut self, key: u128) -> u32 {
+        match &mut self.ids {
+            // Dense keys are below DENSE_LIMIT < u32::MAX.
+            None => key as u32,
+            Some((ids, keys)) => *ids.entry(key).or_insert_with(|| {
+                // The node count stays below u32::MAX by the budget.
+                keys.push(key);
+                self.g.push(0.0);
+                self.meta.push(0);
+                (keys.len() - 1) as u32
+            }),
+        }
+    }
+
+    /// The id of `key` if it has been seen.
+    fn find(&self, key: u128) -> Option<u32> {
+        match &self.ids {
+            None => Some(key as u32),
+            Some((ids, _)) => ids.get(&key).copied(),
+        }
+    }
+
+    fn key(&self, id: u32) -> u128 {
+        match &self.ids {
+            None => u128::from(id),
+            Some((_, keys)) => keys[id as usize],
+        }
+    }
+
+    /// g, or infinity if never reached.
+    fn g(&self, id: u32) -> f64 {
+        if self.meta[id as usize] & SEEN != 0 {
+            self.g[id as usize]
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// The planar grids (joints 2..n) scanned for the sheets of the swing bound;
+/// larger ones take both.
+const SHEET_SCAN_LIMIT: u64 = 1 << 20;
+
+/// The heuristic h of the module docs: the straight-line bound and the swing
+/// bound, less ε, whichever is larger.
+pub(crate) struct Heuristic {
+    goal: Vector3<f64>,
+    tolerance: f64,
+    /// Off: h = 0 (Dijkstra's search).
+    on: bool,
+    swing: Option<Swing>,
+}
+
+/// The swing bound: distances in the space of (r', φ, z), the effector's
+/// cylindrical coordinates about the base axis with the angle unwrapped
+/// (φ = q1, or q1 + π where ρ < 0) and the radius shrunk by R0 (r' =
+/// max(|ρ| - R0, 0)), under the metric of the Euclidean cone over the line
+/// times the height: d² = r'² + r_F'² - 2 r' r_F' cos(min(|φ - φ_F|, π)) + Δz².
+struct Swing {
+    /// R0: no edge moves the effector's ρ by more (the step sweep), so an
+    /// edge along which ρ changes sign has both ends within R0 of the axis.
+    shrink: f64,
+    /// The target's r' and height above the base point.
+    r_goal: f64,
+    z_goal: f64,
+    /// The unwrapped target angles φ_F a terminal configuration may lie
+    /// next to, with their cos and sin.
+    lifts: Vec<(f64, f64, f64)>,
+}
+
+impl Heuristic {
+    pub(crate) fn new(arm: &Arm, goal: Vector3<f64>, tolerance: f64, on: bool) -> Heuristic {
+        Heuristic {
+            goal,
+            tolerance,
+            on,
+            swing: if on {
+                Swing::new(arm, &goal, tolerance)
+            } else {
+                None
+            },
+        }
+    }
+
+    /// The effector P_{n+1}(c) and h(c).
+    pub(crate) fn eval(&self, arm: &Arm, c: &Grid) -> (Vector3<f64>, f64) {
+        let (rho, z) = arm.planar(c);
+        let (c1, s1) = arm.cos_sin(0, c[0]);
+        let e = Vector3::new(rho * c1, rho * s1, arm.base().z + z);
+        if !self.on {
+            return (e, 0.0);
+        }
+        let mut d = (e - self.goal).norm();
+        if let Some(s) = &self.swing {
+            d = d.max(s.bound(rho, z, arm.angle(0, c[0]), c1, s1));
+        }
+        (e, (d - self.tolerance).max(0.0))
+    }
+}
+
+impl Swing {
+    fn new(arm: &Arm, goal: &Vector3<f64>, tolerance: f64) -> Option<Swing> {
+        // An edge must turn the arm plane by less than π for φ to follow q1.
+        if arm.joints() < 2 || arm.step(0) >= std::f64::consts::FRAC_PI_2 {
+            return None;
+        }
+        let shrink = arm.step_sweep(0.0);
+        let r_f = goal.x.hypot(goal.y);
+        let theta = goal.y.atan2(goal.x);
+        let z_f = goal.z - arm.base().z;
+        // A terminal effector (within ε of the target) is seen from the axis
+        // within α of the target's direction.
+        let alpha = if r_f > tolerance {
+            (tolerance / r_f).asin()
+        } else {
+            PI
+        } + 1e-9;
+        // Which signs of ρ a terminal configuration may have: its (|ρ|, z)
+        // lies within ε of (r_F, z_F).
+        let (mut pos, mut neg) = (true, true);
+        if arm.planar_size() <= SHEET_SCAN_LIMIT {
+            (pos, neg) = (false, false);
+            let mut c: Grid = [0; MAX_JOINTS];
+            let eps2 = (tolerance + 1e-9).powi(2);
+            'scan: loop {
+                let (rho, z) = arm.planar(&c);
+                if (rho.abs() - r_f).powi(2) + (z - z_f).powi(2) <= eps2 {
+                    if rho < 0.0 {
+                        neg = true;
+                    } else {
+                        pos = true;
+                    }
+                }
+                let mut i = 1;
+                loop {
+                    if i >= arm.joints() {
+                        break 'scan;
+                    }
+                    if c[i] < arm.grid_max(i) {
+                        c[i] += 1;
+                        break;
+                    }
+                    c[i] = 0;
+                    i += 1;
+                }
+            }
+        }
+        let (lo, hi) = (arm.angle(0, 0), arm.angle(0, arm.grid_max(0)));
+        let mut lifts: Vec<(f64, f64, f64)> = Vec::new();
+        for (on, off) in [(pos, 0.0), (neg, PI)] {
+            if !on {
+                continue;
+            }
+            // φ of this sign's configurations lies in [lo, hi] + off.
+            let (a, b) = (lo + off, hi + off);
+            let k0 = ((a - alpha - theta) / TAU).floor() as i64;
+            let k1 = ((b + alpha - theta) / TAU).ceil() as i64;
+            for k in k0..=k1 {
+                let phi = theta + TAU * k as f64;
+                if phi + alpha >= a && phi - alpha <= b && !lifts.iter().any(|l| l.0 == phi) {
+                    lifts.push((phi, phi.cos(), phi.sin()));
+                }
+            }
+        }
+        (!lifts.is_empty()).then_some(Swing {
+            shrink,
+            r_goal: (r_f - shrink).max(0.0),
+            z_goal: z_f,
+            lifts,
+        })
+    }
+
+    /// The cone distance from (ρ, z, q1) (cos and sin of q1 given) to the
+    /// nearest lifted target.
+    fn bound(&self, rho: f64, z: f64, q1: f64, c1: f64, s1: f64) -> f64 {
+        let r = (rho.abs() - self.shrink).max(0.0);
+        let (phi, c, s) = if rho < 0.0 {
+            (q1 + PI, -c1, -s1)
+        } else {
+            (q1, c1, s1)
+        };
+        let dz = z - self.z_goal;
+        let mut best = f64::INFINITY;
+        for &(pk, ck, sk) in &self.lifts {
+            // cos(φ - φ_F), or -1 beyond π (the way through the axis).
+            let cos = if (phi - pk).abs() >= PI {
+                -1.0
+            } else {
+                c * ck + s * sk
+            };
+            best = best.min(r * r + self.r_goal * self.r_goal - 2.0 * r * self.r_goal * cos);
+        }
+        (best.max(0.0) + dz * dz).sqrt()
     }
 }
 
@@ -176,33 +406,6 @@ pub struct Search<'a> {
 }
 
 #[derive(Clone, Copy)]
-struct Node {
-    key: u128,
-    effector: Vector3<f64>,
-    g: f64,
-    parent: u32,
-    state: State,
-    clear: Clear,
-    closed: bool,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum State {
-    Unknown,
-    Free,
-    Collides,
-}
-
-/// Whether a node is clear: free with every shape grown by the whole edge
-/// sweep, so that every edge from it is free without interpolating.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Clear {
-    Unknown,
-    Yes,
-    No,
-}
-
-#[derive(Clone, Copy)]
 struct Entry {
     f: f64,
     g: f64,
@@ -210,38 +413,66 @@ struct Entry {
     parent: u32,
 }
 
-impl PartialEq for Entry {
-    fn eq(&self, o: &Entry) -> bool {
-        self.cmp(o) == Ordering::Equal
-    }
+/// The open list: a radix heap (Ahuja, Mehlhorn, Orlin and Tarjan 1990) on
+/// the bits of f, which order as integers for f >= 0. It needs the keys taken
+/// out to never decrease, which a consistent heuristic gives: every f pushed
+/// is at least the f last taken (a push below it by rounding is taken as
+/// equal). A push appends to a bucket; a node is moved between buckets at
+/// most 64 times, in practice a few; that is cheaper than a binary heap's
+/// sifting through millions of entries scattered in memory. Among equal f
+/// the last pushed comes out first.
+struct RadixHeap {
+    last: u64,
+    /// Bucket b holds the keys whose highest bit differing from `last` is
+    /// bit b - 1 (bucket 0: equal to `last`).
+    buckets: Vec<Vec<(u64, Entry)>>,
 }
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Entry) -> Option<Ordering> {
-        Some(self.cmp(o))
+
+impl RadixHeap {
+    fn new() -> RadixHeap {
+        RadixHeap {
+            last: 0,
+            buckets: (0..=64).map(|_| Vec::new()).collect(),
+        }
     }
-}
-impl Ord for Entry {
-    /// The max-heap's top is the smallest f, then the largest g (deeper
-    /// nodes first among equal f, which shortens plateaus).
-    fn cmp(&self, o: &Entry) -> Ordering {
-        o.f.total_cmp(&self.f)
-            .then(self.g.total_cmp(&o.g))
-            .then(o.node.cmp(&self.node))
+
+    fn bucket(&self, k: u64) -> usize {
+        (64 - (k ^ self.last).leading_zeros()) as usize
+    }
+
+    fn push(&mut self, e: Entry) {
+        let k = e.f.to_bits().max(self.last);
+        let b = self.bucket(k);
+        self.buckets[b].push((k, e));
+    }
+
+    fn pop(&mut self) -> Option<Entry> {
+        if self.buckets[0].is_empty() {
+            let i = (1..self.buckets.len()).find(|&i| !self.buckets[i].is_empty())?;
+            let mut moved = std::mem::take(&mut self.buckets[i]);
+            self.last = moved.iter().map(|x| x.0).min()?;
+            // Every key of bucket i now differs from `last` below bit i - 1.
+            for x in moved.drain(..) {
+                let b = self.bucket(x.0);
+                self.buckets[b].push(x);
+            }
+            self.buckets[i] = moved;
+        }
+        self.buckets[0].pop().map(|x| x.1)
     }
 }
 
 const NO_PARENT: u32 = u32::MAX;
 
-impl Search<'_> {
-    fn h(&self, e: &Vector3<f64>) -> f64 {
-        if self.heuristic {
-            ((e - self.goal).norm() - self.tolerance).max(0.0)
-        } else {
-            0.0
-        }
-    }
+/// One input u of eq. 52: its joint steps, 1 + its code Σ (u_i + 1) 3^i, and
+/// the change of the key it makes (two's complement).
+struct Input {
+    u: [i8; MAX_JOINTS],
+    code: u32,
+    delta: u128,
+}
 
+impl Search<'_> {
     /// path* from `c_init`, or why there is none.
     pub fn run(&self, c_init: &Grid, budget: Budget) -> Result<PathStar, Failure> {
         let started = Instant::now();
@@ -260,84 +491,113 @@ impl Search<'_> {
             }
         }
         let key_of = |c: &Grid| -> u128 { (0..n).map(|i| c[i] as u128 * strides[i]).sum() };
-        let decode = |mut k: u128| -> Grid {
+        let decode = |k: u128| -> Grid {
             let mut c: Grid = [0; MAX_JOINTS];
-            for (i, ci) in c.iter_mut().enumerate().take(n) {
-                let radix = self.arm.grid_max(i) as u128 + 1;
-                *ci = (k % radix) as i32;
-                k /= radix;
+            // Most grids' keys fit 64 bits, whose division is much cheaper.
+            if let Ok(mut k) = u64::try_from(k) {
+                for (i, ci) in c.iter_mut().enumerate().take(n) {
+                    let radix = self.arm.grid_max(i) as u64 + 1;
+                    *ci = (k % radix) as i32;
+                    k /= radix;
+                }
+            } else {
+                let mut k = k;
+                for (i, ci) in c.iter_mut().enumerate().take(n) {
+                    let radix = self.arm.grid_max(i) as u128 + 1;
+                    *ci = (k % radix) as i32;
+                    k /= radix;
+                }
             }
             c
         };
         // Every input but 0.
-        let inputs: Vec<[i8; MAX_JOINTS]> = (1..3usize.pow(n as u32))
-            .map(|mut code| {
+        let inputs: Vec<Input> = (0..3u32.pow(n as u32))
+            .map(|code| {
                 let mut u = [0i8; MAX_JOINTS];
-                for ui in u.iter_mut().take(n) {
-                    *ui = (code % 3) as i8 - 1;
-                    code /= 3;
+                let mut delta = 0u128;
+                let mut rest = code;
+                for (i, ui) in u.iter_mut().enumerate().take(n) {
+                    *ui = (rest % 3) as i8 - 1;
+                    rest /= 3;
+                    delta = match *ui {
+                        1 => delta.wrapping_add(strides[i]),
+                        -1 => delta.wrapping_sub(strides[i]),
+                        _ => delta,
+                    };
                 }
-                u
+                // 0 is "no parent".
+                Input {
+                    u,
+                    code: code + 1,
+                    delta,
+                }
             })
-            .filter(|u| u.iter().any(|&x| x != 0))
+            .filter(|x| x.u.iter().any(|&v| v != 0))
             .collect();
+        // The code of the edge from p to c (one step apart).
+        let code_of = |p: &Grid, c: &Grid| -> u32 {
+            (0..n)
+                .rev()
+                .fold(0, |a, i| 3 * a + (c[i] - p[i] + 1) as u32)
+                + 1
+        };
 
         let mut checks = 0u64;
         if let Some(hit) = self.scene.collides_at(self.arm, self.probe, c_init) {
             return Err(Failure::StartCollides(hit));
         }
         checks += 1;
-        let start_eff = self.arm.effector(c_init);
-        let mut nodes = vec![Node {
-            key: key_of(c_init),
-            effector: start_eff,
-            g: 0.0,
-            parent: NO_PARENT,
-            state: State::Free,
-            clear: Clear::Unknown,
-            closed: false,
-        }];
-        let mut index = Index::new(s);
-        index.insert(nodes[0].key, 0);
+        let heuristic = Heuristic::new(self.arm, self.goal, self.tolerance, self.heuristic);
+        let mut store = Store::new(s);
+        let start = store.id(key_of(c_init));
+        store.g[start as usize] = 0.0;
+        store.meta[start as usize] = SEEN | FREE;
+        let (_, start_h) = heuristic.eval(self.arm, c_init);
         let mut failed_edges: FxHashSet<(u32, u32)> = FxHashSet::default();
-        let mut heap = BinaryHeap::new();
+        let mut heap = RadixHeap::new();
         heap.push(Entry {
-            f: self.h(&start_eff),
+            f: start_h,
             g: 0.0,
-            node: 0,
+            node: start,
             parent: NO_PARENT,
         });
         let mut expanded = 0u64;
         let mut q = [0.0; MAX_JOINTS];
         while let Some(e) = heap.pop() {
-            let node = nodes[e.node as usize];
-            if node.closed || node.state == State::Collides || e.g > node.g {
+            let at = e.node as usize;
+            let meta = store.meta[at];
+            if meta & (CLOSED | COLLIDES) != 0 || e.g > store.g[at] {
                 continue;
             }
-            let c = decode(node.key);
+            let key = store.key(e.node);
+            let c = decode(key);
+            let (effector, h) = heuristic.eval(self.arm, &c);
+            let mut code = 0;
             if e.parent != NO_PARENT {
                 // The lazy check: the configuration, then the edge's inside.
-                if node.state == State::Unknown {
+                if meta & FREE == 0 {
                     checks += 1;
-                    let free = self.scene.collides_at(self.arm, self.probe, &c).is_none();
-                    nodes[e.node as usize].state = if free { State::Free } else { State::Collides };
-                    if !free {
+                    if self.scene.collides_at(self.arm, self.probe, &c).is_some() {
+                        store.meta[at] |= COLLIDES;
                         continue;
                     }
+                    store.meta[at] |= FREE;
                 }
-                let pc = decode(nodes[e.parent as usize].key);
-                let parent_clear = match nodes[e.parent as usize].clear {
-                    Clear::Yes => true,
-                    Clear::No => false,
-                    Clear::Unknown => {
-                        checks += 1;
-                        let clear = self
-                            .scene
-                            .collides_at(self.arm, &self.clear_probe, &pc)
-                            .is_none();
-                        nodes[e.parent as usize].clear = if clear { Clear::Yes } else { Clear::No };
-                        clear
-                    }
+                let pi = e.parent as usize;
+                let pc = decode(store.key(e.parent));
+                code = code_of(&pc, &c);
+                let parent_clear = if store.meta[pi] & CLEAR != 0 {
+                    true
+                } else if store.meta[pi] & NOT_CLEAR != 0 {
+                    false
+                } else {
+                    checks += 1;
+                    let clear = self
+                        .scene
+                        .collides_at(self.arm, &self.clear_probe, &pc)
+                        .is_none();
+                    store.meta[pi] |= if clear { CLEAR } else { NOT_CLEAR };
+                    clear
                 };
                 let mut edge_free = true;
                 for m in (1..self.edge.steps).filter(|_| !parent_clear) {
@@ -352,23 +612,24 @@ impl Search<'_> {
                 if !edge_free {
                     failed_edges.insert((e.parent, e.node));
                     // Offer the node again from its other closed neighbours.
-                    nodes[e.node as usize].g = f64::INFINITY;
+                    store.g[at] = f64::INFINITY;
                     for u in &inputs {
-                        let Some(y) = self.neighbour(&c, u) else {
+                        let Some(y) = self.neighbour(&c, &u.u) else {
                             continue;
                         };
-                        let Some(yi) = index.get(key_of(&y)) else {
+                        let Some(yi) = store.find(key_of(&y)) else {
                             continue;
                         };
-                        let yn = nodes[yi as usize];
-                        if !yn.closed || failed_edges.contains(&(yi, e.node)) {
+                        if store.meta[yi as usize] & CLOSED == 0
+                            || failed_edges.contains(&(yi, e.node))
+                        {
                             continue;
                         }
-                        let g = yn.g + (node.effector - yn.effector).norm();
-                        if g < nodes[e.node as usize].g {
-                            nodes[e.node as usize].g = g;
+                        let g = store.g[yi as usize] + (effector - self.arm.effector(&y)).norm();
+                        if g < store.g(e.node) {
+                            store.g[at] = g;
                             heap.push(Entry {
-                                f: g + self.h(&node.effector),
+                                f: g + h,
                                 g,
                                 node: e.node,
                                 parent: yi,
@@ -379,13 +640,11 @@ impl Search<'_> {
                 }
             }
             // Close and expand.
-            let here = &mut nodes[e.node as usize];
-            here.closed = true;
-            here.parent = e.parent;
-            here.g = e.g;
+            store.meta[at] = (store.meta[at] & !CODE) | CLOSED | code;
+            store.g[at] = e.g;
             expanded += 1;
-            if (node.effector - self.goal).norm() <= self.tolerance {
-                return Ok(self.path(&nodes, e.node, &decode, expanded, checks));
+            if (effector - self.goal).norm() <= self.tolerance {
+                return Ok(self.path(&store, e.node, &decode, &inputs, expanded, checks));
             }
             if expanded > budget.nodes
                 || (expanded.is_multiple_of(256) && started.elapsed() > budget.time)
@@ -397,37 +656,21 @@ impl Search<'_> {
                 });
             }
             for u in &inputs {
-                let Some(y) = self.neighbour(&c, u) else {
+                let Some(y) = self.neighbour(&c, &u.u) else {
                     continue;
                 };
-                let ykey = key_of(&y);
-                let yi = match index.get(ykey) {
-                    Some(yi) => yi,
-                    None => {
-                        let yi = nodes.len() as u32;
-                        nodes.push(Node {
-                            key: ykey,
-                            effector: self.arm.effector(&y),
-                            g: f64::INFINITY,
-                            parent: NO_PARENT,
-                            state: State::Unknown,
-                            clear: Clear::Unknown,
-                            closed: false,
-                        });
-                        index.insert(ykey, yi);
-                        yi
-                    }
-                };
-                let yn = &mut nodes[yi as usize];
-                if yn.closed || yn.state == State::Collides {
+                let yi = store.id(key.wrapping_add(u.delta));
+                let ym = store.meta[yi as usize];
+                if ym & (CLOSED | COLLIDES) != 0 {
                     continue;
                 }
-                let g = e.g + (yn.effector - node.effector).norm();
-                if g < yn.g {
-                    yn.g = g;
-                    let f = g + self.h(&yn.effector);
+                let (ye, yh) = heuristic.eval(self.arm, &y);
+                let g = e.g + (ye - effector).norm();
+                if ym & SEEN == 0 || g < store.g[yi as usize] {
+                    store.g[yi as usize] = g;
+                    store.meta[yi as usize] = ym | SEEN;
                     heap.push(Entry {
-                        f,
+                        f: g + yh,
                         g,
                         node: yi,
                         parent: e.node,
@@ -457,24 +700,190 @@ impl Search<'_> {
 
     fn path(
         &self,
-        nodes: &[Node],
+        store: &Store,
         last: u32,
         decode: &impl Fn(u128) -> Grid,
+        inputs: &[Input],
         expanded: u64,
         checks: u64,
     ) -> PathStar {
-        let mut configs = Vec::new();
-        let mut at = last;
-        while at != NO_PARENT {
-            configs.push(decode(nodes[at as usize].key));
-            at = nodes[at as usize].parent;
+        // Back from c_F by each closed node's input code; c_init has none.
+        let mut key = store.key(last);
+        let mut configs = vec![decode(key)];
+        while let Some(u) = store.find(key).and_then(|id| {
+            inputs
+                .iter()
+                .find(|u| u.code == store.meta[id as usize] & CODE)
+        }) {
+            key = key.wrapping_sub(u.delta);
+            configs.push(decode(key));
         }
         configs.reverse();
         PathStar {
             configs,
-            effector_length: nodes[last as usize].g,
+            effector_length: store.g[last as usize],
             nodes_expanded: expanded,
             collision_checks: checks,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell::{Joint, Link, Robot};
+
+    /// The mill-lathe arm's shape (its joint ranges, links and base) at
+    /// coarse steps.
+    fn arm(step_deg: f64) -> Arm {
+        let joint = |min: f64, max: f64| Joint {
+            min: min.to_radians(),
+            max: max.to_radians(),
+            step: step_deg.to_radians(),
+            torque_max: 100.0,
+            friction: 0.0,
+            velocity_max: None,
+            rotor_inertia: 0.0,
+        };
+        let link = |length| Link {
+            length,
+            mass: 1.0,
+            com: 0.5,
+            inertia: 0.0,
+        };
+        Arm::new(&Robot {
+            base_height: 0.5,
+            link_radius: 0.04,
+            pickup_time: 1.0,
+            place_time: 1.0,
+            parking: "parking".into(),
+            joints: vec![
+                joint(-180.0, 180.0),
+                joint(-30.0, 110.0),
+                joint(-160.0, 160.0),
+            ],
+            links: vec![link(0.7), link(0.6)],
+        })
+    }
+
+    /// Every configuration of a 3-joint grid.
+    fn grid(arm: &Arm) -> Vec<Grid> {
+        let mut all = Vec::new();
+        for a in 0..=arm.grid_max(0) {
+            for b in 0..=arm.grid_max(1) {
+                for c in 0..=arm.grid_max(2) {
+                    let mut g: Grid = [0; MAX_JOINTS];
+                    g[..3].copy_from_slice(&[a, b, c]);
+                    all.push(g);
+                }
+            }
+        }
+        all
+    }
+
+    fn neighbours(arm: &Arm, c: &Grid) -> Vec<Grid> {
+        let mut out = Vec::new();
+        for code in 0..27 {
+            let mut y = *c;
+            let mut rest = code;
+            let mut ok = true;
+            for (i, yi) in y.iter_mut().enumerate().take(3) {
+                *yi += rest % 3 - 1;
+                rest /= 3;
+                ok &= *yi >= 0 && *yi <= arm.grid_max(i);
+            }
+            if ok && y != *c {
+                out.push(y);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_heuristic_is_consistent_zero_on_the_terminal_set_and_admissible() {
+        // Targets like the mill-lathe devices' (0.9 m out, 0.3 m above the
+        // shoulder, at yaws all round, -100 deg as I's), one behind the
+        // base, one near the axis and one above the shoulder.
+        let targets = [
+            (-100.0, 0.9, 0.8),
+            (130.0, 0.9, 0.8),
+            (-25.0, 0.9, 0.85),
+            (179.0, 0.9, 0.8),
+            (-179.0, 0.5, 1.4),
+            (40.0, 0.03, 1.2),
+        ];
+        for step in [10.0, 15.0] {
+            let arm = arm(step);
+            let eps = arm.tolerance();
+            let all = grid(&arm);
+            for &(yaw, out, z) in &targets {
+                let yaw = f64::to_radians(yaw);
+                let goal = Vector3::new(out * yaw.cos(), out * yaw.sin(), z);
+                let h = Heuristic::new(&arm, goal, eps, true);
+                let mut dist: FxHashMap<Grid, f64> = FxHashMap::default();
+                for c in &all {
+                    let (e, hc) = h.eval(&arm, c);
+                    assert!((e - arm.effector(c)).norm() < 1e-12);
+                    let straight = ((e - goal).norm() - eps).max(0.0);
+                    assert!(hc >= straight);
+                    if (e - goal).norm() <= eps {
+                        assert_eq!(hc, 0.0, "h > 0 on the terminal set");
+                        dist.insert(*c, 0.0);
+                    }
+                    for y in neighbours(&arm, c) {
+                        let (ey, hy) = h.eval(&arm, &y);
+                        let k = (e - ey).norm();
+                        assert!(
+                            hc <= k + hy + 1e-12,
+                            "step {step}: h({c:?}) = {hc} > {k} + h({y:?}) = {hy}"
+                        );
+                    }
+                }
+                // Admissible: h <= the exact cost-to-go of the free grid
+                // (Dijkstra from the terminal set; the graph is symmetric).
+                let mut heap: Vec<(f64, Grid)> = dist.iter().map(|(c, d)| (*d, *c)).collect();
+                while let Some(i) = (0..heap.len()).min_by(|&a, &b| heap[a].0.total_cmp(&heap[b].0))
+                {
+                    let (d, c) = heap.swap_remove(i);
+                    if d > dist[&c] {
+                        continue;
+                    }
+                    for y in neighbours(&arm, &c) {
+                        let dy = d + (arm.effector(&c) - arm.effector(&y)).norm();
+                        if dist.get(&y).is_none_or(|&old| dy < old) {
+                            dist.insert(y, dy);
+                            heap.push((dy, y));
+                        }
+                    }
+                    if heap.len() > 4096 {
+                        heap.retain(|(d, c)| *d <= dist[c]);
+                    }
+                }
+                for (c, d) in &dist {
+                    let (_, hc) = h.eval(&arm, c);
+                    assert!(hc <= d + 1e-9, "h({c:?}) = {hc} > cost-to-go {d}");
+                }
+            }
+        }
+        // At the mill-lathe's 1-degree steps the swing bound is stronger
+        // than the straight line for the swing from O (yaw 130 deg) to I
+        // (yaw -100 deg), which must go the long way round.
+        let arm = arm(1.0);
+        let yaw = f64::to_radians(-100.0);
+        let goal = Vector3::new(0.9 * yaw.cos(), 0.9 * yaw.sin(), 0.8);
+        let h = Heuristic::new(&arm, goal, arm.tolerance(), true);
+        let mut c: Grid = [0; MAX_JOINTS];
+        c[0] = 310;
+        let mut stronger = false;
+        for b in 0..=arm.grid_max(1) {
+            for k in 0..=arm.grid_max(2) {
+                (c[1], c[2]) = (b, k);
+                let (e, hc) = h.eval(&arm, &c);
+                if ((e.x.hypot(e.y)) - 0.9).abs() < 0.02 {
+                    stronger |= hc > (e - goal).norm() - arm.tolerance() + 0.05;
+                }
+            }
+        }
+        assert!(stronger, "the swing bound adds nothing from O to I");
     }
 }
