@@ -252,7 +252,8 @@ fn the_programs_directory_holds_the_synthesised_optimal_programs() {
         ("programs/five-machine", "five-machine.cell.toml"),
     ] {
         let cell = load(&format!("{dir}/{cell_file}"));
-        let moves = CellMoveTimes::new(&cell);
+        // The move times `torpl synth` uses: planned trajectories.
+        let moves = torpl::cli::run::planned_source(&cell, FileId(0));
         let s = synth::synthesise(
             FileId(0),
             &cell,
