@@ -432,7 +432,13 @@ impl<'a> Plane<'a> {
                 .zip(&qss)
                 .map(|(a, b)| a * sdd + b * mu * mu)
                 .collect();
-            let torque: Vec<f64> = self.arm.inverse(&q, &qd, &qdd).iter().copied().collect();
+            // The inverse dynamics along the path (eq. 56): the coefficients
+            // at this point give M q'' + N q' + R q' + G without evaluating
+            // M and N again.
+            let p = &self.points[k];
+            let torque: Vec<f64> = (0..p.a.len())
+                .map(|i| p.a[i] * sdd + p.b[i] * mu * mu + p.r[i] * mu + p.g[i])
+                .collect();
             // The effort of the segment that starts here, if one does.
             let step = x.get(k + 1).map(|next| {
                 let dt = 2.0 * self.ds / (mu + next.max(0.0).sqrt());
