@@ -197,17 +197,29 @@ fn cond_parser<'t, 's: 't, E: ParseError<'t, 's>>(
     place: impl Parser<'t, Tokens<'t, 's>, Place, extra::Err<E>> + Clone + 't,
 ) -> impl Parser<'t, Tokens<'t, 's>, Cond, extra::Err<E>> + Clone {
     let state = select! {
-        Token::Free => Some((DeviceState::Free, false)),
-        Token::Ready => Some((DeviceState::Ready, false)),
-        Token::Working => Some((DeviceState::Working, false)),
-        Token::Str(s) => DeviceState::from_paper_name(&s[1..s.len() - 1]).map(|d| (d, true)),
-        Token::Ident(_) => None,
+        Token::Free => Ok((DeviceState::Free, false)),
+        Token::Ready => Ok((DeviceState::Ready, false)),
+        Token::Working => Ok((DeviceState::Working, false)),
+        Token::Str(s) => DeviceState::from_paper_name(&s[1..s.len() - 1])
+            .map(|d| (d, true))
+            .ok_or(s),
+        Token::Ident(w) => Err(w),
     }
-    .validate(|state, e, emitter| {
-        if state.is_none() {
-            emitter.emit(coded(Code::E0103, e.span(), "unknown device state"));
+    .validate(|state, e, emitter| match state {
+        Ok(state) => Some(state),
+        Err(word) => {
+            let quoted = [DeviceState::Free, DeviceState::Ready, DeviceState::Working]
+                .map(|d| format!("\"{}\"", d.paper_name()))
+                .join(", ");
+            emitter.emit(coded(
+                Code::E0103,
+                e.span(),
+                format!(
+                    "unknown device state `{word}`: the states are FREE, READY and WORKING, or the paper's {quoted}"
+                ),
+            ));
+            None
         }
-        state
     })
     .labelled("device state");
     recursive(|cond| {
