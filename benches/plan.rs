@@ -11,21 +11,8 @@ use torpl::cell::{self, Cell};
 use torpl::diag::{FileId, Files};
 use torpl::plan::planned::Planner;
 
-const CELL: &str = "programs/mill-lathe/mill-lathe.cell.toml";
-
-/// The paper's cycle: parking -> I, then I -> A holding, A -> B empty and
-/// holding, B -> O holding, O -> A, B -> I and O -> I empty.
-const MOVES: &[(&str, &str, bool)] = &[
-    ("parking", "I", false),
-    ("I", "A", true),
-    ("A", "B", false),
-    ("A", "B", true),
-    ("B", "O", true),
-    ("O", "A", false),
-    ("A", "I", false),
-    ("B", "I", false),
-    ("O", "I", false),
-];
+mod common;
+use common::{CELL, MOVES};
 
 fn cluttered(text: &str) -> String {
     // 12 posts on a ring 1.45 m out and 0.4 m high, among the devices'

@@ -15,20 +15,8 @@ use torpl::plan::path::PathStar;
 use torpl::plan::planned::Planner;
 use torpl::plan::trajectory::{ENERGY_GRID, Spline, TIME_GRID, optimal};
 
-const CELL: &str = "programs/mill-lathe/mill-lathe.cell.toml";
-
-/// The paper's cycle, as in benches/plan.rs.
-const MOVES: &[(&str, &str, bool)] = &[
-    ("parking", "I", false),
-    ("I", "A", true),
-    ("A", "B", false),
-    ("A", "B", true),
-    ("B", "O", true),
-    ("O", "A", false),
-    ("A", "I", false),
-    ("B", "I", false),
-    ("O", "I", false),
-];
+mod common;
+use common::{CELL, MOVES};
 
 struct Planned {
     label: String,

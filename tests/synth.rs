@@ -253,7 +253,7 @@ fn the_programs_directory_holds_the_synthesised_optimal_programs() {
     ] {
         let cell = load(&format!("{dir}/{cell_file}"));
         // The move times `torpl synth` uses: planned trajectories.
-        let moves = torpl::cli::run::planned_source(&cell, FileId(0));
+        let moves = torpl::cli::synth::planned_source(&cell, FileId(0));
         let s = synth::synthesise(
             FileId(0),
             &cell,

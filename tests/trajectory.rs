@@ -10,6 +10,7 @@ use torpl::cli::plan::{PlanArgs, execute as plan};
 use torpl::cli::run::{RunArgs, execute as run};
 use torpl::diag::{FileId, Files};
 use torpl::line::Stop;
+use torpl::plan::path::PathStar;
 use torpl::plan::planned::Planner;
 use torpl::plan::trajectory::{Spline, TIME_GRID, time_optimal};
 use torpl::plan::{MoveSource, dynamics};
@@ -31,14 +32,28 @@ fn index(cell: &Cell, name: &str) -> usize {
         .expect("a position of the example")
 }
 
+/// Each of [`MOVES`] as (from, to, holding, position indices, path*),
+/// planned from the start configuration `torpl plan --from` uses.
+fn planned(
+    cell: &Cell,
+    planner: &Planner,
+) -> Vec<(&'static str, &'static str, bool, usize, usize, PathStar)> {
+    MOVES
+        .iter()
+        .map(|&(from, to, holding)| {
+            let (f, t) = (index(cell, from), index(cell, to));
+            let c_init = planner.start_at(f).expect("a start configuration");
+            let path = planner.plan(f, t, holding, &c_init).expect("a path").path;
+            (from, to, holding, f, t, path)
+        })
+        .collect()
+}
+
 #[test]
 fn the_example_moves_keep_to_the_limits_converge_and_trade_time_for_energy() {
     let (cell, file) = cell();
     let planner = Planner::new(&cell, file);
-    for &(from, to, holding) in MOVES {
-        let (f, t) = (index(&cell, from), index(&cell, to));
-        let c_init = planner.start_at(f).expect("a start configuration");
-        let path = planner.plan(f, t, holding, &c_init).expect("a path").path;
+    for (from, to, holding, f, t, path) in planned(&cell, &planner) {
         let fast = planner
             .motion(f, t, holding, &path, Criterion::Time)
             .expect("feasible");
@@ -104,10 +119,7 @@ fn the_example_moves_keep_to_the_limits_converge_and_trade_time_for_energy() {
 fn the_smoothed_path_is_collision_free_by_a_finer_check() {
     let (cell, file) = cell();
     let planner = Planner::new(&cell, file);
-    for &(from, to, holding) in MOVES {
-        let (f, t) = (index(&cell, from), index(&cell, to));
-        let c_init = planner.start_at(f).expect("a start configuration");
-        let path = planner.plan(f, t, holding, &c_init).expect("a path").path;
+    for (from, to, holding, f, t, path) in planned(&cell, &planner) {
         let m = planner
             .motion(f, t, holding, &path, Criterion::Time)
             .expect("feasible");

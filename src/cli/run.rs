@@ -6,7 +6,7 @@
 use super::check::print_diagnostics;
 use super::input::{Cells, cell_path, load_program};
 use super::{Format, Outcome};
-use crate::cell::{Cell, Criterion};
+use crate::cell::Criterion;
 use crate::check::{self, LineNames};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
 use crate::interp::{self, Ending};
@@ -196,22 +196,6 @@ pub fn execute(args: &RunArgs) -> RunResult {
         report: Some(report),
         outcome,
     }
-}
-
-/// The move times `torpl synth` uses for `cell`: the ones `torpl run` uses
-/// (the overrides, else planned trajectories under the cell's criterion),
-/// one move of every kind the synthesiser asks for planned in parallel
-/// first, so that the cycle times it states are the ones `torpl run`
-/// measures.
-pub fn planned_source(cell: &Cell, cell_file: crate::diag::FileId) -> PlannedMoves {
-    let moves = PlannedMoves::new(cell, cell_file);
-    let k = cell.devices.len();
-    let mut kinds: Vec<(usize, usize, bool)> = (0..k)
-        .flat_map(|a| (0..k).filter(move |&b| b != a).map(move |b| (a, b, false)))
-        .collect();
-    kinds.extend((0..k.saturating_sub(1)).map(|i| (i, i + 1, true)));
-    moves.prepare_from_starts(&kinds, cell.motion.criterion);
-    moves
 }
 
 /// The move-time source of the run: the cell's overrides, else planned paths.

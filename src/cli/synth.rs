@@ -5,7 +5,9 @@
 use super::check::print_diagnostics;
 use super::input::Cells;
 use super::{Format, Outcome};
+use crate::cell::Cell;
 use crate::diag::{Code, Diagnostic, FileId, Files, Span};
+use crate::plan::planned::PlannedMoves;
 use crate::synth::{self, Policy, Synthesis};
 use std::path::{Component, Path, PathBuf};
 
@@ -57,7 +59,7 @@ pub fn execute(args: &SynthArgs, files: &mut Files) -> Result<Synthesis, Vec<Dia
     };
     let cell_text_file = cells.file(&args.cell).unwrap_or_default();
     let cell_file = cell_reference(&args.cell, args.output.as_deref());
-    let moves = super::run::planned_source(&cell, cell_text_file);
+    let moves = planned_source(&cell, cell_text_file);
     // The generated programs are added as the next file, for the spans of
     // a diagnostic in one of them.
     let file = FileId(files.iter().count() as u32);
@@ -74,6 +76,22 @@ pub fn execute(args: &SynthArgs, files: &mut Files) -> Result<Synthesis, Vec<Dia
         debug_assert!(added == file || e.diagnostic.loc.file != file);
         vec![*e.diagnostic]
     })
+}
+
+/// The move times `torpl synth` uses for `cell`: the ones `torpl run` uses
+/// (the overrides, else planned trajectories under the cell's criterion),
+/// one move of every kind the synthesiser asks for planned in parallel
+/// first, so that the cycle times it states are the ones `torpl run`
+/// measures.
+pub fn planned_source(cell: &Cell, cell_file: FileId) -> PlannedMoves {
+    let moves = PlannedMoves::new(cell, cell_file);
+    let k = cell.devices.len();
+    let mut kinds: Vec<(usize, usize, bool)> = (0..k)
+        .flat_map(|a| (0..k).filter(move |&b| b != a).map(move |b| (a, b, false)))
+        .collect();
+    kinds.extend((0..k.saturating_sub(1)).map(|i| (i, i + 1, true)));
+    moves.prepare_from_starts(&kinds, cell.motion.criterion);
+    moves
 }
 
 /// The `CELL` line: the cell's path relative to the program's directory

@@ -299,7 +299,7 @@ pub struct Near {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::cell::{Joint, Link};
 

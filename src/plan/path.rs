@@ -731,39 +731,11 @@ impl Search<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cell::{Joint, Link, Robot};
 
     /// The mill-lathe arm's shape (its joint ranges, links and base) at
     /// coarse steps.
     fn arm(step_deg: f64) -> Arm {
-        let joint = |min: f64, max: f64| Joint {
-            min: min.to_radians(),
-            max: max.to_radians(),
-            step: step_deg.to_radians(),
-            torque_max: 100.0,
-            friction: 0.0,
-            velocity_max: None,
-            rotor_inertia: 0.0,
-        };
-        let link = |length| Link {
-            length,
-            mass: 1.0,
-            com: 0.5,
-            inertia: 0.0,
-        };
-        Arm::new(&Robot {
-            base_height: 0.5,
-            link_radius: 0.04,
-            pickup_time: 1.0,
-            place_time: 1.0,
-            parking: "parking".into(),
-            joints: vec![
-                joint(-180.0, 180.0),
-                joint(-30.0, 110.0),
-                joint(-160.0, 160.0),
-            ],
-            links: vec![link(0.7), link(0.6)],
-        })
+        Arm::new(&crate::plan::kinematics::tests::robot(step_deg))
     }
 
     /// Every configuration of a 3-joint grid.

@@ -653,33 +653,14 @@ impl PlannedMoves {
             if jobs.is_empty() {
                 break;
             }
-            let results: Vec<(Key, Planned, Option<Moved>)> = jobs
-                .par_iter()
-                .map(|k| {
-                    let planned = self.planner.plan(k.0, k.1, k.2, &k.3).map(Arc::new);
-                    let moved = planned.as_ref().ok().map(|p| {
-                        self.planner
-                            .motion(k.0, k.1, k.2, &p.path, criterion)
-                            .map(Arc::new)
-                    });
-                    (*k, planned, moved)
-                })
-                .collect();
-            planned += results.len();
+            planned += jobs.len();
             frontier.clear();
-            let mut cache = lock(&self.cache);
-            let mut motions = lock(&self.motions);
-            for (k, r, moved) in results {
-                if let Some(moved) = moved {
-                    motions.insert((k, criterion), moved);
+            for (k, c_final) in self.plan_in_parallel(&jobs, criterion) {
+                if let Some(c) = c_final
+                    && seen.insert((k.1, c))
+                {
+                    frontier.push((k.1, c));
                 }
-                if let Ok(m) = &r {
-                    let next = (k.1, m.path.c_final());
-                    if seen.insert(next) {
-                        frontier.push(next);
-                    }
-                }
-                cache.insert(k, r);
             }
         }
         planned
@@ -703,12 +684,23 @@ impl PlannedMoves {
             .filter(|k| !self.overridden(k.0, k.1, k.2))
             .filter_map(|&(f, t, h)| Some((f, t, h, self.planner.start_at(f).ok()?)))
             .collect();
-        jobs.par_iter().for_each(|k| {
-            if let Ok(p) = self.cached(k) {
-                let _ = self.moved(k, &p, criterion);
-            }
-        });
+        self.plan_in_parallel(&jobs, criterion);
         jobs.len()
+    }
+
+    /// Plans every move of `jobs` (cached) with its trajectory under
+    /// `criterion`, in parallel; each job's c_final where it has a path.
+    fn plan_in_parallel(&self, jobs: &[Key], criterion: Criterion) -> Vec<(Key, Option<Grid>)> {
+        jobs.par_iter()
+            .map(|k| {
+                let planned = self.cached(k).ok();
+                if let Some(p) = &planned {
+                    // A move whose trajectory fails keeps its E5001 in the cache.
+                    let _ = self.moved(k, p, criterion);
+                }
+                (*k, planned.map(|p| p.path.c_final()))
+            })
+            .collect()
     }
 
     /// The planned moves made so far, by (from, to, holding), with their sums.

@@ -74,12 +74,18 @@ pub fn smooth(
         i = j;
     }
 
-    // The spline, refined where it collides.
+    // The spline, refined where it collides; once it comes down to path*
+    // neighbours, every configuration is kept and the check ends.
     let mut verified = true;
     loop {
         let points: Vec<Vec<f64>> = kept.iter().map(|&k| q[k].clone()).collect();
         let spline = Spline::through(&points)?;
-        match spline_collision(&spline, &allowance, &mut free) {
+        let collision = if verified {
+            spline_collision(&spline, &allowance, &mut free)
+        } else {
+            None
+        };
+        match collision {
             None => {
                 return Some(Smoothed {
                     waypoints: points,
@@ -93,17 +99,8 @@ pub fn smooth(
                 if b - a > 1 {
                     kept.insert(knot + 1, a + (b - a) / 2);
                 } else {
-                    // Neighbours on path*: every configuration is kept there
-                    // already; the check goes on past this interval.
                     verified = false;
-                    let points: Vec<Vec<f64>> = q.clone();
-                    let spline = Spline::through(&points)?;
-                    return Some(Smoothed {
-                        waypoints: points,
-                        spline,
-                        collision_tests: tests.get(),
-                        verified,
-                    });
+                    kept = (0..=last).collect();
                 }
             }
         }

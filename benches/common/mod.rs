@@ -1,0 +1,19 @@
+//! What the planner benchmarks share: the mill-lathe example and the moves
+//! of its cycle.
+
+pub const CELL: &str = "programs/mill-lathe/mill-lathe.cell.toml";
+
+/// The paper's cycle: parking -> I, then I -> A holding, A -> B empty and
+/// holding, B -> O holding, O -> A, A -> I, B -> I and O -> I empty (the last
+/// two the long swings back across the line).
+pub const MOVES: &[(&str, &str, bool)] = &[
+    ("parking", "I", false),
+    ("I", "A", true),
+    ("A", "B", false),
+    ("A", "B", true),
+    ("B", "O", true),
+    ("O", "A", false),
+    ("A", "I", false),
+    ("B", "I", false),
+    ("O", "I", false),
+];
