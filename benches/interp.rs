@@ -15,7 +15,7 @@ use torpl::interp::{Interpreter, run};
 use torpl::line::{LineSpec, Report, Stop};
 use torpl::plan::estimate::MoveTable;
 
-/// The generator's policy in TORPL, shared with `tests/interp_generator.rs`.
+/// The generator's policy in TORPL, shared with `tests/it/interp_generator.rs`.
 const NEAREST: &str = include_str!("../tests/programs/nearest_from_the_feeder.torpl");
 
 /// The line of `benches/line.rs`.

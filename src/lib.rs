@@ -14,6 +14,7 @@ pub mod check;
 pub mod cli;
 pub mod devs;
 pub mod diag;
+pub mod driver;
 pub mod interp;
 pub mod line;
 pub mod lsp;

@@ -1,6 +1,6 @@
 //! Unit tests of the cell file: accessors, defaults, degree conversion, and the
 //! key lists of the raw layer. Diagnostics of whole files are snapshot-tested in
-//! `tests/cell_files.rs`.
+//! `tests/it/cell_files.rs`.
 
 use super::*;
 use crate::diag::Code;

@@ -1,9 +1,9 @@
 //! `torpl fmt FILE... [--check]`: rewrite programs in the canonical layout.
 
 use super::check::print_diagnostics;
-use super::input::load_program;
 use super::{Format, Outcome};
 use crate::diag::Files;
+use crate::driver::input::load_program;
 use crate::syntax::fmt;
 use std::path::PathBuf;
 

@@ -4,7 +4,6 @@
 
 pub mod check;
 mod fmt;
-pub mod input;
 mod lsp;
 pub mod plan;
 pub mod run;
@@ -152,19 +151,7 @@ fn parse_horizon(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The exit codes of TORPL.md section 3.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Outcome {
-    Ok = 0,
-    ProgramErrors = 1,
-    BadInput = 2,
-}
-
-impl From<Outcome> for ExitCode {
-    fn from(o: Outcome) -> ExitCode {
-        ExitCode::from(o as u8)
-    }
-}
+pub use crate::driver::Outcome;
 
 /// Runs the command line.
 pub fn main() -> ExitCode {

@@ -4,11 +4,11 @@
 //! from the cell's overrides, else from planned paths ([`PlannedMoves`]).
 
 use super::check::print_diagnostics;
-use super::input::{Cells, cell_path, load_program};
 use super::{Format, Outcome};
 use crate::cell::Criterion;
 use crate::check::{self, LineNames};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
+use crate::driver::input::{Cells, cell_path, load_program};
 use crate::interp::{self, Ending};
 use crate::line::Stop;
 use crate::plan::estimate::CellMoveTimes;
@@ -205,7 +205,7 @@ pub fn execute(args: &RunArgs) -> RunResult {
 fn planned_moves(
     cell: &crate::cell::Cell,
     cell_file: crate::diag::FileId,
-    loaded: &super::input::Loaded,
+    loaded: &crate::driver::input::Loaded,
     criterion: Criterion,
     stop: Stop,
 ) -> PlannedMoves {

@@ -3,10 +3,10 @@
 //! sections 3 and 6), on standard output or into `F.torpl`.
 
 use super::check::print_diagnostics;
-use super::input::Cells;
 use super::{Format, Outcome};
 use crate::cell::Cell;
 use crate::diag::{Code, Diagnostic, FileId, Files, Span};
+use crate::driver::input::Cells;
 use crate::plan::planned::PlannedMoves;
 use crate::synth::{self, Policy, Synthesis};
 use std::path::{Component, Path, PathBuf};

@@ -1,7 +1,7 @@
 //! Every diagnostic code torpl can emit, declared once, with its documentation.
 //!
 //! The book's diagnostics index (`book/src/diagnostics.md`) is generated from this
-//! table by `tests/book.rs`; the doc lines of each entry are its explanation there.
+//! table by `tests/it/book.rs`; the doc lines of each entry are its explanation there.
 //! Codes are stable: a code is never reused for another meaning.
 //!
 //! Families (TORPL.md section 4): E00xx lexing and files, E01xx syntax, E02xx

@@ -17,9 +17,9 @@
 use super::line_index::{Encoding, LineIndex};
 use super::{Indexed, send, uri};
 use crate::cell::{self, Cell};
-use crate::cli::check::check_program;
-use crate::cli::input::{Cells, load_text};
 use crate::diag::{Code, Diagnostic, FileId, Files, Loc, Severity};
+use crate::driver::check::check_program;
+use crate::driver::input::{Cells, load_text};
 use crate::syntax::Parse;
 use gen_lsp_types as lsp;
 use gen_lsp_types::Notification as _;
@@ -95,7 +95,7 @@ pub fn analyze(doc_uri: &str, text: &str, encoding: Encoding) -> Analysis {
     };
     let mut cells = Cells::default();
     let (mut diagnostics, _) = check_program(&mut files, &mut cells, &program_path, &loaded, None);
-    let cell_path = crate::cli::input::cell_path(&program_path, &loaded.parse, None);
+    let cell_path = crate::driver::input::cell_path(&program_path, &loaded.parse, None);
     if let Some(span) = cell_span {
         for d in &mut diagnostics {
             if d.loc.file != file && d.code == Code::E0001 {

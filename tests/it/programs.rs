@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 use torpl::cli::Outcome;
-use torpl::cli::check::check_files;
 use torpl::diag::render;
+use torpl::driver::check::check_files;
 
 fn torpl_files(dir: &str) -> Vec<PathBuf> {
     let mut out = Vec::new();
@@ -69,7 +69,7 @@ fn every_error_program_reports_its_code_and_matches_its_snapshot() {
             .and_then(|s| s.to_str())
             .expect("an ASCII file name")
             .to_string();
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true }, {
+        insta::with_settings!({ snapshot_path => "../snapshots", prepend_module_to_snapshot => false, omit_expression => true }, {
             insta::assert_snapshot!(name, format!("{human}\n{json}\n"));
         });
     }

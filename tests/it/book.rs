@@ -246,8 +246,8 @@ fn render_diagnostics() -> String {
     let mut out = String::from(
         "# Diagnostics\n\
          \n\
-         <!-- Generated from torpl::diag::Code::ALL by tests/book.rs: do not edit.\n\
-         \x20    Regenerate with `TORPL_BLESS=1 cargo test --test book`. -->\n\
+         <!-- Generated from torpl::diag::Code::ALL by tests/it/book.rs: do not edit.\n\
+         \x20    Regenerate with `TORPL_BLESS=1 cargo test --test it book::`. -->\n\
          \n\
          Every problem torpl reports carries a stable code: `E` for an error, `W`\n\
          for a warning. A code keeps its meaning for good; a code that is retired\n\
@@ -288,7 +288,7 @@ fn the_diagnostics_page_is_generated_from_the_codes() {
     let have = std::fs::read_to_string(&path).unwrap_or_default();
     assert!(
         have == want,
-        "{} is stale: run `TORPL_BLESS=1 cargo test --test book` and commit it",
+        "{} is stale: run `TORPL_BLESS=1 cargo test --test it book::` and commit it",
         path.display()
     );
 }

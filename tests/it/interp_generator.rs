@@ -12,7 +12,7 @@ use torpl::line::{Deliveries, LineSpec, MoveMatrix, StartMode, Stop, generator_d
 use torpl::plan::estimate::MoveTable;
 
 /// The generator's policy in TORPL, as in `programs/*/line_service_nearest.torpl`.
-const NEAREST: &str = include_str!("programs/nearest_from_the_feeder.torpl");
+const NEAREST: &str = include_str!("../programs/nearest_from_the_feeder.torpl");
 
 /// A line: tooling per machine, pickup and place per device, start modes, and
 /// a move time τ_m(i, j, holding) for every pair.

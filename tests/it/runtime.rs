@@ -55,7 +55,7 @@ fn every_runtime_error_program_stops_with_its_code_and_matches_its_snapshot() {
         let object: serde_json::Value =
             serde_json::from_str(&json(&r)).expect("run prints one JSON object");
         let diagnostics = serde_json::to_string_pretty(&object["diagnostics"]).expect("JSON");
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true }, {
+        insta::with_settings!({ snapshot_path => "../snapshots", prepend_module_to_snapshot => false, omit_expression => true }, {
             insta::assert_snapshot!(format!("runtime-{name}"), format!("{human}\n{diagnostics}\n"));
         });
     }
@@ -95,7 +95,7 @@ fn every_runtime_error_is_found_by_check_with_its_trace() {
             .to_string();
         if name.starts_with("E4") || name.starts_with("E5") {
             let (_, diags, outcome) =
-                torpl::cli::check::check_files(std::slice::from_ref(&path), None);
+                torpl::driver::check::check_files(std::slice::from_ref(&path), None);
             assert!(diags.iter().all(|d| !d.is_error()), "{name}: {diags:?}");
             assert_eq!(outcome, Outcome::Ok, "{name}");
             continue;
@@ -109,7 +109,7 @@ fn every_runtime_error_is_found_by_check_with_its_trace() {
             c => c,
         };
         let (files, diags, outcome) =
-            torpl::cli::check::check_files(std::slice::from_ref(&path), None);
+            torpl::driver::check::check_files(std::slice::from_ref(&path), None);
         let codes: Vec<&str> = diags
             .iter()
             .filter(|d| d.is_error())
@@ -118,7 +118,7 @@ fn every_runtime_error_is_found_by_check_with_its_trace() {
         assert_eq!(codes, [code], "{}", path.display());
         assert_eq!(outcome, Outcome::ProgramErrors);
         let human = render::human(&files, &diags, false);
-        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true }, {
+        insta::with_settings!({ snapshot_path => "../snapshots", prepend_module_to_snapshot => false, omit_expression => true }, {
             insta::assert_snapshot!(format!("verify-{name}"), human);
         });
     }

@@ -45,8 +45,6 @@ fn rendered(path: &str) -> String {
 
 #[test]
 fn every_fixture_matches_its_snapshot() {
-    // Paths relative to the package root need the tests to run there.
-    std::env::set_current_dir(env!("CARGO_MANIFEST_DIR")).unwrap_or_else(|e| panic!("cd: {e}"));
     let names = fixtures();
     assert!(names.len() >= 10, "fixtures missing from {FIXTURES}");
     for name in &names {
@@ -64,7 +62,7 @@ fn every_fixture_matches_its_snapshot() {
             );
         }
         insta::with_settings!({
-            snapshot_path => "cells/snapshots",
+            snapshot_path => "../cells/snapshots",
             prepend_module_to_snapshot => false,
             description => format!("{FIXTURES}/{name}"),
             omit_expression => true,

@@ -20,43 +20,50 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
         "devs",
         &[
             "syntax", "cell", "check", "line", "interp", "plan", "verify", "synth", "report",
-            "lsp", "cli",
+            "driver", "lsp", "cli",
         ],
     ),
     // The planners know nothing of TORPL programs.
     (
         "plan",
         &[
-            "syntax", "check", "devs", "line", "interp", "verify", "synth", "report", "lsp", "cli",
+            "syntax", "check", "devs", "line", "interp", "verify", "synth", "report", "driver",
+            "lsp", "cli",
         ],
     ),
     (
         "diag",
         &[
             "syntax", "cell", "check", "devs", "line", "interp", "plan", "verify", "synth",
-            "report", "lsp", "cli",
+            "report", "driver", "lsp", "cli",
         ],
     ),
     (
         "cell",
         &[
             "syntax", "check", "devs", "line", "interp", "plan", "verify", "synth", "report",
-            "lsp", "cli",
+            "driver", "lsp", "cli",
         ],
     ),
     (
         "line",
         &[
-            "syntax", "check", "interp", "plan", "verify", "synth", "report", "lsp", "cli",
+            "syntax", "check", "interp", "plan", "verify", "synth", "report", "driver", "lsp",
+            "cli",
         ],
     ),
     (
         "check",
-        &["interp", "plan", "synth", "report", "lsp", "cli"],
+        &["interp", "plan", "synth", "report", "driver", "lsp", "cli"],
     ),
-    ("interp", &["synth", "report", "lsp", "cli"]),
-    ("report", &["synth", "lsp", "cli"]),
-    ("synth", &["lsp", "cli"]),
+    ("interp", &["synth", "report", "driver", "lsp", "cli"]),
+    ("report", &["synth", "driver", "lsp", "cli"]),
+    ("synth", &["driver", "lsp", "cli"]),
+    ("verify", &["driver", "lsp", "cli"]),
+    // The pipeline both front doors share sits below both of them.
+    ("driver", &["lsp", "cli"]),
+    // The language server and the command line are siblings.
+    ("lsp", &["cli"]),
 ];
 
 /// Crates whose types are the editor protocol's.

@@ -1,0 +1,78 @@
+//! The pipeline behind `torpl check`, for a file on disk and an editor's
+//! buffer alike: read and parse each program, load its cell once, check
+//! names, effector and lints, and verify the program against the cell.
+
+use super::Outcome;
+use crate::diag::{Diagnostic, Files};
+use crate::driver::input::{Cells, Loaded, cell_path, load_program};
+use crate::verify;
+use std::path::Path;
+
+/// What `torpl check` does, without printing: every file read, every diagnostic
+/// and the exit code.
+pub fn check_files(
+    paths: &[std::path::PathBuf],
+    cell_flag: Option<&Path>,
+) -> (Files, Vec<Diagnostic>, Outcome) {
+    let mut files = Files::new();
+    let mut cells = Cells::default();
+    let mut diags: Vec<Diagnostic> = Vec::new();
+    let mut outcome = Outcome::Ok;
+    for path in paths {
+        let loaded = match load_program(&mut files, path) {
+            Ok(l) => l,
+            Err(d) => {
+                diags.push(*d);
+                outcome = outcome.max(Outcome::BadInput);
+                continue;
+            }
+        };
+        let (file_diags, file_outcome) =
+            check_program(&mut files, &mut cells, path, &loaded, cell_flag);
+        outcome = outcome.max(file_outcome);
+        diags.extend(file_diags);
+    }
+    (files, diags, outcome)
+}
+
+/// What `torpl check` reports for one program already read and parsed
+/// (`loaded`, read from `path`): the problems of its cell the first time
+/// `cells` loads it, then the program's own diagnostics in file order; and the
+/// exit code for this program. The language server checks its documents with it.
+pub fn check_program(
+    files: &mut Files,
+    cells: &mut Cells,
+    path: &Path,
+    loaded: &Loaded,
+    cell_flag: Option<&Path>,
+) -> (Vec<Diagnostic>, Outcome) {
+    let mut diags = Vec::new();
+    let mut outcome = Outcome::Ok;
+    let mut file_diags = loaded.parse.diagnostics.clone();
+    let cell = match cell_path(path, &loaded.parse, cell_flag) {
+        // An invalid cell is reported once (by `cells`) and makes the run exit 2;
+        // the program is still checked for what needs no cell.
+        Some(cell_path) => match cells.get(files, &cell_path, &mut diags) {
+            Some(cell) => Some(cell),
+            None => {
+                outcome = Outcome::BadInput;
+                None
+            }
+        },
+        None => None,
+    };
+    let text = &files.get(loaded.file).text;
+    file_diags.extend(verify::check_file(
+        loaded.file,
+        text,
+        &loaded.parse,
+        cell,
+        verify::Budget::default(),
+    ));
+    file_diags.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
+    if file_diags.iter().any(Diagnostic::is_error) {
+        outcome = outcome.max(Outcome::ProgramErrors);
+    }
+    diags.extend(file_diags);
+    (diags, outcome)
+}

@@ -1,0 +1,23 @@
+//! The integration tests, linked as one binary (as rust-analyzer and others do):
+//! one module per area, each named after what it tests. One binary links the
+//! library once, instead of once per test file. Tests run with the package
+//! root as their working directory, so paths like `programs/...` are relative
+//! to it.
+
+mod book;
+mod cell_files;
+mod devs_kernel;
+mod interp_closed_forms;
+mod interp_generator;
+mod line_devices;
+mod line_generator;
+mod lsp;
+mod plan;
+mod programs;
+mod run_trace;
+mod runtime;
+mod syntax_props;
+mod synth;
+mod tidy;
+mod trajectory;
+mod verify;
