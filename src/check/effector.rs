@@ -42,6 +42,9 @@ struct Fact {
     origin: Option<Span>,
     /// The last branch it came through: the IF/SELECT/loop and which branch.
     via: Option<(Span, &'static str)>,
+    /// While a macro's summary is computed: the summary this fact entered
+    /// the macro's body with, so that what comes out unchanged is known.
+    entry: Option<u32>,
 }
 
 /// The states the effector may be in; empty when no path reaches the point.
@@ -54,6 +57,7 @@ impl Facts {
             hand: Hand::Empty,
             origin: None,
             via: None,
+            entry: None,
         }])
     }
 
@@ -62,6 +66,7 @@ impl Facts {
             hand,
             origin: Some(origin),
             via: None,
+            entry: None,
         }])
     }
 
@@ -84,11 +89,28 @@ impl Facts {
     }
 }
 
+/// What a macro's body does to one state of the effector at its entry:
+/// the states after it. A state marked `passes` is the entry state itself,
+/// come through unchanged (its origin is the caller's); `via` is the branch
+/// inside the body it last came through, if any.
+#[derive(Clone, Debug)]
+struct Outcome {
+    hand: Hand,
+    passes: bool,
+    origin: Option<Span>,
+    via: Option<(Span, &'static str)>,
+}
+
 struct Analysis<'a> {
     file: FileId,
     macros: HashMap<&'a str, &'a Macro>,
     /// Macros being analysed (calls cannot recurse, E1010, but stay safe).
     active: Vec<&'a str>,
+    /// Each macro's effect on each entry state, computed once: a macro that
+    /// calls another twice, 40 levels deep, costs 40 summaries, not 2^40
+    /// passes through the innermost body.
+    summaries: HashMap<(&'a str, Hand), Vec<Outcome>>,
+    next_summary: u32,
     found: Vec<Diagnostic>,
     reported: HashSet<(Code, Span)>,
 }
@@ -99,6 +121,8 @@ pub fn check_effector(file: FileId, program: &Program) -> Vec<Diagnostic> {
         file,
         macros: program.macros.iter().map(|m| (&*m.name.text, m)).collect(),
         active: Vec::new(),
+        summaries: HashMap::new(),
+        next_summary: 0,
         found: Vec::new(),
         reported: HashSet::new(),
     };
@@ -263,12 +287,68 @@ impl<'a> Analysis<'a> {
                 if self.active.contains(&&*m.name.text) {
                     return facts;
                 }
-                self.active.push(&*m.name.text);
-                let out = self.block(&m.body, facts);
-                self.active.pop();
+                let mut out = Facts::default();
+                for f in &facts.0 {
+                    let after = self.call(m, f);
+                    out.join(&after, None);
+                }
                 out
             }
         }
+    }
+
+    /// The states after macro `m`'s body entered with `f`: its summary for
+    /// `f`'s hand, computed the first time (with `f` itself, so that the
+    /// body's diagnostics show where `f` came from) and applied to `f`.
+    fn call(&mut self, m: &'a Macro, f: &Fact) -> Facts {
+        let key = (&*m.name.text, f.hand.clone());
+        if !self.summaries.contains_key(&key) {
+            let id = self.next_summary;
+            self.next_summary += 1;
+            let mut entry = f.clone();
+            entry.entry = Some(id);
+            self.active.push(&*m.name.text);
+            let after = self.block(&m.body, Facts(vec![entry]));
+            self.active.pop();
+            let outcomes = after
+                .0
+                .into_iter()
+                .map(|r| {
+                    let passes = r.entry == Some(id);
+                    Outcome {
+                        via: if passes && r.via == f.via {
+                            None
+                        } else {
+                            r.via
+                        },
+                        hand: r.hand,
+                        passes,
+                        origin: r.origin,
+                    }
+                })
+                .collect();
+            self.summaries.insert(key.clone(), outcomes);
+        }
+        let outcomes = &self.summaries[&key];
+        Facts(
+            outcomes
+                .iter()
+                .map(|o| {
+                    if o.passes {
+                        let mut g = f.clone();
+                        g.via = o.via.or(f.via);
+                        g
+                    } else {
+                        Fact {
+                            hand: o.hand.clone(),
+                            origin: o.origin,
+                            via: o.via,
+                            entry: None,
+                        }
+                    }
+                })
+                .collect(),
+        )
     }
 }
 
@@ -357,6 +437,39 @@ mod tests {
     fn holding_and_empty_conditions_refine_the_state() {
         let text = "IF A EQ READY THEN\n  PICKUP part AT A\nEND IF\nIF HOLDING THEN\n  PLACE part ON B\nEND IF\nMOVE EMPTY TO I\n";
         assert!(codes(text).is_empty());
+    }
+
+    #[test]
+    fn a_macro_is_summarised_once_per_entry_state_however_deep_the_calls() {
+        // m_k calls m_{k-1} twice, 40 levels deep: inlining would walk the
+        // innermost body 2^40 times.
+        let mut text =
+            String::from("MACRO m0()\n  PICKUP part AT I\n  PLACE part ON A\nEND MACRO\n");
+        for k in 1..=40 {
+            text.push_str(&format!(
+                "MACRO m{k}()\n  m{}()\n  m{}()\nEND MACRO\n",
+                k - 1,
+                k - 1
+            ));
+        }
+        text.push_str("m40()\nPLACE part ON B\n");
+        let found = codes(&text);
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert_eq!(found[0].0, Code::E2002);
+    }
+
+    #[test]
+    fn a_summary_keeps_the_callers_origin_for_a_state_that_passes_through() {
+        // `noop` leaves the hand as it is. Its summary for HOLDING `part` is
+        // made at the first call; at the second, the E2001 must point at the
+        // PICKUP before that call, not at the first caller's.
+        let text = "MACRO noop()\n  START A\nEND MACRO\nPICKUP part AT I\nnoop()\nPLACE part ON A\nPICKUP part AT A\nnoop()\nMOVE EMPTY TO B\n";
+        let parsed = crate::syntax::parse(FileId(0), text);
+        let found = check_effector(FileId(0), &parsed.program);
+        assert_eq!(found.len(), 1, "{found:?}");
+        let second = text.find("PICKUP part AT A").expect("in the text") as u32;
+        let starts: Vec<u32> = found[0].labels.iter().map(|l| l.loc.span.start).collect();
+        assert_eq!(starts, [second]);
     }
 
     #[test]

@@ -127,51 +127,47 @@ impl<'a> Checker<'a> {
         }
     }
 
-    /// Marks every macro that can reach itself through calls (E1010).
+    /// Marks every macro that can reach itself through calls (E1010): the
+    /// macros of a strongly connected component of the call graph with more
+    /// than one macro, or with a call to itself. Tarjan's algorithm, without
+    /// recursion (a chain of 10,000 macros must not overflow the stack):
+    /// linear in macros and calls.
     fn find_recursion(&mut self, program: &'a Program) {
-        fn calls<'b>(body: &'b [Stmt], out: &mut Vec<&'b Name>) {
-            walk(body, &mut |s| {
-                if let StmtKind::Call { name, .. } = &s.kind {
-                    out.push(name);
-                }
-            });
-        }
-        let graph: HashMap<&str, Vec<&Name>> = program
+        let index: HashMap<&str, usize> = program
+            .macros
+            .iter()
+            .enumerate()
+            .map(|(i, m)| (m.name.text.as_str(), i))
+            .collect();
+        let graph: Vec<Vec<usize>> = program
             .macros
             .iter()
             .map(|m| {
                 let mut out = Vec::new();
-                calls(&m.body, &mut out);
-                (m.name.text.as_str(), out)
+                walk(&m.body, &mut |s| {
+                    if let StmtKind::Call { name, .. } = &s.kind
+                        && let Some(&j) = index.get(name.text.as_str())
+                    {
+                        out.push(j);
+                    }
+                });
+                out
             })
             .collect();
-        for m in &program.macros {
-            // Depth-first search from m's callees, looking for m.
-            let start = m.name.text.as_str();
-            let mut stack: Vec<&str> = graph
-                .get(start)
-                .map(|v| v.iter().map(|n| n.text.as_str()).collect())
-                .unwrap_or_default();
-            let mut seen = HashSet::new();
-            while let Some(next) = stack.pop() {
-                if next == start {
-                    self.recursive.insert(start);
-                    let span = m.name.span;
-                    self.push(
-                        Diagnostic::new(Code::E1010, self.file, span, format!("macro `{start}` calls itself"))
-                            .note("macros are expanded in place, so this one would never finish expanding"),
-                    );
-                    break;
-                }
-                if seen.insert(next) {
-                    stack.extend(
-                        graph
-                            .get(next)
-                            .into_iter()
-                            .flatten()
-                            .map(|n| n.text.as_str()),
-                    );
-                }
+        let cyclic = on_a_cycle(&graph);
+        for (i, m) in program.macros.iter().enumerate() {
+            if cyclic[i] {
+                let start = m.name.text.as_str();
+                self.recursive.insert(start);
+                self.push(
+                    Diagnostic::new(
+                        Code::E1010,
+                        self.file,
+                        m.name.span,
+                        format!("macro `{start}` calls itself"),
+                    )
+                    .note("macros are expanded in place, so this one would never finish expanding"),
+                );
             }
         }
     }
@@ -542,5 +538,91 @@ impl<'a> Checker<'a> {
             rows,
         };
         self.block(&m.body, &inner, false, Some(span));
+    }
+}
+
+/// For each node of `graph` (its successors by index), whether it lies on a
+/// cycle: Tarjan's strongly connected components, iteratively.
+fn on_a_cycle(graph: &[Vec<usize>]) -> Vec<bool> {
+    const NONE: usize = usize::MAX;
+    let n = graph.len();
+    let mut order = vec![NONE; n];
+    let mut low = vec![0; n];
+    let mut on_stack = vec![false; n];
+    let mut stack = Vec::new();
+    let mut cyclic = vec![false; n];
+    let mut next = 0;
+    // The depth-first path: (node, how many of its successors are done).
+    let mut path: Vec<(usize, usize)> = Vec::new();
+    for root in 0..n {
+        if order[root] != NONE {
+            continue;
+        }
+        path.push((root, 0));
+        while let Some(&(v, done)) = path.last() {
+            if done == 0 {
+                order[v] = next;
+                low[v] = next;
+                next += 1;
+                stack.push(v);
+                on_stack[v] = true;
+            }
+            if let Some(&w) = graph[v].get(done) {
+                if let Some(top) = path.last_mut() {
+                    top.1 += 1;
+                }
+                if w == v {
+                    cyclic[v] = true;
+                }
+                if order[w] == NONE {
+                    path.push((w, 0));
+                } else if on_stack[w] {
+                    low[v] = low[v].min(order[w]);
+                }
+                continue;
+            }
+            path.pop();
+            if let Some(&(parent, _)) = path.last() {
+                low[parent] = low[parent].min(low[v]);
+            }
+            if low[v] == order[v] {
+                let mut component = Vec::new();
+                while let Some(w) = stack.pop() {
+                    on_stack[w] = false;
+                    component.push(w);
+                    if w == v {
+                        break;
+                    }
+                }
+                if component.len() > 1 {
+                    for w in component {
+                        cyclic[w] = true;
+                    }
+                }
+            }
+        }
+    }
+    cyclic
+}
+
+#[cfg(test)]
+mod tests {
+    use super::on_a_cycle;
+
+    #[test]
+    fn only_the_macros_of_a_cycle_are_on_one() {
+        // 0 -> 1 -> 2 -> 1 (a cycle of two), 2 -> 3, 4 -> 4 (itself), 5 alone.
+        let graph = vec![vec![1], vec![2], vec![1, 3], vec![], vec![4], vec![]];
+        assert_eq!(on_a_cycle(&graph), [false, true, true, false, true, false]);
+    }
+
+    #[test]
+    fn a_long_chain_has_no_cycle_and_a_closed_one_is_all_cycle() {
+        let n = 100_000;
+        let mut graph: Vec<Vec<usize>> = (0..n).map(|i| vec![i + 1]).collect();
+        graph[n - 1].clear();
+        assert!(on_a_cycle(&graph).iter().all(|c| !c));
+        graph[n - 1].push(0);
+        assert!(on_a_cycle(&graph).iter().all(|c| *c));
     }
 }
