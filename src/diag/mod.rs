@@ -225,39 +225,35 @@ impl Files {
     }
 }
 
-/// Levenshtein distance, for "did you mean" suggestions.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diagonal = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let above = row[j + 1];
-            row[j + 1] = (diagonal + usize::from(ca != cb))
-                .min(row[j] + 1)
-                .min(above + 1);
-            diagonal = above;
-        }
-    }
-    row[b.len()]
-}
+/// Names longer than this get no "did you mean": a misspelling is a slip in
+/// a word, not a line of text, and the edit distance costs the product of
+/// the two lengths.
+pub const MAX_SUGGESTED_NAME: usize = 64;
 
-/// The candidate closest to `name`, if it is close enough to be a likely misspelling
-/// (case differences count as near).
+/// The candidate closest to `name`, if it is close enough to be a likely
+/// misspelling (case differences count as near): a Levenshtein distance
+/// (strsim's) of at most a third of the name's length. Candidates whose
+/// length differs by more than that cannot be that near and are skipped
+/// without computing it, and names longer than [`MAX_SUGGESTED_NAME`] are
+/// not compared at all, so that the cost is bounded whatever the input.
 pub fn did_you_mean<'a>(
     name: &str,
     candidates: impl IntoIterator<Item = &'a str>,
 ) -> Option<&'a str> {
-    let limit = (name.chars().count() / 3).max(1);
+    let len = name.chars().count();
+    if len > MAX_SUGGESTED_NAME {
+        return None;
+    }
+    let limit = (len / 3).max(1);
     candidates
         .into_iter()
         .filter(|c| *c != name)
+        .filter(|c| c.chars().count().abs_diff(len) <= limit)
         .map(|c| {
             let d = if c.eq_ignore_ascii_case(name) {
                 0
             } else {
-                edit_distance(name, c)
+                strsim::levenshtein(name, c)
             };
             (d, c)
         })
@@ -287,6 +283,19 @@ mod tests {
         );
         assert_eq!(did_you_mean("mller", ["miller", "lathe"]), Some("miller"));
         assert_eq!(did_you_mean("zzz", ["miller", "lathe"]), None);
+    }
+
+    #[test]
+    fn long_names_are_not_compared_and_lengths_far_apart_are_skipped() {
+        let long = "x".repeat(MAX_SUGGESTED_NAME + 1);
+        let near = format!("{long}y");
+        assert_eq!(did_you_mean(&long, [near.as_str()]), None);
+        let fits = "x".repeat(MAX_SUGGESTED_NAME);
+        let typo = format!("{}y", &fits[1..]);
+        assert_eq!(did_you_mean(&fits, [typo.as_str()]), Some(typo.as_str()));
+        // Six letters allow two edits: "lathe" (5) is near, "lathe_ab" (8) not.
+        assert_eq!(did_you_mean("lathes", ["lathe_ab"]), None);
+        assert_eq!(did_you_mean("lathes", ["lathe"]), Some("lathe"));
     }
 
     #[test]
