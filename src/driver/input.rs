@@ -30,6 +30,13 @@ pub fn load_program(files: &mut Files, path: &Path) -> Result<Loaded, Box<Diagno
         }
     };
     let file_for_errors = FileId(files.iter().count() as u32);
+    if bytes.len() > syntax::MAX_FILE_BYTES {
+        // The reader stopped past the limit: the file's own size is the one to tell.
+        let size = std::fs::metadata(path).map_or(bytes.len() as u64, |m| m.len());
+        let file = files.add(shown, "");
+        debug_assert_eq!(file, file_for_errors);
+        return Err(Box::new(syntax::too_large(file, size)));
+    }
     match syntax::source_text(file_for_errors, &bytes) {
         Ok(text) => {
             let file = files.add(shown, text);

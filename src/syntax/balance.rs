@@ -101,12 +101,16 @@ pub fn balance_into<'a>(
     let mut prev: Option<Token<'a>> = None;
     let mut last: Option<Span> = None;
     let mut deepest = 0;
+    // Where the current statement's tokens begin in `out` and in `stack`.
+    let mut statement = (out.len(), 0);
     while let Some((token, span)) = tokens.next() {
         let before = prev.replace(token);
         last = Some(span);
         if matches!(token, Token::Newline | Token::Semi) {
             operators = 0;
             skipping_line = false;
+            // (The separator itself is pushed below.)
+            statement = (out.len() + 1, stack.len());
         } else if skipping_line {
             continue;
         } else if is_operator(&token) {
@@ -122,6 +126,17 @@ pub fn balance_into<'a>(
                     .note("the rest of this line is skipped"),
                 );
                 skipping_line = true;
+                // The statement cut short would only be a knock-on error: it
+                // becomes one error token, which the parser does not report
+                // again, unless it opened a block that its END will close.
+                let opened_block = stack[statement.1.min(stack.len())..]
+                    .iter()
+                    .any(|(o, _)| matches!(o, Open::Block(_)));
+                if !opened_block && statement.0 <= out.len() {
+                    out.truncate(statement.0);
+                    stack.truncate(statement.1);
+                    out.push((Token::Error, span));
+                }
                 continue;
             }
         }

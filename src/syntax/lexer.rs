@@ -286,12 +286,15 @@ pub struct Lexer<'a, 'd> {
 
 impl<'a, 'd> Lexer<'a, 'd> {
     /// Lexes `text`; problems are pushed to `diags` as the tokens are taken.
+    /// A leading byte-order mark (U+FEFF, which some editors write at the
+    /// start of a UTF-8 file) is skipped: spans still count from the file's
+    /// first byte.
     pub fn new(file: FileId, text: &'a str, diags: &'d mut Vec<Diagnostic>) -> Self {
-        Lexer {
-            file,
-            inner: Token::lexer(text),
-            diags,
+        let mut inner = Token::lexer(text);
+        if text.starts_with('\u{feff}') {
+            inner.bump('\u{feff}'.len_utf8());
         }
+        Lexer { file, inner, diags }
     }
 }
 
@@ -392,6 +395,16 @@ mod tests {
         assert_eq!(t.len(), 5);
         let codes: Vec<_> = d.iter().map(|d| d.code).collect();
         assert_eq!(codes, vec![Code::E0004, Code::E0005, Code::E0003]);
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped_and_spans_count_from_the_file_start() {
+        let mut d = Vec::new();
+        let t = lex(FileId(0), "\u{feff}HALT \u{feff}", &mut d);
+        assert_eq!(t[0], (Token::Halt, Span::new(3, 7)));
+        // Anywhere else it is no whitespace.
+        let codes: Vec<_> = d.iter().map(|d| d.code).collect();
+        assert_eq!(codes, vec![Code::E0004]);
     }
 
     #[test]

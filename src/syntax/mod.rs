@@ -43,16 +43,7 @@ impl Parse {
 /// On success the text is the bytes as UTF-8.
 pub fn source_text(file: FileId, bytes: &[u8]) -> Result<&str, Box<Diagnostic>> {
     if bytes.len() > MAX_FILE_BYTES {
-        return Err(Box::new(Diagnostic::new(
-            Code::E0201,
-            file,
-            Span::default(),
-            format!(
-                "the file has {} bytes; torpl reads at most {} (16 MiB)",
-                bytes.len(),
-                MAX_FILE_BYTES
-            ),
-        )));
+        return Err(Box::new(too_large(file, bytes.len() as u64)));
     }
     std::str::from_utf8(bytes).map_err(|e| {
         let at = e.valid_up_to();
@@ -63,6 +54,17 @@ pub fn source_text(file: FileId, bytes: &[u8]) -> Result<&str, Box<Diagnostic>> 
             format!("invalid UTF-8 at byte offset {at}"),
         ))
     })
+}
+
+/// E0201 for a file of `size` bytes (its real size, where a reader stopped
+/// at the limit).
+pub fn too_large(file: FileId, size: u64) -> Diagnostic {
+    Diagnostic::new(
+        Code::E0201,
+        file,
+        Span::default(),
+        format!("the file has {size} bytes; torpl reads at most {MAX_FILE_BYTES} (16 MiB)"),
+    )
 }
 
 /// The stack the parser runs on when a file nests deeper than [`INLINE_DEPTH`].

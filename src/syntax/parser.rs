@@ -681,9 +681,20 @@ pub fn parse_tokens(
         ) {
             continue;
         }
-        diags.push(to_diagnostic(file, &error));
+        let mut d = to_diagnostic(file, &error);
+        if error.found() == Some(&Token::LBracket) && lower_m_before(tokens, *error.span()) {
+            d = d.help("device indices are written `M[...]`, with a capital M");
+        }
+        diags.push(d);
     }
     assemble(file, items.unwrap_or_default(), diags)
+}
+
+/// Whether the token before the one at `at` is a lower-case `m` right
+/// against it (`m[i]`, for `M[i]`: names are case-sensitive).
+fn lower_m_before(tokens: &[(Token<'_>, Span)], at: Span) -> bool {
+    let i = tokens.partition_point(|(_, s)| s.start < at.start);
+    i > 0 && matches!(tokens[i - 1], (Token::Ident("m"), s) if s.end == at.start)
 }
 
 /// Builds the program from its top-level items, reporting items out of place (E0104).
@@ -705,7 +716,9 @@ fn assemble(file: FileId, items: Vec<Item>, diags: &mut Vec<Diagnostic>) -> Prog
         }
         match item {
             Item::Stmt(s) => {
-                seen_stmt = true;
+                // A statement that did not parse (it was reported) does not
+                // make the header lines after it misplaced as well.
+                seen_stmt |= s.kind != StmtKind::Error;
                 program.body.push(s);
             }
             Item::Macro(m) => {
