@@ -16,9 +16,14 @@ pub fn lint(file: FileId, program: &Program, cell: Option<&Cell>) -> Vec<Diagnos
         .chain(program.macros.iter().map(|m| m.body.as_slice()))
         .collect();
     unused_macros(file, program, &bodies, &mut out);
+    let devices = Devices::new(program, cell);
     for body in &bodies {
         unreachable(file, body, &mut out);
-        starts(file, body, &mut out);
+    }
+    starts(file, &program.body, &[], &devices, &mut out);
+    for m in &program.macros {
+        let params: Vec<&str> = m.params.iter().map(|p| p.text.as_str()).collect();
+        starts(file, &m.body, &params, &devices, &mut out);
     }
     busy_loops(file, program, &mut out);
     if let Some(cell) = cell {
@@ -76,34 +81,149 @@ fn unreachable(file: FileId, body: &[Stmt], out: &mut Vec<Diagnostic>) {
     }
 }
 
-/// W0004: a START whose previous statement is not a PLACE on its device.
-fn starts(file: FileId, body: &[Stmt], out: &mut Vec<Diagnostic>) {
-    let mut previous: Option<&Stmt> = None;
+/// Which device a place names, as far as the lints can tell.
+#[derive(Clone, Debug, PartialEq)]
+enum Device {
+    /// Its index in the line.
+    At(i64),
+    /// Not known without running the program (a variable's value, or no
+    /// cell): the place's text.
+    Text(String),
+    /// A name that is no device of the cell (E1001 reports it).
+    Unknown,
+}
+
+/// What the lints know of the line's devices, and the program's macros.
+struct Devices<'a> {
+    cell: Option<&'a Cell>,
+    macros: HashMap<&'a str, &'a crate::syntax::ast::Macro>,
+}
+
+impl<'a> Devices<'a> {
+    fn new(program: &'a Program, cell: Option<&'a Cell>) -> Devices<'a> {
+        Devices {
+            cell,
+            macros: program.macros.iter().map(|m| (&*m.name.text, m)).collect(),
+        }
+    }
+
+    /// The device `p` names where the variables have the values `env`
+    /// (`None`: unknown).
+    fn of(&self, p: &Place, env: &[(&str, Option<i64>)]) -> Device {
+        let var = |name: &str| -> Option<Option<i64>> {
+            if let Some((_, v)) = env.iter().rev().find(|(n, _)| *n == name) {
+                return Some(*v);
+            }
+            let n = self.cell.map(|c| c.devices.len() as i64 - 2);
+            match name {
+                "N" => Some(n),
+                "F" => Some(n.map(|n| n + 1)),
+                _ => None,
+            }
+        };
+        let known = |v: Option<i64>| v.map_or_else(|| Device::Text(place_text(p)), Device::At);
+        match p {
+            Place::Named(n) => match (var(&n.text), self.cell) {
+                (Some(v), _) => known(v),
+                (None, Some(cell)) => cell
+                    .device_index(&n.text)
+                    .map_or(Device::Unknown, |i| Device::At(i as i64)),
+                (None, None) => Device::Text(place_text(p)),
+            },
+            Place::Indexed { index, .. } => known(index.eval(&|name| var(name).flatten())),
+        }
+    }
+
+    /// The device the last operation of `s` places a part on, if it is a
+    /// PLACE (or a PICK-AND-PLACE), or a call of a macro whose body ends in
+    /// one (followed through the arguments' values). `depth` bounds the calls
+    /// followed, so that a recursive macro (E1010) ends the search.
+    fn placed(&self, s: &Stmt, env: &[(&str, Option<i64>)], depth: usize) -> Option<Device> {
+        match &s.kind {
+            StmtKind::Place { on: p, .. } | StmtKind::PickAndPlace { to: p, .. } => {
+                Some(self.of(p, env))
+            }
+            StmtKind::Call { name, args } if depth > 0 => {
+                let m = self.macros.get(&*name.text)?;
+                let inner: Vec<(&str, Option<i64>)> = m
+                    .params
+                    .iter()
+                    .zip(args)
+                    .map(|(p, a)| {
+                        let value = a.eval(&|n| {
+                            env.iter()
+                                .rev()
+                                .find(|(v, _)| *v == n)
+                                .and_then(|(_, x)| *x)
+                        });
+                        (p.text.as_str(), value)
+                    })
+                    .collect();
+                self.placed(m.body.last()?, &inner, depth - 1)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// W0004: a START whose previous statement is not a PLACE on its device,
+/// looking into the macro a call before it runs (the PLACE may end its body).
+/// `params` are the variables of the body (a macro's parameters), whose
+/// values are not known here.
+fn starts(
+    file: FileId,
+    body: &[Stmt],
+    params: &[&str],
+    devices: &Devices,
+    out: &mut Vec<Diagnostic>,
+) {
+    let env: Vec<(&str, Option<i64>)> = params.iter().map(|p| (*p, None)).collect();
+    walk_blocks(body, &mut |block| {
+        let mut previous: Option<&Stmt> = None;
+        for s in block {
+            if let StmtKind::Start { device } = &s.kind {
+                let target = devices.of(device, &env);
+                let placed = previous.and_then(|p| devices.placed(p, &env, devices.macros.len()));
+                let fine = match (&target, &placed) {
+                    // A name that did not resolve has its own error.
+                    (Device::Unknown, _) | (_, Some(Device::Unknown)) => true,
+                    (_, None) => false,
+                    (t, Some(p)) => {
+                        t == p
+                            || matches!(
+                                (t, p),
+                                (Device::At(_), Device::Text(_)) | (Device::Text(_), Device::At(_))
+                            )
+                    }
+                };
+                if !fine {
+                    let shown = place_text(device);
+                    let mut d = Diagnostic::new(
+                        Code::W0004,
+                        file,
+                        s.span,
+                        format!("START {shown} does not follow a PLACE on {shown}"),
+                    );
+                    if let Some(p) = previous {
+                        d = d.label(p.span, "the statement before it");
+                    }
+                    out.push(
+                        d.note("the start signal accompanies the PLACE that loads the device"),
+                    );
+                }
+            }
+            previous = Some(s);
+        }
+    });
+}
+
+/// Calls `f` on `body` and on every block nested in it.
+fn walk_blocks<'a>(body: &'a [Stmt], f: &mut impl FnMut(&'a [Stmt])) {
+    f(body);
     for s in body {
         for b in s.blocks() {
-            starts(file, b, out);
+            walk_blocks(b, f);
         }
-        if let StmtKind::Start { device } = &s.kind {
-            let placed = previous.and_then(|p| match &p.kind {
-                StmtKind::Place { on, .. } => Some(on),
-                StmtKind::PickAndPlace { to, .. } => Some(to),
-                _ => None,
-            });
-            let target = place_text(device);
-            if placed.is_none_or(|p| place_text(p) != target) {
-                let mut d = Diagnostic::new(
-                    Code::W0004,
-                    file,
-                    s.span,
-                    format!("START {target} does not follow a PLACE on {target}"),
-                );
-                if let Some(p) = previous {
-                    d = d.label(p.span, "the statement before it");
-                }
-                out.push(d.note("the start signal accompanies the PLACE that loads the device"));
-            }
-        }
-        previous = Some(s);
     }
 }
 

@@ -319,12 +319,44 @@ impl<'a> Checker<'a> {
                     self.push(d.note("expressions use FOR, SELECT and macro variables, N (the number of machines) and F (= N+1)"));
                 }
             }
-            ExprKind::Neg(a) | ExprKind::Paren(a) => self.expr(a, scope, report),
+            ExprKind::Paren(a) => self.expr(a, scope, report),
+            ExprKind::Neg(a) => {
+                self.expr(a, scope, report);
+                self.overflow(e, scope);
+            }
             ExprKind::Binary(_, a, b) => {
                 self.expr(a, scope, report);
                 self.expr(b, scope, report);
+                self.overflow(e, scope);
             }
             ExprKind::Int(_) | ExprKind::Error => {}
+        }
+    }
+
+    /// E1012 when the arithmetic of `e` itself (not of its operands, which
+    /// report their own) leaves 64 bits for some value of the variables in
+    /// scope: a property of the expression, found with or without a cell
+    /// (N and F need one).
+    fn overflow(&mut self, e: &Expr, scope: &Scope) {
+        let single = [Vec::new()];
+        let rows = scope.rows.as_deref().unwrap_or(&single);
+        let operands_fit = |row: &[i64]| match &e.kind {
+            ExprKind::Neg(a) => self.eval(a, &scope.vars, row).is_some(),
+            ExprKind::Binary(_, a, b) => {
+                self.eval(a, &scope.vars, row).is_some() && self.eval(b, &scope.vars, row).is_some()
+            }
+            _ => false,
+        };
+        let overflows = rows
+            .iter()
+            .any(|row| operands_fit(row) && self.eval(e, &scope.vars, row).is_none());
+        if overflows {
+            self.push(Diagnostic::new(
+                Code::E1012,
+                self.file,
+                e.span,
+                "this expression's value does not fit in 64 bits".to_string(),
+            ));
         }
     }
 

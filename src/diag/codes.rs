@@ -215,8 +215,11 @@ codes! {
     /// `START d`) names a position that is not a device.
     E1011 "not-a-device" Error "not a device";
 
-    /// An expression's value does not fit in 64 bits while the program runs
-    /// (`torpl run`), for example `N * N * ...` repeated.
+    /// An expression's value does not fit in 64 bits, for example
+    /// `M[9223372036854775807 + 1]`. `torpl check` finds it in the
+    /// expression itself, with or without a cell (`N` and `F` need one), for
+    /// every value of the loop variables it can enumerate; `torpl run` finds
+    /// the rest when the value is computed.
     E1012 "arithmetic-overflow" Error "integer overflow";
 
     // ---- E2xxx: effector and location -------------------------------------------
