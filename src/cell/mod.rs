@@ -47,6 +47,10 @@ pub const MAX_JOINTS: usize = 16;
 pub const MAX_OVERRIDES: usize = 10_000;
 /// A joint's range holds at most this many steps: `(max - min) / step` (E0803).
 pub const MAX_JOINT_STEPS: f64 = 100_000.0;
+/// How far from the robot's base any coordinate may lie, and how long any
+/// length may be, in metres: a workcell is not a kilometre wide, and the
+/// planner's grids and searches are sized by these numbers.
+pub const MAX_METRES: f64 = 100.0;
 /// At most this many diagnostics are reported for one file; the last one says
 /// how many more there were.
 pub const MAX_DIAGNOSTICS: usize = 100;
@@ -295,6 +299,10 @@ pub struct Cell {
     pub motion: Motion,
     #[serde(skip)]
     pub spans: CellSpans,
+    /// What the validator warns about in a cell that loads (W-codes): the
+    /// commands show them with their own diagnostics.
+    #[serde(skip)]
+    pub warnings: Vec<Diagnostic>,
 }
 
 impl Cell {
@@ -402,8 +410,11 @@ pub fn parse(file: FileId, text: &str) -> Result<Cell, Vec<Diagnostic>> {
         .map(|raw| validate::validate(file, text, raw, &mut diagnostics));
     match cell {
         // The validator builds a cell even from wrong values; it counts only
-        // if nothing was reported.
-        Some(cell) if diagnostics.is_empty() => Ok(cell),
+        // if no error was reported. Warnings travel with it.
+        Some(mut cell) if !diagnostics.iter().any(Diagnostic::is_error) => {
+            cell.warnings = finish(diagnostics);
+            Ok(cell)
+        }
         _ => Err(finish(diagnostics)),
     }
 }

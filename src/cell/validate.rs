@@ -12,9 +12,9 @@
 use super::raw::{self, Misspelt, Parsed, RawBody, S, list, sp};
 use super::{
     Body, Cell, CellSpans, Criterion, Device, DeviceKind, Joint, Link, MAX_BODIES, MAX_DEVICES,
-    MAX_DIAGNOSTICS, MAX_JOINT_STEPS, MAX_JOINTS, MAX_OBSTACLES, MAX_OVERRIDES, MAX_PARTS,
-    MAX_POSITIONS, MAX_VERTICES, Motion, MoveOverride, Obstacle, Part, Pose, Position, Robot,
-    Shape, StartMode,
+    MAX_DIAGNOSTICS, MAX_JOINT_STEPS, MAX_JOINTS, MAX_METRES, MAX_OBSTACLES, MAX_OVERRIDES,
+    MAX_PARTS, MAX_POSITIONS, MAX_VERTICES, Motion, MoveOverride, Obstacle, Part, Pose, Position,
+    Robot, Shape, StartMode,
 };
 use crate::diag::{Code, Diagnostic, FileId, Span, did_you_mean};
 use std::collections::HashMap;
@@ -26,6 +26,12 @@ enum Range {
     Positive,
     NonNegative,
     Fraction,
+    /// A coordinate in metres: within ±[`MAX_METRES`].
+    Coordinate,
+    /// A length in metres: greater than 0, at most [`MAX_METRES`].
+    Length,
+    /// A length in metres that may be 0.
+    LengthOrZero,
 }
 
 impl Range {
@@ -36,6 +42,9 @@ impl Range {
                 Range::Positive => x > 0.0,
                 Range::NonNegative => x >= 0.0,
                 Range::Fraction => (0.0..=1.0).contains(&x),
+                Range::Coordinate => x.abs() <= MAX_METRES,
+                Range::Length => x > 0.0 && x <= MAX_METRES,
+                Range::LengthOrZero => (0.0..=MAX_METRES).contains(&x),
             }
     }
 
@@ -45,9 +54,16 @@ impl Range {
             Range::Positive => "greater than 0",
             Range::NonNegative => "0 or more",
             Range::Fraction => "between 0 and 1",
+            Range::Coordinate => "within ±100 m of the robot's base (a workcell is not that large)",
+            Range::Length => "greater than 0 and at most 100 m",
+            Range::LengthOrZero => "between 0 and 100 m",
         }
     }
 }
+
+/// A radian value larger than this is more than a turn: likely degrees
+/// given to a radian key.
+const FULL_TURN: f64 = std::f64::consts::TAU + 1e-9;
 
 /// The validator's state: where to report, and what the key check found.
 struct V<'a> {
@@ -198,7 +214,7 @@ impl V<'_> {
 
     fn opt_vec3(&mut self, v: &Option<S<[f64; 3]>>, key: &str, what: &str) -> Option<[f64; 3]> {
         match v {
-            Some(v) => self.vec3(v, key, what, Range::Any),
+            Some(v) => self.vec3(v, key, what, Range::Coordinate),
             None => Some([0.0; 3]),
         }
     }
@@ -264,7 +280,14 @@ impl V<'_> {
         let deg_key = format!("{key}_deg");
         match (rad, deg) {
             (None, None) => Some(None),
-            (Some(r), None) => Some(Some((self.number(r, key, what, range)?, sp(r)))),
+            (Some(r), None) => {
+                let x = self.number(r, key, what, range)?;
+                // A rate (rad/s) may well exceed a turn; an angle hardly.
+                if !key.ends_with("velocity_max") {
+                    self.more_than_a_turn(&[x], sp(r), key, what);
+                }
+                Some(Some((x, sp(r))))
+            }
             (None, Some(d)) => Some(Some((
                 self.number(d, &deg_key, what, range)?.to_radians(),
                 sp(d),
@@ -288,6 +311,27 @@ impl V<'_> {
                 self.push(diag);
                 None
             }
+        }
+    }
+
+    /// W0012 when a radian key holds a value of more than a turn: degrees,
+    /// most likely, given to the key in radians.
+    fn more_than_a_turn(&mut self, values: &[f64], span: Span, key: &str, what: &str) {
+        if let Some(x) = values.iter().copied().find(|x| x.abs() > FULL_TURN) {
+            let d = self
+                .diag(
+                    Code::W0012,
+                    span,
+                    format!(
+                        "`{key}` of {what} is in radians: {x} rad is {:.1} turns",
+                        x.abs() / std::f64::consts::TAU
+                    ),
+                )
+                .help(format!(
+                    "if this is in degrees, write `{key}_deg = {}`",
+                    self.src(span)
+                ));
+            self.push(d);
         }
     }
 
@@ -417,6 +461,7 @@ pub(super) fn validate(
         robot,
         motion,
         spans,
+        warnings: Vec::new(),
     }
 }
 
@@ -446,7 +491,7 @@ fn parts(v: &mut V, raw: &raw::RawCell, root: Span, spans: &mut CellSpans) -> Ve
         let mass = v.req_number(&p.mass, table, "mass", &what, Range::NonNegative);
         let size = v
             .required(&p.size, table, "size", &what)
-            .and_then(|s| v.vec3(s, "size", &what, Range::Positive));
+            .and_then(|s| v.vec3(s, "size", &what, Range::Length));
         if let Some((n, span)) = &name {
             if let Some(first) = seen.get(n) {
                 let d = v
@@ -545,7 +590,7 @@ fn devices(
             .and_then(|k| v.word(k, "kind", &what, &kinds));
         let position = v
             .required(&d.position, table, "position", &what)
-            .and_then(|p| v.vec3(p, "position", &what, Range::Any));
+            .and_then(|p| v.vec3(p, "position", &what, Range::Coordinate));
         let tooling_time = match (kind, &d.tooling_time) {
             (Some(DeviceKind::Machine), t) => {
                 v.req_number(t, table, "tooling_time", &what, Range::Positive)
@@ -749,14 +794,20 @@ fn bodies(
                 None
             }
             (Some(s), None) => v
-                .vec3(s, "box", &what, Range::Positive)
+                .vec3(s, "box", &what, Range::Length)
                 .map(|size| Shape::Box { size }),
             (None, Some(p)) => convex(v, p, &what).map(|points| Shape::Convex { points }),
         };
         let at = v.opt_vec3(&b.at, "at", &what);
         let rpy = match (&b.rpy, &b.rpy_deg) {
             (None, None) => Some([0.0; 3]),
-            (Some(r), None) => v.vec3(r, "rpy", &what, Range::Any),
+            (Some(r), None) => {
+                let rpy = v.vec3(r, "rpy", &what, Range::Any);
+                if let Some(a) = rpy {
+                    v.more_than_a_turn(&a, sp(r), "rpy", &what);
+                }
+                rpy
+            }
             (None, Some(d)) => v
                 .vec3(d, "rpy_deg", &what, Range::Any)
                 .map(|a| a.map(f64::to_radians)),
@@ -798,7 +849,7 @@ fn convex(v: &mut V, list: &S<Vec<S<[f64; 3]>>>, what: &str) -> Option<Vec<[f64;
     let mut points = Vec::with_capacity(list.get_ref().len());
     let mut ok = true;
     for p in list.get_ref() {
-        match v.vec3(p, "points", what, Range::Any) {
+        match v.vec3(p, "points", what, Range::Coordinate) {
             Some(p) => points.push(p),
             None => ok = false,
         }
@@ -886,7 +937,7 @@ fn positions(
         let what = ordinal_what("position", i, name.as_ref());
         let position = v
             .required(&p.position, table, "position", &what)
-            .and_then(|x| v.vec3(x, "position", &what, Range::Any));
+            .and_then(|x| v.vec3(x, "position", &what, Range::Coordinate));
         let name_span = name.as_ref().map_or(table, |(_, s)| *s);
         if let Some((n, span)) = &name {
             define(v, names, n, *span, "position");
@@ -998,11 +1049,11 @@ fn robot(
             table,
             "base_height",
             what,
-            Range::NonNegative,
+            Range::LengthOrZero,
         )
         .unwrap_or(0.0);
     robot.link_radius = v
-        .req_number(&r.link_radius, table, "link_radius", what, Range::Positive)
+        .req_number(&r.link_radius, table, "link_radius", what, Range::Length)
         .unwrap_or(0.0);
     robot.pickup_time = v
         .req_number(
@@ -1072,7 +1123,7 @@ fn robot(
         let what = format!("link {}", i + 1);
         robot.links.push(Link {
             length: v
-                .req_number(&l.length, table, "length", &what, Range::Positive)
+                .req_number(&l.length, table, "length", &what, Range::Length)
                 .unwrap_or(0.0),
             mass: v
                 .req_number(&l.mass, table, "mass", &what, Range::NonNegative)
@@ -1119,7 +1170,21 @@ fn joint(v: &mut V, j: &S<raw::RawJoint>, i: usize) -> Joint {
             v.push(d);
         } else if let Some((dq, dq_span)) = step {
             let steps = (hi - lo) / dq;
-            if steps > MAX_JOINT_STEPS {
+            if dq > hi - lo && hi > lo {
+                let d = v
+                    .diag(
+                        Code::E0803,
+                        dq_span,
+                        format!(
+                            "the step of {what} ({:.4}°) is larger than its range ({:.4}°): the joint could not move",
+                            dq.to_degrees(),
+                            (hi - lo).to_degrees()
+                        ),
+                    )
+                    .label(lo_span.cover(hi_span), "the range")
+                    .help("the step is the joint's grid spacing for the path planner: make it a fraction of the range, such as 1°");
+                v.push(d);
+            } else if steps > MAX_JOINT_STEPS {
                 let d = v
                     .diag(
                         Code::E0803,

@@ -311,10 +311,27 @@ codes! {
     /// between passes.
     W0006 "busy-loop" Warning "loop that never spends time";
 
-    /// The verifier's state or time budget ended the search before every
-    /// reachable state was explored: what it reports holds for the states it
-    /// saw, but the program is not proved safe.
+    /// The verifier's state budget (`torpl check --max-states`, two million
+    /// by default) ended the search before every reachable state was
+    /// explored: what it reports holds for the states it saw, but the program
+    /// is not proved safe. Where the search stops depends on the input alone.
+    /// `torpl check` exits 1 unless `--allow-unproved` is given, so that a
+    /// script never takes an unproved program for a proved one.
     W0010 "verification-incomplete" Warning "verification incomplete";
+
+    /// Verification reached its wall-clock safety net (`torpl check
+    /// --max-seconds`, 60 s by default) before its state budget: the program
+    /// is not proved safe. Unlike W0010, where the search stops depends on
+    /// the machine's speed and load; the state budget decides first on any
+    /// machine unless the limit is lowered. `torpl check` exits 1 unless
+    /// `--allow-unproved` is given.
+    W0011 "verification-timed-out" Warning "verification stopped by its time limit";
+
+    /// A cell-file key in radians (`min`, `max`, `step`, `rpy`, ...) holds a
+    /// value of more than a full turn (2π): most likely degrees given to the
+    /// radian key. Write the `_deg` key instead (`max_deg = 180`). The cell
+    /// still loads.
+    W0012 "more-than-a-turn" Warning "a radian value of more than a turn";
     // ---- E4xxx: geometry ----------------------------------------------------------
     //
     // The path planner (`torpl plan`, and `torpl run` for every MOVE) reports

@@ -93,7 +93,8 @@ pub struct Cells {
 }
 
 impl Cells {
-    /// The cell at `path`; on failure its diagnostics are pushed (once) and `None` returned.
+    /// The cell at `path`; its diagnostics (on failure, or its warnings) are
+    /// pushed the first time it is loaded; `None` if it did not load.
     pub fn get(
         &mut self,
         files: &mut Files,
@@ -102,7 +103,11 @@ impl Cells {
     ) -> Option<&Cell> {
         let entry = self.loaded.entry(path.to_path_buf()).or_insert_with(|| {
             match cell::load(files, &path.display().to_string()) {
-                Ok(ok) => Ok(ok),
+                Ok(ok) => {
+                    // Warnings are shown once, with the first program that loads the cell.
+                    diags.extend(ok.0.warnings.iter().cloned());
+                    Ok(ok)
+                }
                 Err(errors) => {
                     diags.extend(errors);
                     Err(())
