@@ -270,9 +270,10 @@ codes! {
     /// is working, so nothing can ever happen again: a deadlock.
     E3005 "deadlock" Error "the robot waits for ever";
 
-    /// The program ran a million statements without spending time (a large
-    /// `FOR` over statements that take no time): torpl stops it rather than
-    /// hang.
+    /// The program ran a million statements at one instant of simulated time
+    /// (a large `FOR` over statements that take no time, or a loop of moves
+    /// that all take 0 s): torpl stops it rather than hang. The count goes on
+    /// across operations of 0 s and starts again when time advances.
     E3006 "no-progress" Error "the program spends no time";
 
     /// `WAIT FOR c TIMEOUT t`: the condition did not hold within t seconds.
@@ -282,6 +283,16 @@ codes! {
     /// and none delivers a part to the output `M[F]`: the line never produces
     /// anything.
     E3008 "never-delivers" Error "the program never delivers a part";
+
+    /// `torpl run` ended a run that went on but delivered nothing: since the
+    /// last delivery (or the start), more than 100 times the line's own work
+    /// on one part (every tooling, pickup and place time, at least 1 s) of
+    /// simulated time passed, and more than 1000 events per device happened.
+    /// Both must hold, so a robot that polls a slow machine, or a line of long
+    /// tooling times, is never stopped. The diagnostic points at the statement
+    /// the robot was at; `torpl check` reports E3008 for a program that no
+    /// run of which delivers.
+    E3009 "no-delivery" Error "the run delivers nothing";
 
     // ---- Wxxxx: warnings ---------------------------------------------------------
 

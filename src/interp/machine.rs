@@ -32,8 +32,10 @@ use crate::line::{
 use crate::plan::{MoveQuery, MoveTimeSource};
 use crate::syntax::ast::BinOp;
 
-/// How many statements the program may run at one instant before it is
-/// stopped (E3006).
+/// How many statements the program may run at one instant of simulated
+/// time before it is stopped (E3006). The count goes on across operations
+/// that take 0 s (a line whose move, pickup and place times are all 0), and
+/// starts again when time advances.
 pub const MAX_STEPS: u32 = 1_000_000;
 
 /// What the interpreter is doing.
@@ -118,6 +120,9 @@ pub struct RobotState {
     pub clock: f64,
     /// When the robot last began to wait.
     pub waiting_since: f64,
+    /// The instant (a value of `clock`) whose statements [`MAX_STEPS`]
+    /// counts, and how many have run at it.
+    instant: (f64, u32),
     pub error: Option<RuntimeError>,
 }
 
@@ -327,13 +332,18 @@ impl<M: MoveTimeSource> Interpreter<M> {
 
     /// Runs statements until one takes time or the robot must wait.
     fn run(&self, s: &mut RobotState) {
-        let _ = self.steps(s);
+        let mut budget = if s.instant.0 == s.clock {
+            MAX_STEPS - s.instant.1
+        } else {
+            MAX_STEPS
+        };
+        let _ = self.steps(s, &mut budget);
+        s.instant = (s.clock, MAX_STEPS - budget);
     }
 
-    fn steps(&self, s: &mut RobotState) -> Flow {
-        let mut budget = MAX_STEPS;
+    fn steps(&self, s: &mut RobotState, budget: &mut u32) -> Flow {
         loop {
-            if budget == 0 {
+            if *budget == 0 {
                 let span = self.code.span_at(s.pc);
                 return self.error(
                     s,
@@ -342,7 +352,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
                     "the program ran a million statements without spending time".to_string(),
                 );
             }
-            budget -= 1;
+            *budget -= 1;
             let pc = s.pc;
             match &self.code.instrs[pc as usize] {
                 &Instr::Move {
@@ -504,7 +514,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
                     } else {
                         0
                     };
-                    if count > u64::from(budget) {
+                    if count > u64::from(*budget) {
                         return self.error(
                             s,
                             DiagCode::E3006,
@@ -514,7 +524,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
                             ),
                         );
                     }
-                    budget -= count as u32;
+                    *budget -= count as u32;
                     let slot = (s.base + var) as usize;
                     let k = i64::from(s.last_device);
                     let mut best: Option<(u64, i64)> = None;
@@ -746,6 +756,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
             wait: None,
             clock: 0.0,
             waiting_since: 0.0,
+            instant: (0.0, 0),
             error: None,
         }
     }
@@ -770,6 +781,7 @@ impl RobotState {
     /// pass has made progress, the one thing the interpreter asks of it.
     pub fn forget_time(&mut self) {
         self.clock = 0.0;
+        self.instant = (0.0, 0);
         self.waiting_since = 0.0;
         self.total = 0.0;
         if self.phase == Phase::Busy {

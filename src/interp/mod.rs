@@ -136,9 +136,30 @@ pub fn run<M: MoveTimeSource, O: Observer<LineComponent<Interpreter<M>>>>(
     let file = interp.file;
     let code = interp.code.clone();
     let span_at = |pc| code.span_at(pc);
+    let bound = line::NoDelivery::of(spec);
     let run = line::simulate_run(spec, interp, stop, observer)?;
     let robot = &run.robot;
     let ending = match (&robot.error, robot.phase) {
+        (None, _) if run.report.end == line::End::NoDelivery => {
+            let since = match run.report.details_completed {
+                0 => "the start".to_string(),
+                n => format!("delivery {n}"),
+            };
+            let d = Diagnostic::new(
+                Code::E3009,
+                file,
+                span_at(robot.pc),
+                "the run delivers nothing: it was stopped".to_string(),
+            )
+            .primary("the robot was here when the run was stopped")
+            .note(format!(
+                "no part reached the output since {since}: more than {} s of simulated time and {} events",
+                bound.time, bound.events
+            ))
+            .help("the bound is 100 times the line's work on one part (tooling, pickup and place times), and 1000 events per device; `torpl check` verifies whether any run delivers");
+            let at = robot.snapshot(robot.clock);
+            Ending::Error(Box::new(with_snapshot(d, &at, &names, &parts)))
+        }
         (Some(e), _) => Ending::Error(Box::new(with_snapshot(
             (*e.diagnostic).clone(),
             &e.at,

@@ -476,6 +476,42 @@ pub enum End {
     /// The robot model stopped ([`RobotModel::stopped`]): its program ended
     /// or stopped at an error.
     Stopped,
+    /// No part was delivered for longer than the [`NoDelivery`] bound: a
+    /// robot that goes on acting but never delivers would otherwise run for
+    /// ever.
+    NoDelivery,
+}
+
+/// When a run that goes on but delivers nothing is ended (the acceptor's
+/// rule, beside its target): once, since the last delivery (or the start),
+/// more than `time` of simulated time has passed **and** more than `events`
+/// internal events have happened. Both must hold: a robot that polls a
+/// slow machine makes many quick events between deliveries, and a line of
+/// long tooling times many slow ones, but neither makes both.
+///
+/// `time` is 100 times the line's own work on one part (every tooling,
+/// pickup and place time, at least 1 s); `events` is 1000 events per
+/// device.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoDelivery {
+    pub time: f64,
+    pub events: u64,
+}
+
+impl NoDelivery {
+    /// The bound for the line `spec`.
+    pub fn of(spec: &LineSpec) -> NoDelivery {
+        let work: f64 = spec
+            .tooling
+            .iter()
+            .chain(&spec.pickup)
+            .chain(&spec.place)
+            .sum();
+        NoDelivery {
+            time: 100.0 * work.max(1.0),
+            events: 1000 * spec.tooling.len() as u64,
+        }
+    }
 }
 
 /// One device's share of sim_time in each state (TORPL.md section 5).
@@ -648,15 +684,28 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
         .map(|i| model.component(i).initial_state())
         .collect();
     let mut sim = Simulator::with_states(model, states, observer);
-    let done = |s: &Simulator<LineComponent<R>, LineCoupling, O>| {
+    let bound = NoDelivery::of(spec);
+    // The last delivery seen, and the internal events up to it.
+    let mut last = (0u64, 0u64);
+    let mut starved = false;
+    let mut done = |s: &Simulator<LineComponent<R>, LineCoupling, O>| {
         let accepted = match s.state(a) {
             LineState::Acceptor(st) => st.done,
             _ => true,
         };
-        accepted || robot_stopped(s, r)
+        if let LineState::Transducer(ts) = s.state(t) {
+            if ts.deliveries != last.0 {
+                last = (ts.deliveries, s.internal_transitions());
+            } else if s.internal_transitions() - last.1 > bound.events
+                && s.time() - ts.last_delivery > bound.time
+            {
+                starved = true;
+            }
+        }
+        accepted || starved || robot_stopped(s, r)
     };
     if !done(&sim) {
-        sim.run_until(horizon, done);
+        sim.run_until(horizon, &mut done);
     }
     let acceptor = match sim.state(a) {
         LineState::Acceptor(st) => *st,
@@ -666,6 +715,8 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
         End::Failure
     } else if robot_stopped(&sim, r) {
         End::Stopped
+    } else if starved {
+        End::NoDelivery
     } else if acceptor.done {
         End::Parts
     } else if horizon.is_finite() {
@@ -679,7 +730,7 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
             LineState::Transducer(ts) if ts.deliveries > 0 => sim.time(),
             _ => 0.0,
         },
-        End::Failure | End::Stalled | End::Stopped => sim.time(),
+        End::Failure | End::Stalled | End::Stopped | End::NoDelivery => sim.time(),
     };
     let robot_unreported = match (sim.model().component(r), sim.state(r)) {
         (LineComponent::Robot(m), LineState::Robot(s)) => {

@@ -145,7 +145,7 @@ impl RunReport {
         match report.end {
             End::Horizon => RunEnd::Horizon,
             End::Parts => RunEnd::Details,
-            End::Failure | End::Stalled | End::Stopped => RunEnd::Error,
+            End::Failure | End::Stalled | End::Stopped | End::NoDelivery => RunEnd::Error,
         }
     }
 
