@@ -3,12 +3,17 @@
 use super::Format;
 use crate::diag::{Diagnostic, Files, Severity, render};
 use crate::driver::Outcome;
-use crate::driver::check::check_files;
+use crate::driver::check::{CheckOptions, check_files_with};
 use std::io::IsTerminal;
 use std::path::Path;
 
-pub fn run(paths: &[std::path::PathBuf], cell_flag: Option<&Path>, format: Format) -> Outcome {
-    let (files, diags, outcome) = check_files(paths, cell_flag);
+pub fn run(
+    paths: &[std::path::PathBuf],
+    cell_flag: Option<&Path>,
+    format: Format,
+    options: &CheckOptions,
+) -> Outcome {
+    let (files, diags, outcome) = check_files_with(paths, cell_flag, options);
     print_diagnostics(&files, &diags, format);
     outcome
 }

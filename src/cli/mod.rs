@@ -29,16 +29,18 @@ pub struct Cli {
 /// How diagnostics and reports are printed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Default)]
 pub enum Format {
-    /// For people: ariadne reports on standard error.
+    /// For people: the report on standard output, diagnostics on standard error.
     #[default]
     Human,
-    /// One JSON object on standard output.
+    /// One JSON object on standard output, diagnostics included.
     Json,
 }
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Parse and check programs: syntax, names, arity and index bounds against the cell.
+    /// Check programs and prove them safe: syntax, names, arity and index
+    /// bounds, then verification against the cell's line for every timing
+    /// (no reachable Failure, wrong effector state, deadlock or timeout).
     Check {
         /// The programs to check.
         #[arg(required = true)]
@@ -48,6 +50,16 @@ enum Command {
         cell: Option<PathBuf>,
         #[arg(long, value_enum, default_value_t)]
         format: Format,
+        /// Verification explores at most this many states (W0010 past it).
+        #[arg(long, value_name = "N", default_value_t = 2_000_000, value_parser = clap::value_parser!(u64).range(1..))]
+        max_states: u64,
+        /// A safety net on verification's wall time, in seconds (W0011 past it).
+        #[arg(long, value_name = "S", default_value_t = 60.0, value_parser = parse_seconds)]
+        max_seconds: f64,
+        /// Exit 0 even when verification stopped at its budget (W0010, W0011)
+        /// and the program is not proved safe.
+        #[arg(long)]
+        allow_unproved: bool,
     },
     /// Run a program against the simulated line and print the timing report.
     Run {
@@ -144,6 +156,13 @@ impl CriterionArg {
     }
 }
 
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a number of seconds > 0")),
+    }
+}
+
 fn parse_horizon(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
@@ -153,15 +172,53 @@ fn parse_horizon(s: &str) -> Result<f64, String> {
 
 pub use crate::driver::Outcome;
 
+/// Writes `text` to standard output. A closed pipe (`torpl run | head`)
+/// ends the output quietly: what the reader did not take, it did not want.
+pub(crate) fn out(text: &str) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            err(&format!("torpl: cannot write to standard output: {e}\n"));
+        }
+        _ => {}
+    }
+}
+
+/// Writes `text` to standard error; a closed standard error is no error.
+pub(crate) fn err(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+}
+
 /// Runs the command line.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(&e).into(),
+    };
     let outcome = match cli.command {
         Command::Check {
             files,
             cell,
             format,
-        } => check::run(&files, cell.as_deref(), format),
+            max_states,
+            max_seconds,
+            allow_unproved,
+        } => {
+            let options = crate::driver::check::CheckOptions {
+                budget: crate::verify::Budget {
+                    states: usize::try_from(max_states).unwrap_or(usize::MAX),
+                    time: std::time::Duration::try_from_secs_f64(max_seconds)
+                        .unwrap_or(std::time::Duration::MAX),
+                },
+                allow_unproved,
+            };
+            check::run(&files, cell.as_deref(), format, &options)
+        }
         Command::Run {
             file,
             cell,

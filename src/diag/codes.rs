@@ -11,6 +11,16 @@
 
 use super::Severity;
 
+impl Code {
+    /// Whether the code says a file cannot be read as TORPL text at all (it
+    /// does not exist, is not UTF-8, holds a NUL byte, or is too large): the
+    /// command then exits with code 2, as for bad usage (TORPL.md section 3),
+    /// not 1 as for a program with errors.
+    pub fn unreadable_input(self) -> bool {
+        matches!(self, Code::E0001 | Code::E0002 | Code::E0003 | Code::E0201)
+    }
+}
+
 macro_rules! codes {
     ($( $(#[doc = $doc:literal])* $code:ident $name:literal $sev:ident $summary:literal; )*) => {
         /// A stable diagnostic code.
@@ -61,7 +71,8 @@ codes! {
     E0002 "invalid-utf8" Error "the file is not valid UTF-8";
 
     /// A NUL byte (U+0000) cannot appear in a TORPL file; it usually means a
-    /// binary file was passed by mistake.
+    /// binary file was passed by mistake. Like E0001, E0002 and E0201, the
+    /// file cannot be read as TORPL text at all: the command exits with code 2.
     E0003 "nul-byte" Error "NUL byte in source";
 
     /// A character that starts no TORPL token, such as `$` or `{`.

@@ -3,16 +3,35 @@
 //! names, effector and lints, and verify the program against the cell.
 
 use super::Outcome;
-use crate::diag::{Diagnostic, Files};
+use crate::diag::{Code, Diagnostic, Files};
 use crate::driver::input::{Cells, Loaded, cell_path, load_program};
 use crate::verify;
 use std::path::Path;
+
+/// How `torpl check` verifies, and what it accepts.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct CheckOptions {
+    /// `--max-states`, `--max-seconds`.
+    pub budget: verify::Budget,
+    /// `--allow-unproved`: a verification stopped at its budget (W0010,
+    /// W0011) does not make the exit code 1.
+    pub allow_unproved: bool,
+}
 
 /// What `torpl check` does, without printing: every file read, every diagnostic
 /// and the exit code.
 pub fn check_files(
     paths: &[std::path::PathBuf],
     cell_flag: Option<&Path>,
+) -> (Files, Vec<Diagnostic>, Outcome) {
+    check_files_with(paths, cell_flag, &CheckOptions::default())
+}
+
+/// [`check_files`] with its options.
+pub fn check_files_with(
+    paths: &[std::path::PathBuf],
+    cell_flag: Option<&Path>,
+    options: &CheckOptions,
 ) -> (Files, Vec<Diagnostic>, Outcome) {
     let mut files = Files::new();
     let mut cells = Cells::default();
@@ -28,7 +47,7 @@ pub fn check_files(
             }
         };
         let (file_diags, file_outcome) =
-            check_program(&mut files, &mut cells, path, &loaded, cell_flag);
+            check_program_with(&mut files, &mut cells, path, &loaded, cell_flag, options);
         outcome = outcome.max(file_outcome);
         diags.extend(file_diags);
     }
@@ -45,6 +64,26 @@ pub fn check_program(
     path: &Path,
     loaded: &Loaded,
     cell_flag: Option<&Path>,
+) -> (Vec<Diagnostic>, Outcome) {
+    check_program_with(
+        files,
+        cells,
+        path,
+        loaded,
+        cell_flag,
+        &CheckOptions::default(),
+    )
+}
+
+/// [`check_program`] with its options. An unproved program (W0010, W0011)
+/// exits 1 unless `options.allow_unproved`.
+pub fn check_program_with(
+    files: &mut Files,
+    cells: &mut Cells,
+    path: &Path,
+    loaded: &Loaded,
+    cell_flag: Option<&Path>,
+    options: &CheckOptions,
 ) -> (Vec<Diagnostic>, Outcome) {
     let mut diags = Vec::new();
     let mut outcome = Outcome::Ok;
@@ -67,10 +106,15 @@ pub fn check_program(
         text,
         &loaded.parse,
         cell,
-        verify::Budget::default(),
+        options.budget,
     ));
     file_diags.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
-    if file_diags.iter().any(Diagnostic::is_error) {
+    let unproved = |d: &Diagnostic| matches!(d.code, Code::W0010 | Code::W0011);
+    if file_diags.iter().any(|d| d.code.unreadable_input()) {
+        outcome = Outcome::BadInput;
+    } else if file_diags.iter().any(Diagnostic::is_error)
+        || (!options.allow_unproved && file_diags.iter().any(unproved))
+    {
         outcome = outcome.max(Outcome::ProgramErrors);
     }
     diags.extend(file_diags);

@@ -866,6 +866,14 @@ impl<M: MoveTimeSource> Interpreter<M> {
         self.code.span_at(pc)
     }
 
+    /// The TIMEOUT of the WAIT at `pc`, if it is a WAIT with one.
+    pub fn wait_timeout(&self, pc: Pc) -> Option<f64> {
+        match self.code.instrs.get(pc as usize)? {
+            Instr::Wait { timeout, .. } => *timeout,
+            _ => None,
+        }
+    }
+
     /// The names of the positions (devices first) and of the parts.
     pub fn names(&self) -> (&[String], &[String]) {
         (&self.position_names, &self.part_names)
@@ -892,12 +900,12 @@ impl<M: MoveTimeSource> Atomic for Interpreter<M> {
             Phase::Run => self.run(s),
             Phase::Waiting => {
                 let span = self.code.span_at(s.pc);
-                let waited = s.clock - s.waiting_since;
+                let timeout = self.wait_timeout(s.pc).unwrap_or(f64::INFINITY);
                 let _ = self.error(
                     s,
                     DiagCode::E3007,
                     span,
-                    format!("WAIT timed out: its condition did not hold for {waited} s"),
+                    format!("WAIT timed out: its condition did not hold within {timeout} s"),
                 );
             }
             Phase::Blocked | Phase::Halted | Phase::Stopped => s.sigma = f64::INFINITY,

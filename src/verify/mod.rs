@@ -1,7 +1,8 @@
 //! Verification of a program against its line, for every timing (TORPL.md
 //! section 4): the states that the program, the robot and the devices can
 //! reach, explored breadth-first, with every WORKING device free to finish at
-//! any moment.
+//! any moment, and every WAIT with a TIMEOUT free to time out at any moment
+//! while its condition does not hold.
 //!
 //! The transitions are the interpreter's own ([`crate::interp::machine`]):
 //! the robot's internal transition (an operation ends, the program runs to
@@ -14,8 +15,10 @@
 //! robot, a deadlock, is a reachable state here, and the first one found of
 //! each kind comes with the shortest trace that reaches it.
 //!
-//! A state budget and a time budget bound the search; past them it reports
-//! what it found and warns (W0010) that the program is not proved safe.
+//! A state budget bounds the search; past it, it reports what it found and
+//! warns (W0010) that the program is not proved safe. Where it stops depends
+//! on the input alone; a wall-clock limit is only a safety net, with its own
+//! warning (W0011).
 
 use crate::cell::Cell;
 use crate::devs::Atomic;
@@ -36,14 +39,19 @@ pub struct Budget {
 }
 
 impl Default for Budget {
-    /// Two million states (a few hundred MB at most) or 10 s.
+    /// Two million states (a few hundred MB at most) decide; 60 s of wall
+    /// time is only a safety net, which the state budget meets first on
+    /// any machine: a verdict depends on the input, not on the machine's load.
     fn default() -> Self {
         Budget {
             states: 2_000_000,
-            time: Duration::from_secs(10),
+            time: Duration::from_secs(60),
         }
     }
 }
+
+/// How often (in states taken from the queue) the search looks at the clock.
+const CLOCK_EVERY: usize = 1024;
 
 /// What the search found.
 #[derive(Clone, Debug, Default)]
@@ -55,6 +63,15 @@ pub struct Verification {
     pub transitions: usize,
     /// True when every reachable state was explored.
     pub complete: bool,
+}
+
+/// Why the search stopped before it explored every reachable state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stopped {
+    /// At the state budget: a verdict of the input alone.
+    States,
+    /// At the wall-clock safety net.
+    Clock,
 }
 
 /// One transition: the robot's internal one, or device j finishing.
@@ -170,12 +187,16 @@ pub fn verify(
     let mut queue: VecDeque<(u32, Box<RobotState>)> = VecDeque::from([(0, start)]);
     let mut delivered = false;
     let mut transitions = 0usize;
-    let mut complete = true;
+    let mut stopped = None;
+    let mut popped = 0usize;
     while let Some((id, s)) = queue.pop_front() {
-        if search.nodes.len() >= budget.states
-            || (search.nodes.len().is_multiple_of(4096) && started.elapsed() > budget.time)
-        {
-            complete = false;
+        popped += 1;
+        if search.nodes.len() >= budget.states {
+            stopped = Some(Stopped::States);
+            break;
+        }
+        if popped.is_multiple_of(CLOCK_EVERY) && started.elapsed() > budget.time {
+            stopped = Some(Stopped::Clock);
             break;
         }
         let mut moved = false;
@@ -192,7 +213,11 @@ pub fn verify(
                 queue.push_back((next, t));
             }
         }
-        if matches!(s.phase, Phase::Busy | Phase::Run) {
+        // A WAIT with a TIMEOUT may time out at any moment while its
+        // condition does not hold: for some timing, every device it waits
+        // for takes longer than that. Its internal transition is the timeout.
+        let times_out = s.phase == Phase::Waiting && search.interp.wait_timeout(s.pc).is_some();
+        if matches!(s.phase, Phase::Busy | Phase::Run) || times_out {
             moved = true;
             let op = s.pending_op();
             let mut t = s.clone();
@@ -228,6 +253,7 @@ pub fn verify(
         .iter()
         .filter_map(|k| search.found.remove(k))
         .collect();
+    let complete = stopped.is_none();
     if complete && !delivered && diagnostics.is_empty() {
         let span = program.name.as_ref().map_or(Span::new(0, 0), |n| n.span);
         diagnostics.push(
@@ -243,20 +269,33 @@ pub fn verify(
             )),
         );
     }
-    if !complete {
+    if let Some(why) = stopped {
         let span = program.name.as_ref().map_or(Span::new(0, 0), |n| n.span);
-        diagnostics.push(
-            Diagnostic::new(
+        let d = match why {
+            Stopped::States => Diagnostic::new(
                 Code::W0010,
                 file,
                 span,
                 format!(
-                    "verification stopped after {} states and {:.1} s: the program is not proved safe",
-                    search.nodes.len(),
-                    started.elapsed().as_secs_f64()
+                    "verification stopped at its budget of {} states: the program is not proved safe",
+                    budget.states
                 ),
             )
-            .note("what is reported above holds; states beyond the budget were not explored"),
+            .help("raise the budget with `--max-states`, or accept the program unproved with `--allow-unproved`"),
+            Stopped::Clock => Diagnostic::new(
+                Code::W0011,
+                file,
+                span,
+                format!(
+                    "verification stopped at its time limit of {} s, after {} states: the program is not proved safe",
+                    budget.time.as_secs_f64(),
+                    search.nodes.len()
+                ),
+            )
+            .help("raise the limit with `--max-seconds`, or accept the program unproved with `--allow-unproved`"),
+        };
+        diagnostics.push(
+            d.note("what is reported above holds; states beyond the budget were not explored"),
         );
     }
     Verification {
