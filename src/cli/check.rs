@@ -21,21 +21,21 @@ pub fn run(
 /// Prints diagnostics: human reports and a summary on standard error, or the JSON object on standard output.
 pub fn print_diagnostics(files: &Files, diags: &[Diagnostic], format: Format) {
     match format {
-        Format::Json => println!("{}", render::json(files, diags)),
+        Format::Json => super::out(&format!("{}\n", render::json(files, diags))),
         Format::Human => {
             let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
-            eprint!("{}", render::human(files, diags, color));
+            super::err(&render::human(files, diags, color));
             let errors = diags
                 .iter()
                 .filter(|d| d.severity == Severity::Error)
                 .count();
             let warnings = diags.len() - errors;
             if errors + warnings > 0 {
-                eprintln!(
-                    "{errors} error{}, {warnings} warning{}",
+                super::err(&format!(
+                    "{errors} error{}, {warnings} warning{}\n",
                     plural(errors),
                     plural(warnings)
-                );
+                ));
             }
         }
     }

@@ -22,7 +22,10 @@ pub fn run(paths: &[PathBuf], check: bool) -> Outcome {
         let text = &files.get(loaded.file).text;
         let Some(formatted) = fmt::format(&loaded.parse, text) else {
             print_diagnostics(&files, &loaded.parse.diagnostics, Format::Human);
-            eprintln!("{}: not formatted: it has syntax errors", path.display());
+            super::err(&format!(
+                "{}: not formatted: it has syntax errors\n",
+                path.display()
+            ));
             outcome = outcome.max(Outcome::ProgramErrors);
             continue;
         };
@@ -30,10 +33,10 @@ pub fn run(paths: &[PathBuf], check: bool) -> Outcome {
             continue;
         }
         if check {
-            eprintln!("{}: not formatted", path.display());
+            super::err(&format!("{}: not formatted\n", path.display()));
             outcome = outcome.max(Outcome::ProgramErrors);
         } else if let Err(e) = std::fs::write(path, &formatted) {
-            eprintln!("{}: cannot write: {e}", path.display());
+            super::err(&format!("{}: cannot write: {e}\n", path.display()));
             outcome = outcome.max(Outcome::BadInput);
         }
     }

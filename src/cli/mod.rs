@@ -6,6 +6,7 @@ pub mod check;
 mod fmt;
 mod lsp;
 pub mod plan;
+mod progress;
 pub mod run;
 pub mod synth;
 
@@ -275,4 +276,59 @@ pub fn main() -> ExitCode {
         Command::Lsp => lsp::run(),
     };
     outcome.into()
+}
+
+/// A command line clap rejects: clap's own report (help and version are no
+/// errors), or with `--format json` the JSON form of TORPL.md section 4, a
+/// diagnostic E0008 in the pseudo-file `command line`. Exit code 2.
+fn usage_error(e: &clap::Error) -> Outcome {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let _ = e.print();
+        return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+            Outcome::BadInput
+        } else {
+            Outcome::Ok
+        };
+    }
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let json = args
+        .windows(2)
+        .any(|w| w[0] == "--format" && w[1] == "json")
+        || args.iter().any(|a| a == "--format=json");
+    if !json {
+        let _ = e.print();
+        return Outcome::BadInput;
+    }
+    let line = args.join(" ");
+    let mut files = crate::diag::Files::new();
+    let file = files.add("command line", line.as_str());
+    let rendered = e.render().to_string();
+    let message = rendered
+        .lines()
+        .next()
+        .unwrap_or("bad usage")
+        .trim_start_matches("error: ")
+        .to_string();
+    let mut d = crate::diag::Diagnostic::new(
+        crate::diag::Code::E0008,
+        file,
+        crate::diag::Span::new(0, line.len()),
+        message,
+    );
+    for extra in rendered
+        .lines()
+        .skip(1)
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+    {
+        d = d.note(extra.to_string());
+    }
+    check::print_diagnostics(&files, &[d], Format::Json);
+    Outcome::BadInput
 }

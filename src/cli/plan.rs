@@ -6,7 +6,7 @@
 use super::check::print_diagnostics;
 use super::{Format, Outcome};
 use crate::cell::{self, Cell, Criterion, Robot};
-use crate::diag::{Code, Diagnostic, FileId, Files, Span, render};
+use crate::diag::{Code, Diagnostic, Files, Span, render};
 use crate::plan::planned::{Motion, PlannedMove, Planner};
 use crate::plan::trajectory::{ENERGY_GRID, ENERGY_TIME_WEIGHT, Sample, TIME_GRID};
 use serde::Serialize;
@@ -111,12 +111,12 @@ pub fn run(args: &PlanArgs, format: Format) -> Outcome {
                 None => serde_json::json!({}),
             };
             out["diagnostics"] = all["diagnostics"].take();
-            println!("{out}");
+            super::out(&format!("{out}\n"));
         }
         Format::Human => {
             print_diagnostics(&r.files, &r.diagnostics, Format::Human);
             if let Some((_, human)) = &r.output {
-                print!("{human}");
+                super::out(human);
             }
         }
     }
@@ -137,11 +137,11 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
         Err(d) => return done(files, d, Outcome::BadInput),
     };
     let names: Vec<&str> = cell.position_names().collect();
-    let mut diagnostics = Vec::new();
+    let mut diagnostics = cell.warnings.clone();
     let mut index = |name: &str, flag: &str| match names.iter().position(|n| *n == name) {
         Some(i) => Some(i),
         None => {
-            diagnostics.push(unknown_position(&cell, file, name, flag));
+            diagnostics.push(unknown_position(&cell, &mut files, name, flag));
             None
         }
     };
@@ -319,13 +319,22 @@ fn planner_index(planner: &Planner, name: &str) -> usize {
         .unwrap_or(0)
 }
 
-fn unknown_position(cell: &Cell, file: FileId, name: &str, flag: &str) -> Diagnostic {
+/// E1002 for a `--from` or `--to` that names no position: it points at the
+/// argument itself, shown as a one-line "file" of the command line, since
+/// nothing in the cell file is wrong.
+fn unknown_position(cell: &Cell, files: &mut Files, name: &str, flag: &str) -> Diagnostic {
     let names: Vec<&str> = cell.position_names().collect();
-    Diagnostic::new(
+    let file = files.add("command line", format!("{flag} {name}"));
+    let at = flag.len() + 1;
+    let mut d = Diagnostic::new(
         Code::E1002,
         file,
-        Span::new(0, 0),
+        Span::new(at, at + name.len()),
         format!("`{flag} {name}`: the cell has no position `{name}`"),
     )
-    .note(format!("its positions are {}", names.join(", ")))
+    .primary("unknown position");
+    if let Some(s) = crate::diag::did_you_mean(name, names.iter().copied()) {
+        d = d.help(format!("did you mean `{s}`?"));
+    }
+    d.note(format!("the cell's positions: {}", names.join(", ")))
 }

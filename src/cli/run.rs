@@ -40,11 +40,11 @@ pub struct RunResult {
 pub fn run(args: &RunArgs, format: Format) -> Outcome {
     let r = execute(args);
     match format {
-        Format::Json => println!("{}", json(&r)),
+        Format::Json => super::out(&format!("{}\n", json(&r))),
         Format::Human => {
             print_diagnostics(&r.files, &r.diagnostics, Format::Human);
             if let Some(report) = &r.report {
-                print!("{}", report.human());
+                super::out(&report.human());
             }
         }
     }
@@ -108,6 +108,9 @@ pub fn execute(args: &RunArgs) -> RunResult {
         Some(&names),
     ));
     diagnostics.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
+    if diagnostics.iter().any(|d| d.code.unreadable_input()) {
+        return done(files, diagnostics, Outcome::BadInput);
+    }
     if diagnostics.iter().any(Diagnostic::is_error) {
         return done(files, diagnostics, Outcome::ProgramErrors);
     }
@@ -132,33 +135,37 @@ pub fn execute(args: &RunArgs) -> RunResult {
         .as_ref()
         .map(|n| n.text.to_string())
         .unwrap_or_else(|| stem(&args.file));
-    let outcome = match &args.trace {
-        None => interp::run(interp, &spec, args.stop, ()).map(|o| (o.report, o.ending)),
-        Some(trace_path) => {
-            let file = match std::fs::File::create(trace_path) {
-                Ok(f) => f,
-                Err(e) => {
-                    diagnostics.push(unwritable(&mut files, trace_path, &e));
-                    return done(files, diagnostics, Outcome::BadInput);
-                }
-            };
-            let trace = Trace::new(
-                std::io::BufWriter::new(file),
+    let trace = match &args.trace {
+        None => None,
+        Some(trace_path) => match std::fs::File::create(trace_path) {
+            Ok(f) => Some(Trace::new(
+                std::io::BufWriter::new(f),
                 positions.clone(),
                 parts,
                 cell.devices.len(),
-            );
-            match interp::run(interp, &spec, args.stop, trace) {
-                Ok(o) => {
-                    if let Err(e) = o.observer.finish() {
-                        diagnostics.push(unwritable(&mut files, trace_path, &e));
-                        return done(files, diagnostics, Outcome::BadInput);
-                    }
-                    Ok((o.report, o.ending))
-                }
-                Err(e) => Err(e),
+            )),
+            Err(e) => {
+                diagnostics.push(unwritable(&mut files, trace_path, &e));
+                return done(files, diagnostics, Outcome::BadInput);
             }
+        },
+    };
+    let progress = super::progress::RunProgress::new(cell.devices.len(), args.stop);
+    let outcome = match interp::run(interp, &spec, args.stop, (trace, progress)) {
+        Ok(o) => {
+            let (trace, progress) = o.observer;
+            if let Some(p) = progress {
+                p.finish();
+            }
+            if let (Some(trace), Some(trace_path)) = (trace, &args.trace)
+                && let Err(e) = trace.finish()
+            {
+                diagnostics.push(unwritable(&mut files, trace_path, &e));
+                return done(files, diagnostics, Outcome::BadInput);
+            }
+            Ok((o.report, o.ending))
         }
+        Err(e) => Err(e),
     };
     let (report, ending) = match outcome {
         Ok(r) => r,

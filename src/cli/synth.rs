@@ -21,33 +21,62 @@ pub struct SynthArgs {
 
 pub fn run(args: &SynthArgs) -> Outcome {
     let mut files = Files::new();
-    match execute(args, &mut files) {
+    // An output that cannot be written is found before the work, not after:
+    // open it for appending (which changes nothing in a file that exists),
+    // and remove what this made if the synthesis fails.
+    let created = match &args.output {
+        Some(path) => {
+            let existed = path.exists();
+            if let Err(e) = std::fs::OpenOptions::new()
+                .append(true)
+                .create(true)
+                .open(path)
+            {
+                let d = unwritable(&mut files, path, &e);
+                print_diagnostics(&files, &[d], Format::Human);
+                return Outcome::BadInput;
+            }
+            (!existed).then_some(path)
+        }
+        None => None,
+    };
+    let spinner = super::progress::spinner("synthesising: planning the moves, searching schedules");
+    let result = execute(args, &mut files);
+    spinner.finish_and_clear();
+    match result {
         Ok(s) => match &args.output {
             None => {
-                print!("{}", s.text);
+                super::out(&s.text);
                 Outcome::Ok
             }
             Some(path) => match std::fs::write(path, &s.text) {
                 Ok(()) => Outcome::Ok,
                 Err(e) => {
-                    let shown = path.display().to_string();
-                    let file = files.add(shown.clone(), "");
-                    let d = Diagnostic::new(
-                        Code::E0007,
-                        file,
-                        Span::new(0, 0),
-                        format!("cannot write `{shown}`: {e}"),
-                    );
+                    let d = unwritable(&mut files, path, &e);
                     print_diagnostics(&files, &[d], Format::Human);
                     Outcome::BadInput
                 }
             },
         },
         Err(diags) => {
+            if let Some(path) = created {
+                let _ = std::fs::remove_file(path);
+            }
             print_diagnostics(&files, &diags, Format::Human);
             Outcome::BadInput
         }
     }
+}
+
+fn unwritable(files: &mut Files, path: &Path, e: &std::io::Error) -> Diagnostic {
+    let shown = path.display().to_string();
+    let file = files.add(shown.clone(), "");
+    Diagnostic::new(
+        Code::E0007,
+        file,
+        Span::new(0, 0),
+        format!("cannot write `{shown}`: {e}"),
+    )
 }
 
 /// Reads the cell and synthesises the program, without printing.

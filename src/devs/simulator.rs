@@ -24,6 +24,38 @@ pub trait Observer<M: Atomic> {
 
 impl<M: Atomic> Observer<M> for () {}
 
+/// An observer that may be absent.
+impl<M: Atomic, O: Observer<M>> Observer<M> for Option<O> {
+    #[inline]
+    fn internal(&mut self, t: f64, i: usize, y: Option<&M::Y>, s: &M::S) {
+        if let Some(o) = self {
+            o.internal(t, i, y, s);
+        }
+    }
+
+    #[inline]
+    fn external(&mut self, t: f64, j: usize, from: usize, x: &M::X, s: &M::S) {
+        if let Some(o) = self {
+            o.external(t, j, from, x, s);
+        }
+    }
+}
+
+/// Two observers, each told everything, the first first.
+impl<M: Atomic, A: Observer<M>, B: Observer<M>> Observer<M> for (A, B) {
+    #[inline]
+    fn internal(&mut self, t: f64, i: usize, y: Option<&M::Y>, s: &M::S) {
+        self.0.internal(t, i, y, s);
+        self.1.internal(t, i, y, s);
+    }
+
+    #[inline]
+    fn external(&mut self, t: f64, j: usize, from: usize, x: &M::X, s: &M::S) {
+        self.0.external(t, j, from, x, s);
+        self.1.external(t, j, from, x, s);
+    }
+}
+
 impl<M: Atomic, O: Observer<M>> Observer<M> for &mut O {
     #[inline]
     fn internal(&mut self, t: f64, i: usize, y: Option<&M::Y>, s: &M::S) {

@@ -89,6 +89,12 @@ codes! {
     /// cannot be created or written. The command exits with code 2.
     E0007 "unwritable-file" Error "an output file cannot be written";
 
+    /// The command line is wrong: an unknown flag, a missing or malformed
+    /// value (`--horizon -1`). Printed as clap's usage report, or, with
+    /// `--format json`, as this diagnostic in the pseudo-file `command line`.
+    /// The command exits with code 2.
+    E0008 "bad-usage" Error "bad command line";
+
     // ---- E01xx: syntax ----------------------------------------------------------
 
     /// The parser found a token where the grammar allows none of that kind. The
