@@ -7,6 +7,7 @@
 mod book;
 mod cell_files;
 mod devs_kernel;
+mod hostile;
 mod interp_closed_forms;
 mod interp_generator;
 mod line_devices;

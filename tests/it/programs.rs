@@ -51,7 +51,8 @@ fn every_error_program_reports_its_code_and_matches_its_snapshot() {
             path.display(),
             diags.iter().map(|d| d.code.as_str()).collect::<Vec<_>>()
         );
-        let file_level = ["E0001", "E0002", "E0201"].contains(&code.as_str());
+        // A file that cannot be read as TORPL text exits 2, as bad input.
+        let file_level = ["E0001", "E0002", "E0003", "E0201"].contains(&code.as_str());
         let want = if file_level {
             Outcome::BadInput
         } else {

@@ -80,9 +80,9 @@ fn a_program_without_a_cell_is_bad_input() {
 }
 
 /// `torpl check` finds each runtime error before the run, as a reachable
-/// state with its trace (snapshots `verify-*.snap`). A WAIT's TIMEOUT is the
-/// one exception: verification covers every timing, so it does not report
-/// timeouts; that program never delivers a part (E3008) instead. Geometry
+/// state with its trace (snapshots `verify-*.snap`), a WAIT's TIMEOUT
+/// included: verification covers every timing, so a WAIT whose condition
+/// can be false may time out (E3007). Geometry
 /// and dynamics (E4xxx, E5xxx) are the planners' to find: `torpl check`
 /// does not plan moves, so those programs check clean.
 #[test]
@@ -100,14 +100,10 @@ fn every_runtime_error_is_found_by_check_with_its_trace() {
             assert_eq!(outcome, Outcome::Ok, "{name}");
             continue;
         }
-        let code = match name
+        let code = name
             .split('-')
             .next()
-            .expect("a code before the first dash")
-        {
-            "E3007" => "E3008",
-            c => c,
-        };
+            .expect("a code before the first dash");
         let (files, diags, outcome) =
             torpl::driver::check::check_files(std::slice::from_ref(&path), None);
         let codes: Vec<&str> = diags
