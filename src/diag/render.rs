@@ -293,7 +293,10 @@ mod tests {
     #[test]
     fn offsets_inside_and_after_a_cut_map_onto_the_cut_text() {
         let text = format!("{}X{}\nnext", "a".repeat(500), "b".repeat(500));
-        let spans = vec![std::ops::Range { start: 500, end: 501 }];
+        let spans = vec![std::ops::Range {
+            start: 500,
+            end: 501,
+        }];
         let e = elide(&text, &spans).expect("a long line");
         let x = e.map(500);
         assert_eq!(&e.text[x..x + 1], "X");
