@@ -49,6 +49,10 @@ pub fn format(parse: &Parse, text: &str) -> Option<String> {
         end_at,
     };
     p.program(&parse.program);
+    // A leading byte-order mark, which the lexer skips, stays.
+    if text.starts_with('\u{feff}') {
+        p.out.insert(0, '\u{feff}');
+    }
     Some(p.out)
 }
 
