@@ -1,38 +1,31 @@
-//! The path planner's speed: plan time, nodes expanded and collision checks
-//! for every move of the mill-lathe example (the 7 kinds of move its programs
-//! make, and two long swings they do not, each from the configuration the
-//! previous move ends in, eq. 49) and of a cluttered scene (the mill-lathe
-//! cell with 12 more obstacles), at 1-degree joint steps. The figures of each
-//! move are printed once, with the totals of all and of the example's 7;
-//! criterion times the whole set.
+//! The path planner's speed (issue 19's targets), cold: every iteration
+//! builds a new planner, so nothing is reused from one iteration to the next
+//! (no plan cache, no target scan, no start configuration).
+//!
+//! - `mill-lathe 24 device pairs`: the 12 ordered pairs of the mill-lathe
+//!   cell's 4 devices, empty and holding, each from the configuration
+//!   `torpl plan --from P` starts in ([`Planner::start_at`]: where the EMPTY
+//!   move from parking to P ends), the search of those start configurations
+//!   included. Target: under 0.5 s together on one thread, no move over
+//!   100 ms.
+//! - `wall 1deg`: the wall scene of the planning tests (`tests/it/plan.rs`)
+//!   at 1-degree steps, A -> E empty and holding around the wall, from
+//!   A's start configuration. Target: under 0.2 s.
+//! - `mill-lathe example chain`: the moves of the example's cycle, each from
+//!   where the previous one ended (eq. 49), as `torpl run` makes them.
+//!
+//! Each set's per-move figures (plan time, nodes expanded, collision checks,
+//! path length) are printed once before criterion times it.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::time::Instant;
 use torpl::cell::{self, Cell};
 use torpl::diag::{FileId, Files};
+use torpl::plan::kinematics::Grid;
 use torpl::plan::planned::Planner;
 
 mod common;
-use common::{CELL, MOVES};
-
-/// The moves of [`MOVES`] that none of the example's programs
-/// (`programs/mill-lathe/*.torpl`) make: the rest are the example's moves.
-const NOT_IN_THE_EXAMPLE: &[(&str, &str, bool)] = &[("A", "I", false), ("O", "I", false)];
-
-fn cluttered(text: &str) -> String {
-    // 12 posts on a ring 1.45 m out and 0.4 m high, among the devices'
-    // bodies (TOML takes more [[obstacle]] tables after the others).
-    let mut s = text.to_string();
-    for k in 0..12 {
-        let a = (f64::from(k) * 30.0 + 10.0).to_radians();
-        s.push_str(&format!(
-            "\n[[obstacle]]\nname = \"post{k}\"\n[[obstacle.body]]\nbox = [0.1, 0.1, 0.4]\nat = [{:.3}, {:.3}, 0.2]\n",
-            1.45 * a.cos(),
-            1.45 * a.sin()
-        ));
-    }
-    s
-}
+use common::{CELL, MOVES, plan_scenes};
 
 fn load(name: &str, text: &str) -> (Cell, FileId) {
     let mut files = Files::new();
@@ -43,62 +36,79 @@ fn load(name: &str, text: &str) -> (Cell, FileId) {
     }
 }
 
-/// Plans every move in order, each from where the last ended; prints and
-/// returns the per-move figures.
-fn plan_all(cell: &Cell, file: FileId, print: bool) -> f64 {
+/// One move of a set: from, to, holding, and whether it starts where the
+/// previous move of the set ended (else at [`Planner::start_at`]).
+type Move = (String, String, bool, bool);
+
+fn device_pairs(cell: &Cell) -> Vec<Move> {
+    let names: Vec<String> = cell.devices.iter().map(|d| d.name.clone()).collect();
+    let mut moves = Vec::new();
+    for holding in [false, true] {
+        for a in &names {
+            for b in names.iter().filter(|b| *b != a) {
+                moves.push((a.clone(), b.clone(), holding, false));
+            }
+        }
+    }
+    moves
+}
+
+/// Plans every move of `moves` with a new planner; returns the total wall
+/// time in ms, and prints each move's figures if `print`.
+fn plan_set(cell: &Cell, file: FileId, moves: &[Move], print: bool) -> f64 {
+    let started = Instant::now();
     let planner = Planner::new(cell, file);
-    let idx = |n: &str| cell.position_names().position(|p| p == n).unwrap_or(0);
-    let mut here = (planner.parking(), planner.c_park().ok());
-    let mut total = 0.0;
-    let (mut example_total, mut example_moves) = (0.0, 0);
+    let idx = |n: &str| {
+        cell.position_names()
+            .position(|p| p == n)
+            .unwrap_or_else(|| panic!("no position {n}"))
+    };
+    let mut here: Option<(usize, Grid)> = None;
     let mut times = Vec::new();
-    for &(from, to, holding) in MOVES {
+    let mut lengths = 0.0;
+    for (from, to, holding, chained) in moves {
         let (f, t) = (idx(from), idx(to));
         let c_init = match here {
-            (p, Some(c)) if p == f => c,
+            Some((p, c)) if *chained && p == f => c,
             _ => match planner.start_at(f) {
                 Ok(c) => c,
                 Err(d) => panic!("{from}: {}", d.message),
             },
         };
-        let started = Instant::now();
-        let before = planner.scene.exact_tests();
-        match planner.plan(f, t, holding, &c_init) {
-            Ok(m) => {
-                let ms = started.elapsed().as_secs_f64() * 1e3;
-                total += ms;
-                times.push(ms);
-                if !NOT_IN_THE_EXAMPLE.contains(&(from, to, holding)) {
-                    example_total += ms;
-                    example_moves += 1;
-                }
-                if print {
-                    println!(
-                        "{:>8} -> {:<2} {:<7}  {:8.1} ms  {:8} nodes  {:8} checks  {:8} exact  {:.3} m",
-                        from,
-                        to,
-                        if holding { "holding" } else { "empty" },
-                        ms,
-                        m.path.nodes_expanded,
-                        m.path.collision_checks,
-                        planner.scene.exact_tests() - before,
-                        m.path.effector_length
-                    );
-                }
-                here = (t, Some(m.path.c_final()));
-            }
+        let at = Instant::now();
+        let m = match planner.plan(f, t, *holding, &c_init) {
+            Ok(m) => m,
             Err(d) => panic!("{from} -> {to}: {}", d.message),
+        };
+        let ms = at.elapsed().as_secs_f64() * 1e3;
+        times.push(ms);
+        lengths += m.path.effector_length;
+        if print {
+            println!(
+                "  {:>8} -> {:<8} {:<7}  {:8.1} ms  {:8} nodes  {:8} checks  {:.6} m",
+                from,
+                to,
+                if *holding { "holding" } else { "empty" },
+                ms,
+                m.path.nodes_expanded,
+                m.path.collision_checks,
+                m.path.effector_length
+            );
         }
+        here = Some((t, m.path.c_final()));
     }
+    let total = started.elapsed().as_secs_f64() * 1e3;
     if print {
+        let searches: f64 = times.iter().sum();
         times.sort_by(f64::total_cmp);
         println!(
-            "  median {:.1} ms, max {:.1} ms, total {:.1} ms; the {} moves the example's programs make: {:.1} ms",
+            "  {} moves: {:.1} ms in all (the planner built, the start configurations searched), {:.1} ms in the moves' searches; median {:.1} ms, max {:.1} ms; path lengths sum to {:.6} m",
+            times.len(),
+            total,
+            searches,
             times[times.len() / 2],
             times[times.len() - 1],
-            total,
-            example_moves,
-            example_total
+            lengths
         );
     }
     total
@@ -107,22 +117,33 @@ fn plan_all(cell: &Cell, file: FileId, print: bool) -> f64 {
 fn bench(c: &mut Criterion) {
     let text = std::fs::read_to_string(CELL).unwrap_or_default();
     let (mill, mf) = load(CELL, &text);
-    let clut = cluttered(&text);
-    let (busy, bf) = load("cluttered", &clut);
-    println!(
-        "mill-lathe ({} bodies):",
-        mill.devices.len() + mill.obstacles.len()
-    );
-    plan_all(&mill, mf, true);
-    println!("cluttered ({} obstacles):", busy.obstacles.len());
-    plan_all(&busy, bf, true);
+    let pairs = device_pairs(&mill);
+    let wall_text = plan_scenes::cell_text(1.0, "parking", plan_scenes::WALL);
+    let (wall, wf) = load("wall", &wall_text);
+    let around: Vec<Move> = [false, true]
+        .into_iter()
+        .map(|h| ("A".to_string(), "E".to_string(), h, false))
+        .collect();
+    let chain: Vec<Move> = MOVES
+        .iter()
+        .map(|&(f, t, h)| (f.to_string(), t.to_string(), h, true))
+        .collect();
+    println!("mill-lathe, 24 device pairs:");
+    plan_set(&mill, mf, &pairs, true);
+    println!("wall scene at 1 deg, A -> E around the wall:");
+    plan_set(&wall, wf, &around, true);
+    println!("mill-lathe, the example's chain of moves:");
+    plan_set(&mill, mf, &chain, true);
     let mut g = c.benchmark_group("plan");
     g.sample_size(10);
-    g.bench_function("mill-lathe every move", |b| {
-        b.iter(|| plan_all(&mill, mf, false))
+    g.bench_function("mill-lathe 24 device pairs", |b| {
+        b.iter(|| plan_set(&mill, mf, &pairs, false))
     });
-    g.bench_function("cluttered every move", |b| {
-        b.iter(|| plan_all(&busy, bf, false))
+    g.bench_function("wall 1deg", |b| {
+        b.iter(|| plan_set(&wall, wf, &around, false))
+    });
+    g.bench_function("mill-lathe example chain", |b| {
+        b.iter(|| plan_set(&mill, mf, &chain, false))
     });
     g.finish();
 }

@@ -17,3 +17,9 @@ pub const MOVES: &[(&str, &str, bool)] = &[
     ("B", "I", false),
     ("O", "I", false),
 ];
+
+/// The scenes of the planning tests (a three-device cell at any joint step,
+/// and a wall to go around it).
+#[allow(dead_code)] // Each bench binary includes this module; only the plan bench uses the scenes.
+#[path = "../../tests/it/plan_scenes.rs"]
+pub mod plan_scenes;

@@ -7,6 +7,7 @@
 //! unreachable, colliding and walled-in targets give their diagnostics
 //! within the budget.
 
+use super::plan_scenes::{WALL, cell_text};
 use std::collections::{BinaryHeap, HashMap};
 use std::time::{Duration, Instant};
 use torpl::cell::{self, Cell, MAX_JOINTS};
@@ -15,70 +16,6 @@ use torpl::plan::kinematics::Grid;
 use torpl::plan::path::{Budget, PathStar, Search};
 use torpl::plan::planned::{PlannedMoves, Planner};
 use torpl::plan::{Criterion, MoveQuery, MoveSource, MoveTimeSource};
-
-/// A cell of three devices around a 3-joint arm (links 0.7 m and 0.6 m, the
-/// shoulder 0.5 m up): I at yaw -90 deg, A at +90 deg, O at 180 deg, each
-/// 0.9 m out at 0.8 m high, with no bodies; `extra` is appended (obstacles,
-/// positions), `parking` is where the robot starts, `step` the joint step in
-/// degrees.
-fn cell_text(step: f64, parking: &str, extra: &str) -> String {
-    format!(
-        r#"
-name = "plan-test"
-[[part]]
-name = "p"
-mass = 1
-size = [0.08, 0.08, 0.12]
-[[device]]
-name = "I"
-kind = "feeder"
-position = [0.0, -0.9, 0.8]
-[[device]]
-name = "A"
-kind = "machine"
-position = [0.0, 0.9, 0.8]
-tooling_time = 60
-[[device]]
-name = "O"
-kind = "output"
-position = [-0.9, 0.0, 0.8]
-[[position]]
-name = "parking"
-position = [0.3, 0.0, 1.3]
-[[position]]
-name = "E"
-position = [0.9, 0.0, 0.8]
-{extra}
-[robot]
-base_height = 0.5
-link_radius = 0.04
-pickup_time = 1
-place_time = 1
-parking = "{parking}"
-[[robot.joint]]
-min_deg = -180
-max_deg = 180
-step_deg = {step}
-torque_max = 100
-[[robot.joint]]
-min_deg = -30
-max_deg = 80
-step_deg = {step}
-torque_max = 200
-[[robot.joint]]
-min_deg = -160
-max_deg = 160
-step_deg = {step}
-torque_max = 100
-[[robot.link]]
-length = 0.7
-mass = 8
-[[robot.link]]
-length = 0.6
-mass = 5
-"#
-    )
-}
 
 fn load(text: &str) -> Cell {
     let mut files = Files::new();
@@ -94,18 +31,6 @@ fn index(cell: &Cell, name: &str) -> usize {
         .position(|n| n == name)
         .unwrap_or_else(|| panic!("no position {name}"))
 }
-
-/// A wall across the straight line from A (yaw 90 deg) to E (yaw 0 deg):
-/// 0.1 m thick, from 0.35 m to 1.15 m out along yaw 45 deg, 2 m high (the arm
-/// reaches 1.8 m).
-const WALL: &str = r#"
-[[obstacle]]
-name = "wall"
-[[obstacle.body]]
-box = [0.1, 0.8, 2.0]
-at = [0.53, 0.53, 1.0]
-rpy_deg = [0, 0, -45]
-"#;
 
 fn plan(
     cell: &Cell,
@@ -443,4 +368,71 @@ fn run_uses_planned_moves_and_caches_them() {
     let straight =
         (moves.planner.point(index(&cell, "A")) - moves.planner.point(index(&cell, "I"))).norm();
     assert!(there.path_length >= straight - moves.planner.tolerance);
+}
+
+/// The cells of `tests/plan/optimal-costs.txt` by the name its lines use.
+fn recorded_cell(name: &str) -> Option<Cell> {
+    let text = match name {
+        "mill-lathe" => std::fs::read_to_string("programs/mill-lathe/mill-lathe.cell.toml").ok()?,
+        "five-machine" => {
+            std::fs::read_to_string("programs/five-machine/five-machine.cell.toml").ok()?
+        }
+        "wall2" => cell_text(2.0, "parking", WALL),
+        "wall3" => cell_text(3.0, "parking", WALL),
+        _ => return None,
+    };
+    Some(load(&text))
+}
+
+/// Plans every move of `tests/plan/optimal-costs.txt` whose cell `keep`
+/// accepts, from where `torpl plan --from` starts, and compares its cost
+/// with the one recorded there.
+fn costs_equal_the_recorded_ones(keep: impl Fn(&str) -> bool) {
+    let data = std::fs::read_to_string("tests/plan/optimal-costs.txt")
+        .expect("the recorded costs are part of the repository");
+    let mut planners: HashMap<String, (Cell, Planner)> = HashMap::new();
+    let mut compared = 0;
+    for line in data.lines().filter(|l| !l.starts_with('#') && !l.is_empty()) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let [name, from, to, how, cost] = w[..] else {
+            panic!("a line of five words: {line}");
+        };
+        if !keep(name) {
+            continue;
+        }
+        let (cell, planner) = planners.entry(name.to_string()).or_insert_with(|| {
+            let cell = recorded_cell(name).unwrap_or_else(|| panic!("no cell {name}"));
+            let planner = Planner::new(&cell, FileId(0));
+            (cell, planner)
+        });
+        let (f, t) = (index(cell, from), index(cell, to));
+        let want: f64 = cost.parse().expect("a cost");
+        let path = planner
+            .start_at(f)
+            .and_then(|c| planner.plan(f, t, how == "holding", &c))
+            .unwrap_or_else(|d| panic!("{line}: {}", d.message))
+            .path;
+        assert!(
+            (path.effector_length - want).abs() <= 1e-9,
+            "{name} {from} -> {to} {how}: {} m, recorded {want} m",
+            path.effector_length
+        );
+        compared += 1;
+    }
+    assert!(compared >= 10, "only {compared} moves compared");
+}
+
+#[test]
+fn mill_lathe_paths_cost_what_the_previous_planner_found() {
+    costs_equal_the_recorded_ones(|name| name == "mill-lathe");
+}
+
+#[test]
+fn five_machine_paths_cost_what_the_previous_planner_found() {
+    costs_equal_the_recorded_ones(|name| name == "five-machine");
+}
+
+#[test]
+fn wall_scene_paths_cost_what_the_previous_planner_found() {
+    costs_equal_the_recorded_ones(|name| name.starts_with("wall"));
 }
