@@ -286,21 +286,30 @@ impl Arm {
     }
 
     /// Every grid configuration whose effector lies within `radius` of `p`,
-    /// with its distance, nearest first; and the distance of the nearest grid
-    /// configuration to `p` (also when it is farther than `radius`). `None`
-    /// when the planar grid holds more than `limit` configurations (the scan
-    /// would be too slow). Joint 1 is searched around the directions towards
-    /// `p` (and away from it, for an arm bent back over its base).
+    /// with its distance, nearest first (at most [`NEAR_LIMIT`] of them, the
+    /// nearest); and the distance of the nearest grid configuration to `p`
+    /// (also when it is farther than `radius`; infinite for a point with a
+    /// coordinate that is not finite). `None` when the planar grid holds more
+    /// than `limit` configurations (the scan would be too slow). Joint 1 is
+    /// searched around the directions towards `p` (and away from it, for an
+    /// arm bent back over its base).
     pub fn near(&self, p: &Vector3<f64>, radius: f64, limit: u64) -> Option<Near> {
         if self.planar_size() > limit {
             return None;
         }
-        let rt = (p.x * p.x + p.y * p.y).sqrt();
+        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+            return Some(Near {
+                nearest: f64::INFINITY,
+                within: Vec::new(),
+            });
+        }
         let theta = p.y.atan2(p.x);
-        let dz = p.z - self.base_height;
         let mut c: Grid = [0; MAX_JOINTS];
         let mut nearest = f64::INFINITY;
         let mut within = Vec::new();
+        // The joint-1 indices of this planar configuration already collected.
+        let mut seen = vec![false; self.count[0] as usize + 1];
+        let mut marked: Vec<i32> = Vec::new();
         loop {
             let (rho, h) = self.planar(&c);
             let ideal = if rho >= 0.0 {
@@ -310,43 +319,49 @@ impl Arm {
             };
             // Candidate joint-1 indices: the grid angles next to the ideal
             // direction, over the turns joint 1's range may cover.
-            let mut best = f64::INFINITY;
             for turn in -2..=2 {
                 let a = ideal + f64::from(turn) * std::f64::consts::TAU;
                 let x = (a - self.min[0]) / self.step[0];
                 let lo = (x.floor() as i64).clamp(0, i64::from(self.count[0])) as i32;
                 let hi = (x.ceil() as i64).clamp(0, i64::from(self.count[0])) as i32;
                 for j in [lo, hi] {
-                    let d = self.distance_at(j, rho, h, rt, theta, dz);
-                    best = best.min(d);
-                    if d <= radius {
-                        // Walk outwards while still within the radius.
-                        for dir in [-1, 1] {
-                            let mut k = j;
-                            loop {
-                                let dk = self.distance_at(k, rho, h, rt, theta, dz);
-                                if dk > radius {
-                                    break;
-                                }
-                                let mut g = c;
-                                g[0] = k;
-                                within.push((dk, g));
-                                k += dir;
-                                if k < 0 || k > self.count[0] {
-                                    break;
-                                }
+                    let d = self.distance_at(j, rho, h, p);
+                    nearest = nearest.min(d);
+                    if d > radius || seen[j as usize] {
+                        continue;
+                    }
+                    // Walk outwards while within the radius: the indices
+                    // within it next to j form one run, collected once.
+                    for dir in [-1, 1] {
+                        let mut k = j + if dir > 0 { 1 } else { 0 };
+                        while (0..=self.count[0]).contains(&k) && !seen[k as usize] {
+                            let dk = self.distance_at(k, rho, h, p);
+                            if dk > radius {
+                                break;
                             }
+                            seen[k as usize] = true;
+                            marked.push(k);
+                            let mut g = c;
+                            g[0] = k;
+                            within.push((dk, g));
+                            k += dir;
                         }
                     }
                 }
             }
-            nearest = nearest.min(best);
+            for k in marked.drain(..) {
+                seen[k as usize] = false;
+            }
+            if within.len() > 2 * NEAR_LIMIT {
+                within.sort_by(|a, b| a.0.total_cmp(&b.0));
+                within.truncate(NEAR_LIMIT);
+            }
             // Next planar configuration (odometer over joints 2..n).
             let mut i = 1;
             loop {
                 if i >= self.n {
                     within.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    within.dedup_by(|a, b| a.1 == b.1);
+                    within.truncate(NEAR_LIMIT);
                     return Some(Near { nearest, within });
                 }
                 if c[i] < self.count[i] {
@@ -359,12 +374,20 @@ impl Arm {
         }
     }
 
-    fn distance_at(&self, j1: i32, rho: f64, h: f64, rt: f64, theta: f64, dz: f64) -> f64 {
-        let q1 = self.min[0] + f64::from(j1) * self.step[0];
-        let d2 = rt * rt + rho * rho - 2.0 * rt * rho * (q1 - theta).cos() + (dz - h) * (dz - h);
-        d2.max(0.0).sqrt()
+    /// The distance from `p` to the effector with joint 1 at index `j1` and
+    /// the planar joints at (ρ, h): from the coordinates' differences, so that
+    /// a far point gives a far (possibly infinite) distance, never NaN.
+    fn distance_at(&self, j1: i32, rho: f64, h: f64, p: &Vector3<f64>) -> f64 {
+        let (c1, s1) = self.trig[0][j1 as usize];
+        let d = Vector3::new(rho * c1 - p.x, rho * s1 - p.y, self.base_height + h - p.z);
+        d.norm()
     }
 }
+
+/// The most configurations [`Arm::near`] returns (the nearest ones): it
+/// bounds the scan's memory for arms with many joints, whose configurations
+/// within the tolerance of one point can be countless.
+pub const NEAR_LIMIT: usize = 1 << 20;
 
 /// The answer of [`Arm::near`].
 #[derive(Clone, Debug)]
@@ -474,5 +497,34 @@ pub(crate) mod tests {
             .near(&Vector3::new(3.0, 0.0, 0.5), eps, u64::MAX)
             .unwrap();
         assert!((far.nearest - 1.7).abs() < 1e-3 && far.within.is_empty());
+    }
+
+    #[test]
+    fn near_is_bounded_for_far_points_and_lists_each_configuration_once() {
+        let arm = Arm::new(&robot(1.0));
+        let eps = arm.tolerance();
+        // 1e308 once made every distance NaN, taken for 0: the scan listed
+        // the whole grid many times over (a 2.4 GB allocation).
+        for p in [
+            Vector3::new(1e308, 0.0, 0.5),
+            Vector3::new(-1e308, 1e308, 1e308),
+            Vector3::new(f64::NAN, 0.0, 0.0),
+            Vector3::new(f64::INFINITY, 0.0, 0.0),
+        ] {
+            let near = arm.near(&p, eps, u64::MAX).unwrap();
+            assert!(near.within.is_empty(), "{p:?}");
+            assert!(near.nearest > 1e300, "{p:?}: {}", near.nearest);
+        }
+        // A point on the base axis: every joint-1 angle of a planar
+        // configuration that reaches it is within, each once.
+        let on_axis = Vector3::new(0.0, 0.0, 0.5 + 1.3);
+        let near = arm.near(&on_axis, eps, u64::MAX).unwrap();
+        let mut grids: Vec<Grid> = near.within.iter().map(|w| w.1).collect();
+        let n = grids.len();
+        assert!(n > usize::try_from(arm.grid_max(0)).unwrap(), "{n}");
+        grids.sort_unstable();
+        grids.dedup();
+        assert_eq!(grids.len(), n, "a configuration listed twice");
+        assert!(near.within.windows(2).all(|w| w[0].0 <= w[1].0));
     }
 }
