@@ -11,9 +11,7 @@ use crate::diag::{Code, Diagnostic, Files, Span, render};
 use crate::driver::input::{Cells, cell_path, load_program};
 use crate::interp::{self, Ending};
 use crate::line::Stop;
-use crate::plan::estimate::CellMoveTimes;
 use crate::plan::planned::PlannedMoves;
-use crate::plan::{MoveQuery, MoveTime, MoveTimeSource};
 use crate::report::trace::Trace;
 use crate::report::{RunEnd, RunReport};
 use std::path::{Path, PathBuf};
@@ -113,7 +111,9 @@ pub fn execute(args: &RunArgs) -> RunResult {
     }
     let criterion = args.criterion.unwrap_or(cell.motion.criterion);
     let cell_file = cells.file(&path).unwrap_or_default();
-    let moves = planned_moves(&cell, cell_file, &loaded, criterion, args.stop);
+    // Moves are planned as the interpreter first meets them (and cached): a
+    // run whose every move is overridden searches nothing.
+    let moves = PlannedMoves::new(&cell, cell_file);
     let interp =
         match interp::interpreter(loaded.file, &loaded.parse.program, &cell, &moves, criterion) {
             Ok(i) => i,
@@ -195,67 +195,6 @@ pub fn execute(args: &RunArgs) -> RunResult {
         diagnostics,
         report: Some(report),
         outcome,
-    }
-}
-
-/// The move-time source of the run: the cell's overrides, else planned paths.
-/// A first run with the straight-line estimate finds the kinds of move the
-/// program makes; they are planned in parallel before the real run, which
-/// plans on demand (and caches) any move the first run did not make.
-fn planned_moves(
-    cell: &crate::cell::Cell,
-    cell_file: crate::diag::FileId,
-    loaded: &crate::driver::input::Loaded,
-    criterion: Criterion,
-    stop: Stop,
-) -> PlannedMoves {
-    let recorder = Recorder {
-        estimate: CellMoveTimes::new(cell),
-        kinds: std::sync::Mutex::new(std::collections::BTreeSet::new()),
-    };
-    if let Ok(i) = interp::interpreter(
-        loaded.file,
-        &loaded.parse.program,
-        cell,
-        &recorder,
-        criterion,
-    ) {
-        let spec = interp::line_spec(cell);
-        // A failing first run only leaves moves for the real run to plan.
-        let _ = interp::run(i, &spec, stop, ());
-    }
-    let kinds: Vec<(usize, usize, bool)> = recorder
-        .kinds
-        .into_inner()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-        .into_iter()
-        .collect();
-    let moves = PlannedMoves::new(cell, cell_file);
-    moves.prepare(&kinds, PREPARE_ROUNDS, criterion);
-    moves
-}
-
-/// At most this many rounds of parallel planning before the run (each round
-/// plans the moves from the start configurations the round before reached).
-const PREPARE_ROUNDS: usize = 4;
-
-/// The straight-line estimate, noting every kind of move asked for.
-struct Recorder {
-    estimate: CellMoveTimes,
-    kinds: std::sync::Mutex<std::collections::BTreeSet<(usize, usize, bool)>>,
-}
-
-impl MoveTimeSource for Recorder {
-    fn positions(&self) -> usize {
-        self.estimate.positions()
-    }
-
-    fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
-        self.kinds
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
-            .insert((q.from, q.to, q.holding));
-        self.estimate.move_time(q)
     }
 }
 
