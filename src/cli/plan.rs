@@ -74,8 +74,10 @@ pub struct PlannerJson {
     pub edge_checks: u32,
     /// How much every shape is grown in the tests (m).
     pub edge_margin: f64,
+    /// The configurations a search may expand before E4004.
     pub node_budget: u64,
-    pub time_budget_s: f64,
+    /// The wall-clock safety net (s) before E4006.
+    pub time_limit_s: f64,
 }
 
 /// The JSON object of `torpl plan`.
@@ -229,7 +231,7 @@ fn planner_json(planner: &Planner, holding: bool) -> PlannerJson {
         edge_checks: edge.steps,
         edge_margin: edge.margin,
         node_budget: planner.budget.nodes,
-        time_budget_s: planner.budget.time.as_secs_f64(),
+        time_limit_s: planner.budget.time.as_secs_f64(),
     }
 }
 

@@ -334,13 +334,22 @@ codes! {
     E4003 "goal-in-collision" Error "every configuration at the target collides";
 
     /// A* found no collision-free path: every configuration reachable from the
-    /// start was expanded (the target is walled in), or the node or time
-    /// budget ran out first. The message gives the nodes expanded.
+    /// start was expanded (the target is walled in), or the node budget
+    /// (3,000,000 expanded configurations) ran out first. The verdict depends
+    /// on the input alone. The message gives the nodes expanded.
     E4004 "no-path" Error "no collision-free path";
 
     /// The planner takes arms of at most 8 joints whose joint grid (the product
     /// of the joints' step counts) can be indexed in 128 bits.
     E4005 "arm-too-large-to-plan" Error "the arm is too large for the path planner";
+
+    /// The path search ran into the planner's wall-clock limit (300 s) before
+    /// its node budget. The limit is only a safety net for inputs whose every
+    /// node is slow to expand (a scene of very many bodies): unlike E4004,
+    /// this verdict depends on the machine's speed and load. Simplify the
+    /// scene, or make the joint steps coarser.
+    E4006 "planning-time-limit" Error "the path search ran out of time";
+
 
     // ---- E5xxx: dynamics ----------------------------------------------------------
     //

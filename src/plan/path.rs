@@ -31,7 +31,8 @@
 //!   is taken from the queue ([`EdgeCheck`]). An edge whose check fails is
 //!   remembered, and its end is offered again from its other closed
 //!   neighbours, so that laziness loses no path.
-//! - A node budget and a time budget end a hopeless search.
+//! - A node budget ends a hopeless search; a wall-clock limit is only a
+//!   safety net, with its own failure.
 //!
 //! The search state (g, the collision and clear flags, the input from the
 //! parent) is kept per configuration in one flat array of 8-byte entries
@@ -52,20 +53,32 @@ use std::time::{Duration, Instant};
 /// The most joints the planner takes: 3^8 - 1 = 6,560 successors per node.
 pub const MAX_PLAN_JOINTS: usize = 8;
 
-/// When a search gives up.
+/// When a search gives up. The node budget decides a search's verdict, so
+/// that the verdict depends on the input alone; the time limit is only a
+/// safety net against inputs whose every node is slow to expand, and a
+/// search it stops says that it was the clock ([`Failure::TimeLimit`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Budget {
     /// Nodes expanded (taken from the queue, found feasible and closed).
     pub nodes: u64,
+    /// The wall-clock safety net.
     pub time: Duration,
 }
 
+/// The node budget of a search.
+pub const NODE_BUDGET: u64 = 3_000_000;
+
+/// The wall-clock safety net of a search: far beyond what the node budget
+/// takes on any machine (a few seconds), so that it ends only searches whose
+/// nodes are pathologically slow.
+pub const TIME_LIMIT: Duration = Duration::from_secs(300);
+
 impl Default for Budget {
-    /// 3,000,000 nodes or 60 s, whichever comes first.
+    /// [`NODE_BUDGET`] nodes, with the [`TIME_LIMIT`] safety net.
     fn default() -> Budget {
         Budget {
-            nodes: 3_000_000,
-            time: Duration::from_secs(60),
+            nodes: NODE_BUDGET,
+            time: TIME_LIMIT,
         }
     }
 }
@@ -143,11 +156,15 @@ pub enum Failure {
     StartCollides(Hit),
     /// The arm has more than [`MAX_PLAN_JOINTS`] joints, or a grid too large to index.
     TooLarge,
-    /// No terminal configuration was reached: the budget ran out, or
+    /// No terminal configuration was reached: the node budget ran out, or
     /// (`exhausted`) every configuration reachable from c_init was expanded.
     NoPath {
         nodes_expanded: u64,
         exhausted: bool,
+    },
+    /// The wall-clock safety net stopped the search first.
+    TimeLimit {
+        nodes_expanded: u64,
         elapsed: Duration,
     },
 }
@@ -738,12 +755,15 @@ impl Search<'_> {
             if (effector - self.goal).norm() <= self.tolerance {
                 return Ok(self.path(&store, e, &decode, &inputs, expanded, checks));
             }
-            if expanded > budget.nodes
-                || (expanded.is_multiple_of(256) && started.elapsed() > budget.time)
-            {
+            if expanded > budget.nodes {
                 return Err(Failure::NoPath {
                     nodes_expanded: expanded,
                     exhausted: false,
+                });
+            }
+            if expanded.is_multiple_of(256) && started.elapsed() > budget.time {
+                return Err(Failure::TimeLimit {
+                    nodes_expanded: expanded,
                     elapsed: started.elapsed(),
                 });
             }
@@ -803,7 +823,6 @@ impl Search<'_> {
         Err(Failure::NoPath {
             nodes_expanded: expanded,
             exhausted: true,
-            elapsed: started.elapsed(),
         })
     }
 

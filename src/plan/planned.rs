@@ -484,10 +484,32 @@ impl Planner {
                     super::path::MAX_PLAN_JOINTS
                 ),
             ))),
+            Err(Failure::TimeLimit {
+                nodes_expanded,
+                elapsed,
+            }) => Err(Box::new(
+                Diagnostic::new(
+                    Code::E4006,
+                    self.file,
+                    self.spans[to],
+                    format!(
+                        "the search for a path from `{}` to `{}` {} ran into the planner's wall-clock limit of {} s",
+                        self.names[from],
+                        self.names[to],
+                        if holding { "holding a part" } else { "empty" },
+                        self.budget.time.as_secs_f64()
+                    ),
+                )
+                .label(self.spans[from], "the move starts here")
+                .note(format!(
+                    "it was the clock, not the node budget: {nodes_expanded} of the {} nodes were expanded in {:.1} s; this verdict depends on the machine's speed and load",
+                    self.budget.nodes,
+                    elapsed.as_secs_f64()
+                )),
+            )),
             Err(Failure::NoPath {
                 nodes_expanded,
                 exhausted,
-                elapsed,
             }) => {
                 let why = if exhausted {
                     format!(
@@ -496,10 +518,7 @@ impl Planner {
                     )
                 } else {
                     format!(
-                        "the search gave up after expanding {nodes_expanded} configurations in {:.1} s (budget: {} nodes, {} s)",
-                        elapsed.as_secs_f64(),
-                        self.budget.nodes,
-                        self.budget.time.as_secs_f64()
+                        "the search gave up after expanding {nodes_expanded} configurations, its node budget",
                     )
                 };
                 Err(Box::new(

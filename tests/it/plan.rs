@@ -436,3 +436,28 @@ fn five_machine_paths_cost_what_the_previous_planner_found() {
 fn wall_scene_paths_cost_what_the_previous_planner_found() {
     costs_equal_the_recorded_ones(|name| name.starts_with("wall"));
 }
+
+#[test]
+fn the_node_budget_decides_the_verdict_and_the_clock_has_its_own_code() {
+    let cell = load(&cell_text(2.0, "parking", WALL));
+    let (a, e) = (index(&cell, "A"), index(&cell, "E"));
+    let mut planner = Planner::new(&cell, FileId(0));
+    let start = planner.start_at(a).unwrap_or_else(|d| panic!("{}", d.message));
+    // A budget of 500 nodes ends the search around the wall with E4004,
+    // however much time is left.
+    planner.budget = Budget {
+        nodes: 500,
+        time: Duration::from_secs(3600),
+    };
+    let d = planner.plan(a, e, false, &start).map(|_| ()).unwrap_err();
+    assert_eq!(d.code, Code::E4004, "{}", d.message);
+    assert!(d.notes.iter().any(|n| n.contains("node budget")), "{:?}", d.notes);
+    // A clock that has already run out is E4006, and says it was the clock.
+    planner.budget = Budget {
+        nodes: 3_000_000,
+        time: Duration::ZERO,
+    };
+    let d = planner.plan(a, e, false, &start).map(|_| ()).unwrap_err();
+    assert_eq!(d.code, Code::E4006, "{}", d.message);
+    assert!(d.notes.iter().any(|n| n.contains("the clock")), "{:?}", d.notes);
+}
