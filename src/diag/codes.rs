@@ -350,6 +350,13 @@ codes! {
     /// scene, or make the joint steps coarser.
     E4006 "planning-time-limit" Error "the path search ran out of time";
 
+    /// A move between two distinct positions whose planned path is a single
+    /// configuration: the start configuration already puts the effector
+    /// within the terminal tolerance ε of the target, so the joint grid
+    /// cannot tell the two positions apart (its steps are too coarse for
+    /// positions this close), and the move would take no time. Make the
+    /// joint steps smaller, or move the positions apart.
+    E4007 "positions-indistinguishable" Error "the joint grid cannot tell the positions apart";
 
     // ---- E5xxx: dynamics ----------------------------------------------------------
     //

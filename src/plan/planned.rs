@@ -459,6 +459,9 @@ impl Planner {
             heuristic: true,
         };
         match search.run(c_init, self.budget) {
+            Ok(path) if path.configs.len() == 1 && self.points[from] != self.points[to] => {
+                Err(self.indistinguishable(from, to))
+            }
             Ok(path) => Ok(PlannedMove {
                 path,
                 plan_time: started.elapsed(),
@@ -538,6 +541,30 @@ impl Planner {
                 ))
             }
         }
+    }
+
+    /// E4007: the move between two distinct positions is a path of one
+    /// configuration, because the start configuration already lies within
+    /// the terminal tolerance ε of the target.
+    fn indistinguishable(&self, from: usize, to: usize) -> Box<Diagnostic> {
+        Box::new(
+            Diagnostic::new(
+                Code::E4007,
+                self.file,
+                self.spans[to],
+                format!(
+                    "the joint grid cannot tell `{}` from `{}`: the move's start configuration already puts the effector within the terminal tolerance ε = {:.4} m of `{}`, {} m from `{}`",
+                    self.names[from],
+                    self.names[to],
+                    self.tolerance,
+                    self.names[to],
+                    fmt_m(self.points[from].metric_distance(&self.points[to])),
+                    self.names[from]
+                ),
+            )
+            .label(self.spans[from], "the move starts here")
+            .note("ε is half the sweep of one step of every joint: make the joint steps smaller, or the positions farther apart"),
+        )
     }
 
     fn collision(&self, code: Code, at: usize, hit: Hit, message: String) -> Box<Diagnostic> {

@@ -461,3 +461,17 @@ fn the_node_budget_decides_the_verdict_and_the_clock_has_its_own_code() {
     assert_eq!(d.code, Code::E4006, "{}", d.message);
     assert!(d.notes.iter().any(|n| n.contains("the clock")), "{:?}", d.notes);
 }
+
+#[test]
+fn a_move_between_distinct_positions_in_one_configuration_is_e4007() {
+    // At 90-degree steps the terminal tolerance is 2.5 m: the parking
+    // configuration already reaches every position.
+    let cell = load(&cell_text(90.0, "parking", ""));
+    let (_, r) = plan(&cell, "parking", "A", false);
+    let d = r.map(|p| p.configs.len()).unwrap_err();
+    assert_eq!(d.code, Code::E4007, "{}", d.message);
+    assert!(d.message.contains("cannot tell `parking` from `A`"), "{}", d.message);
+    // A move to where the robot stands is still one configuration long.
+    let (_, r) = plan(&cell, "parking", "parking", false);
+    assert_eq!(r.map(|p| p.configs.len()).ok(), Some(1));
+}
