@@ -17,7 +17,10 @@
 //!   motion along the path in the phase plane (eq. 56-59).
 //! - [`planned`]: the planner of a cell and the move-time source of planned
 //!   moves: the path, then the trajectory, whose duration is τ_m.
+//! - [`cache`]: the plan cache on disk, which answers a plan made before
+//!   with the same inputs.
 
+pub mod cache;
 pub mod dynamics;
 pub mod estimate;
 pub mod kinematics;

@@ -19,6 +19,7 @@
 //! HOLDING (the heaviest of the cell's parts, as the held part's body is the
 //! largest: a move does not know which part it holds).
 
+use super::cache::{PlanCache, bits, hash_hex};
 use super::dynamics;
 use super::estimate::CellMoveTimes;
 use super::kinematics::{Arm, Grid, Near};
@@ -27,11 +28,13 @@ use super::scene::{Hit, Owner, Probe, Workscene};
 use super::smooth::smooth;
 use super::trajectory::{self, Trajectory};
 use super::{MoveQuery, MoveSource, MoveTime, MoveTimeSource};
-use crate::cell::{Cell, Criterion};
+use crate::cell::{Body, Cell, Criterion, Shape};
 use crate::diag::{Code, Diagnostic, FileId, Span};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::FxHashMap;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -96,6 +99,145 @@ pub struct Planner {
     c_park: OnceLock<Result<Grid, Box<Diagnostic>>>,
     /// [`Planner::start_at`] of every position, once found.
     starts: Vec<OnceLock<Result<Grid, Box<Diagnostic>>>>,
+    /// The plan cache on disk, if any, and the hash of everything about the
+    /// cell that a plan depends on ([`SceneKey`]).
+    cache: Option<Arc<PlanCache>>,
+    scene_hash: String,
+    /// Searches made (A* searches and scans for the parking configuration)
+    /// and motions computed, not answered by the cache.
+    searches: AtomicU64,
+    motions: AtomicU64,
+}
+
+/// The version of the planner in the cache's keys: torpl's version, the
+/// machine's architecture and system, and the hash of the planner's source
+/// code and of `Cargo.lock` (the versions of parry3d and nalgebra), so that a
+/// torpl whose planner changed never reads an older one's plans.
+pub fn planner_version() -> &'static str {
+    static VERSION: OnceLock<String> = OnceLock::new();
+    VERSION.get_or_init(|| {
+        const SOURCES: &[&str] = &[
+            include_str!("cache.rs"),
+            include_str!("dynamics.rs"),
+            include_str!("kinematics.rs"),
+            include_str!("mod.rs"),
+            include_str!("path.rs"),
+            include_str!("planned.rs"),
+            include_str!("scene.rs"),
+            include_str!("smooth.rs"),
+            include_str!("trajectory.rs"),
+            include_str!("../../Cargo.lock"),
+        ];
+        let mut all = Vec::new();
+        for s in SOURCES {
+            all.extend_from_slice(s.as_bytes());
+            all.push(0);
+        }
+        format!(
+            "torpl {} {} {} {}",
+            env!("CARGO_PKG_VERSION"),
+            std::env::consts::ARCH,
+            std::env::consts::OS,
+            hash_hex(&all)
+        )
+    })
+}
+
+/// Everything about a cell that a plan depends on, floats by their bits (so
+/// that the key's bytes are canonical): the arm and its dynamics, every body
+/// of the scene with its owner, every position, the held part, the node
+/// budget and the planner's version. Names, tooling times, overrides and the
+/// other timings are not in it: changing them keeps the cache's plans.
+#[derive(Serialize)]
+struct SceneKey<'a> {
+    planner: &'a str,
+    cache_format: u32,
+    base_height: u64,
+    link_radius: u64,
+    /// min, max, step, torque_max, friction, rotor_inertia, velocity_max.
+    joints: Vec<([u64; 6], Option<u64>)>,
+    /// length, mass, com, inertia.
+    links: Vec<[u64; 4]>,
+    /// Every position, devices first.
+    positions: Vec<[u64; 3]>,
+    devices: usize,
+    /// (device index or none, obstacle index or none, shape, pose).
+    bodies: Vec<(Option<usize>, Option<usize>, ShapeKey, [u64; 6])>,
+    part_half: [u64; 3],
+    payload: u64,
+    node_budget: u64,
+}
+
+#[derive(Serialize)]
+enum ShapeKey {
+    Box([u64; 3]),
+    Convex(Vec<[u64; 3]>),
+}
+
+fn bits3(v: [f64; 3]) -> [u64; 3] {
+    v.map(bits)
+}
+
+fn body_key(
+    device: Option<usize>,
+    obstacle: Option<usize>,
+    b: &Body,
+) -> (Option<usize>, Option<usize>, ShapeKey, [u64; 6]) {
+    let shape = match &b.shape {
+        Shape::Box { size } => ShapeKey::Box(bits3(*size)),
+        Shape::Convex { points } => ShapeKey::Convex(points.iter().map(|p| bits3(*p)).collect()),
+    };
+    let [x, y, z] = bits3(b.pose.translation);
+    let [r, p, w] = bits3(b.pose.rpy);
+    (device, obstacle, shape, [x, y, z, r, p, w])
+}
+
+/// The key of one cache entry: the scene's hash and what the entry is.
+#[derive(Serialize)]
+struct EntryKey<'a> {
+    scene: &'a str,
+    entry: Entry,
+}
+
+#[derive(Serialize)]
+enum Entry {
+    /// c_park.
+    Park,
+    /// The path of a move from its start configuration.
+    Path {
+        from: usize,
+        to: usize,
+        holding: bool,
+        c_init: Vec<i32>,
+    },
+    /// The motion along that path under a criterion.
+    Motion {
+        from: usize,
+        to: usize,
+        holding: bool,
+        c_init: Vec<i32>,
+        criterion: &'static str,
+    },
+}
+
+/// A path as the cache stores it.
+#[derive(Serialize, Deserialize)]
+struct StoredPath {
+    configs: Vec<Vec<i32>>,
+    effector_length: f64,
+    nodes_expanded: u64,
+    collision_checks: u64,
+}
+
+/// A motion as the cache stores it.
+#[derive(Serialize, Deserialize)]
+struct StoredMotion {
+    waypoints: Vec<Vec<f64>>,
+    verified: bool,
+    collision_tests: u64,
+    duration: f64,
+    energy: f64,
+    samples: Vec<trajectory::Sample>,
 }
 
 impl Planner {
@@ -131,6 +273,55 @@ impl Planner {
             .iter()
             .position(|n| *n == cell.robot.parking)
             .unwrap_or(0);
+        let budget = Budget::default();
+        let key =
+            SceneKey {
+                planner: planner_version(),
+                cache_format: super::cache::FORMAT,
+                base_height: bits(cell.robot.base_height),
+                link_radius: bits(cell.robot.link_radius),
+                joints: cell
+                    .robot
+                    .joints
+                    .iter()
+                    .map(|j| {
+                        (
+                            [
+                                j.min,
+                                j.max,
+                                j.step,
+                                j.torque_max,
+                                j.friction,
+                                j.rotor_inertia,
+                            ]
+                            .map(bits),
+                            j.velocity_max.map(bits),
+                        )
+                    })
+                    .collect(),
+                links: cell
+                    .robot
+                    .links
+                    .iter()
+                    .map(|l| [l.length, l.mass, l.com, l.inertia].map(bits))
+                    .collect(),
+                positions: points.iter().map(|p| [p.x, p.y, p.z].map(bits)).collect(),
+                devices: cell.devices.len(),
+                bodies: cell
+                    .devices
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(i, d)| d.bodies.iter().map(move |b| body_key(Some(i), None, b)))
+                    .chain(cell.obstacles.iter().enumerate().flat_map(|(i, o)| {
+                        o.bodies.iter().map(move |b| body_key(None, Some(i), b))
+                    }))
+                    .collect(),
+                part_half: part_half.map(bits),
+                payload: bits(payload),
+                node_budget: budget.nodes,
+            };
+        // Integers in a struct always serialise.
+        let scene_hash = hash_hex(&serde_json::to_vec(&key).unwrap_or_default());
         Planner {
             file,
             near: (0..points.len()).map(|_| OnceLock::new()).collect(),
@@ -151,11 +342,56 @@ impl Planner {
             tolerance,
             approach,
             parking,
-            budget: Budget::default(),
+            budget,
             dynamics_empty: dynamics::Arm::from_robot(&cell.robot, 0.0),
             dynamics_holding: dynamics::Arm::from_robot(&cell.robot, payload),
             c_park: OnceLock::new(),
+            cache: None,
+            scene_hash,
+            searches: AtomicU64::new(0),
+            motions: AtomicU64::new(0),
         }
+    }
+
+    /// The planner with the plan cache `cache` (none: every plan is made).
+    pub fn with_cache(mut self, cache: Option<Arc<PlanCache>>) -> Planner {
+        self.cache = cache;
+        self
+    }
+
+    /// The searches made so far (A* searches and scans for the parking
+    /// configuration) that the plan cache did not answer.
+    pub fn searches(&self) -> u64 {
+        self.searches.load(Ordering::Relaxed)
+    }
+
+    /// The motions (smoothing and trajectory) computed so far that the plan
+    /// cache did not answer.
+    pub fn motions(&self) -> u64 {
+        self.motions.load(Ordering::Relaxed)
+    }
+
+    fn key(&self, entry: Entry) -> EntryKey<'_> {
+        EntryKey {
+            scene: &self.scene_hash,
+            entry,
+        }
+    }
+
+    /// Whether `c` is a configuration of the arm's grid.
+    fn on_grid(&self, c: &[i32]) -> bool {
+        c.len() == self.arm.joints()
+            && c.iter()
+                .enumerate()
+                .all(|(i, &j)| (0..=self.arm.grid_max(i)).contains(&j))
+    }
+
+    fn grid(c: &[i32]) -> Grid {
+        let mut g: Grid = [0; crate::cell::MAX_JOINTS];
+        for (gi, ci) in g.iter_mut().zip(c) {
+            *gi = *ci;
+        }
+        g
     }
 
     /// The number of positions.
@@ -175,7 +411,76 @@ impl Planner {
 
     /// The motion of a planned move from `from` to `to` along `path` under
     /// `criterion`: E5001 where the arm cannot follow the path.
+    /// The plan cache answers it if it can (the path's first configuration
+    /// is its start).
     pub fn motion(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        path: &PathStar,
+        criterion: Criterion,
+    ) -> Result<Motion, Box<Diagnostic>> {
+        let started = Instant::now();
+        let n = self.arm.joints();
+        let key = self.key(Entry::Motion {
+            from,
+            to,
+            holding,
+            c_init: path.configs[0][..n].to_vec(),
+            criterion: match criterion {
+                Criterion::Time => "time",
+                Criterion::Energy => "energy",
+            },
+        });
+        if let Some(cache) = &self.cache {
+            let fits = |m: &StoredMotion| {
+                !m.waypoints.is_empty()
+                    && m.waypoints.iter().all(|w| w.len() == n)
+                    && !m.samples.is_empty()
+                    && m.samples.iter().all(|x| {
+                        [&x.q, &x.qd, &x.qdd, &x.torque]
+                            .iter()
+                            .all(|v| v.len() == n)
+                    })
+                    && m.duration.is_finite()
+                    && m.duration >= 0.0
+            };
+            if let Some(m) = cache.load::<StoredMotion>(&key, fits) {
+                return Ok(Motion {
+                    waypoints: m.waypoints,
+                    verified: m.verified,
+                    collision_tests: m.collision_tests,
+                    trajectory: Trajectory {
+                        criterion,
+                        duration: m.duration,
+                        energy: m.energy,
+                        samples: m.samples,
+                    },
+                    plan_time: started.elapsed(),
+                });
+            }
+        }
+        self.motions.fetch_add(1, Ordering::Relaxed);
+        let motion = self.compute_motion(from, to, holding, path, criterion)?;
+        if let Some(cache) = &self.cache {
+            let t = &motion.trajectory;
+            cache.store(
+                &key,
+                &StoredMotion {
+                    waypoints: motion.waypoints.clone(),
+                    verified: motion.verified,
+                    collision_tests: motion.collision_tests,
+                    duration: t.duration,
+                    energy: t.energy,
+                    samples: t.samples.clone(),
+                },
+            );
+        }
+        Ok(motion)
+    }
+
+    fn compute_motion(
         &self,
         from: usize,
         to: usize,
@@ -301,6 +606,26 @@ impl Planner {
     pub fn c_park(&self) -> Result<Grid, Box<Diagnostic>> {
         self.c_park
             .get_or_init(|| {
+                let key = self.key(Entry::Park);
+                if let Some(cache) = &self.cache
+                    && let Some(c) = cache.load::<Vec<i32>>(&key, |c| self.on_grid(c))
+                {
+                    return Ok(Self::grid(&c));
+                }
+                self.searches.fetch_add(1, Ordering::Relaxed);
+                let c = self.park_scan()?;
+                if let Some(cache) = &self.cache {
+                    cache.store(&key, &c[..self.arm.joints()].to_vec());
+                }
+                Ok(c)
+            })
+            .clone()
+    }
+
+    /// The scan for c_park.
+    fn park_scan(&self) -> Result<Grid, Box<Diagnostic>> {
+        {
+            {
                 let p = self.parking;
                 let probe = self.probe(p, p, false);
                 let near = self.reachable(p)?;
@@ -355,8 +680,8 @@ impl Planner {
                         self.scene.describe(hit)
                     ),
                 ))
-            })
-            .clone()
+            }
+        }
     }
 
     /// The start configuration of a move from `from` when the robot did not
@@ -407,7 +732,65 @@ impl Planner {
 
     /// Plans the move from position `from` to position `to` starting in
     /// configuration `c_init`.
+    /// The plan cache answers it if it can.
     pub fn plan(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        c_init: &Grid,
+    ) -> Result<PlannedMove, Box<Diagnostic>> {
+        let started = Instant::now();
+        let n = self.arm.joints();
+        let key = self.key(Entry::Path {
+            from,
+            to,
+            holding,
+            c_init: c_init[..n].to_vec(),
+        });
+        if let Some(cache) = &self.cache {
+            let goal = self.points[to];
+            let fits = |p: &StoredPath| {
+                p.configs.first().map(Vec::as_slice) == Some(&c_init[..n])
+                    && p.configs.iter().all(|c| self.on_grid(c))
+                    && p.configs
+                        .windows(2)
+                        .all(|w| w[0].iter().zip(&w[1]).all(|(a, b)| (a - b).abs() <= 1))
+                    && p.configs.last().is_some_and(|c| {
+                        (self.arm.effector(&Self::grid(c)) - goal).norm() <= self.tolerance
+                    })
+                    && p.effector_length.is_finite()
+            };
+            if let Some(p) = cache.load::<StoredPath>(&key, fits) {
+                return Ok(PlannedMove {
+                    path: PathStar {
+                        configs: p.configs.iter().map(|c| Self::grid(c)).collect(),
+                        effector_length: p.effector_length,
+                        nodes_expanded: p.nodes_expanded,
+                        collision_checks: p.collision_checks,
+                    },
+                    plan_time: started.elapsed(),
+                });
+            }
+        }
+        self.searches.fetch_add(1, Ordering::Relaxed);
+        let planned = self.search_move(from, to, holding, c_init)?;
+        if let Some(cache) = &self.cache {
+            let p = &planned.path;
+            cache.store(
+                &key,
+                &StoredPath {
+                    configs: p.configs.iter().map(|c| c[..n].to_vec()).collect(),
+                    effector_length: p.effector_length,
+                    nodes_expanded: p.nodes_expanded,
+                    collision_checks: p.collision_checks,
+                },
+            );
+        }
+        Ok(planned)
+    }
+
+    fn search_move(
         &self,
         from: usize,
         to: usize,
@@ -629,8 +1012,13 @@ pub struct PlannedMoves {
 
 impl PlannedMoves {
     pub fn new(cell: &Cell, file: FileId) -> PlannedMoves {
+        PlannedMoves::with_cache(cell, file, None)
+    }
+
+    /// With the plan cache `cache` (none: every plan is made).
+    pub fn with_cache(cell: &Cell, file: FileId, cache: Option<Arc<PlanCache>>) -> PlannedMoves {
         PlannedMoves {
-            planner: Planner::new(cell, file),
+            planner: Planner::new(cell, file).with_cache(cache),
             overrides: CellMoveTimes::new(cell),
             cache: Mutex::new(FxHashMap::default()),
             motions: Mutex::new(FxHashMap::default()),
@@ -669,47 +1057,6 @@ impl PlannedMoves {
             .map(Arc::new);
         lock(&self.motions).insert((*key, criterion), r.clone());
         r
-    }
-
-    /// Plans, in parallel, every move of `kinds` (from, to, holding) that the
-    /// robot can make from where it stands, with its trajectory under
-    /// `criterion`: from c_park at the parking position, then from every
-    /// c_final reached, round by round, until no new start configuration
-    /// appears (at most `rounds` rounds). Overridden moves are not planned.
-    /// Returns the number of moves planned.
-    pub fn prepare(&self, kinds: &[Kind], rounds: usize, criterion: Criterion) -> usize {
-        let Ok(c_park) = self.planner.c_park() else {
-            return 0;
-        };
-        let mut seen: FxHashSet<(usize, Grid)> = FxHashSet::default();
-        let mut frontier = vec![(self.planner.parking(), c_park)];
-        seen.insert(frontier[0]);
-        let mut planned = 0;
-        for _ in 0..rounds {
-            let jobs: Vec<Key> = frontier
-                .iter()
-                .flat_map(|&(p, c)| {
-                    kinds
-                        .iter()
-                        .filter(move |k| k.0 == p)
-                        .map(move |&(f, t, h)| (f, t, h, c))
-                })
-                .filter(|k| !self.overridden(k.0, k.1, k.2) && !lock(&self.cache).contains_key(k))
-                .collect();
-            if jobs.is_empty() {
-                break;
-            }
-            planned += jobs.len();
-            frontier.clear();
-            for (k, c_final) in self.plan_in_parallel(&jobs, criterion) {
-                if let Some(c) = c_final
-                    && seen.insert((k.1, c))
-                {
-                    frontier.push((k.1, c));
-                }
-            }
-        }
-        planned
     }
 
     /// Plans, in parallel, every move of `kinds` from the start configuration
@@ -774,6 +1121,16 @@ impl MoveTimeSource for PlannedMoves {
             // there starts as a move from a position not reached by planning.
             *lock(&self.current) = None;
             return self.overrides.move_time(q);
+        }
+        if q.from == q.to {
+            // The robot stays where it is, in its configuration: nothing to
+            // plan (the path would be that one configuration).
+            return Ok(MoveTime {
+                duration: 0.0,
+                path_length: 0.0,
+                energy: Some(0.0),
+                source: MoveSource::Planned,
+            });
         }
         let here = *lock(&self.current);
         let c_init = match here {

@@ -160,7 +160,7 @@ pub struct Infeasible {
 }
 
 /// One sample of a trajectory's time history.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sample {
     pub t: f64,
     pub s: f64,

@@ -339,8 +339,6 @@ fn run_uses_planned_moves_and_caches_them() {
         (index(&cell, "I"), index(&cell, "A"), true),
         (index(&cell, "A"), index(&cell, "I"), false),
     ];
-    let planned = moves.prepare(&kinds, 4, Criterion::Time);
-    assert!(planned >= 3, "{planned}");
     let first = moves.move_time(q("parking", "I", false)).unwrap();
     assert_eq!(first.source, MoveSource::Planned);
     let there = moves.move_time(q("I", "A", true)).unwrap();
@@ -361,6 +359,14 @@ fn run_uses_planned_moves_and_caches_them() {
         assert!((t.path_length - path.effector_length).abs() < 1e-12);
         c = path.c_final();
     }
+    // Asked again from the same start configurations, the moves come from
+    // the planner's memory: no search.
+    let searches = moves.planner.searches();
+    moves.restart();
+    for (from, to, holding) in [("parking", "I", false), ("I", "A", true)] {
+        moves.move_time(q(from, to, holding)).unwrap();
+    }
+    assert_eq!(moves.planner.searches(), searches);
     let summary = moves.summary(q("I", "A", true)).unwrap();
     assert!((summary.path_length - there.path_length).abs() < 1e-12);
     // Planned moves are longer than the straight line (the wall is in the way
@@ -392,7 +398,10 @@ fn costs_equal_the_recorded_ones(keep: impl Fn(&str) -> bool) {
         .expect("the recorded costs are part of the repository");
     let mut planners: HashMap<String, (Cell, Planner)> = HashMap::new();
     let mut compared = 0;
-    for line in data.lines().filter(|l| !l.starts_with('#') && !l.is_empty()) {
+    for line in data
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+    {
         let w: Vec<&str> = line.split_whitespace().collect();
         let [name, from, to, how, cost] = w[..] else {
             panic!("a line of five words: {line}");
@@ -442,7 +451,9 @@ fn the_node_budget_decides_the_verdict_and_the_clock_has_its_own_code() {
     let cell = load(&cell_text(2.0, "parking", WALL));
     let (a, e) = (index(&cell, "A"), index(&cell, "E"));
     let mut planner = Planner::new(&cell, FileId(0));
-    let start = planner.start_at(a).unwrap_or_else(|d| panic!("{}", d.message));
+    let start = planner
+        .start_at(a)
+        .unwrap_or_else(|d| panic!("{}", d.message));
     // A budget of 500 nodes ends the search around the wall with E4004,
     // however much time is left.
     planner.budget = Budget {
@@ -451,7 +462,11 @@ fn the_node_budget_decides_the_verdict_and_the_clock_has_its_own_code() {
     };
     let d = planner.plan(a, e, false, &start).map(|_| ()).unwrap_err();
     assert_eq!(d.code, Code::E4004, "{}", d.message);
-    assert!(d.notes.iter().any(|n| n.contains("node budget")), "{:?}", d.notes);
+    assert!(
+        d.notes.iter().any(|n| n.contains("node budget")),
+        "{:?}",
+        d.notes
+    );
     // A clock that has already run out is E4006, and says it was the clock.
     planner.budget = Budget {
         nodes: 3_000_000,
@@ -459,7 +474,11 @@ fn the_node_budget_decides_the_verdict_and_the_clock_has_its_own_code() {
     };
     let d = planner.plan(a, e, false, &start).map(|_| ()).unwrap_err();
     assert_eq!(d.code, Code::E4006, "{}", d.message);
-    assert!(d.notes.iter().any(|n| n.contains("the clock")), "{:?}", d.notes);
+    assert!(
+        d.notes.iter().any(|n| n.contains("the clock")),
+        "{:?}",
+        d.notes
+    );
 }
 
 #[test]
@@ -470,7 +489,11 @@ fn a_move_between_distinct_positions_in_one_configuration_is_e4007() {
     let (_, r) = plan(&cell, "parking", "A", false);
     let d = r.map(|p| p.configs.len()).unwrap_err();
     assert_eq!(d.code, Code::E4007, "{}", d.message);
-    assert!(d.message.contains("cannot tell `parking` from `A`"), "{}", d.message);
+    assert!(
+        d.message.contains("cannot tell `parking` from `A`"),
+        "{}",
+        d.message
+    );
     // A move to where the robot stands is still one configuration long.
     let (_, r) = plan(&cell, "parking", "parking", false);
     assert_eq!(r.map(|p| p.configs.len()).ok(), Some(1));
