@@ -70,6 +70,10 @@ enum Command {
         /// Write every event of the run to this CSV file (time, model, event, state).
         #[arg(long, value_name = "F.csv")]
         trace: Option<PathBuf>,
+        /// Plan every move afresh: neither read nor write the plan cache
+        /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
+        #[arg(long)]
+        no_cache: bool,
     },
     /// Emit a complete, commented program for the cell's line: the paper's scan loop,
     /// the generator's nearest policy, or the optimal 1-unit cyclic schedule.
@@ -81,6 +85,10 @@ enum Command {
         /// Write the program to this file instead of standard output.
         #[arg(short = 'o', long = "output", value_name = "F.torpl")]
         output: Option<PathBuf>,
+        /// Plan every move afresh: neither read nor write the plan cache
+        /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
+        #[arg(long)]
+        no_cache: bool,
     },
     /// Plan one move: the collision-free path of the effector from one position to another (A*).
     Plan {
@@ -101,6 +109,10 @@ enum Command {
         criterion: Option<CriterionArg>,
         #[arg(long, value_enum, default_value_t)]
         format: Format,
+        /// Plan every move afresh: neither read nor write the plan cache
+        /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
+        #[arg(long)]
+        no_cache: bool,
     },
     /// Rewrite programs in the canonical layout, keeping every comment.
     Fmt {
@@ -153,6 +165,15 @@ fn parse_horizon(s: &str) -> Result<f64, String> {
 
 pub use crate::driver::Outcome;
 
+/// The plan cache's directory, unless `--no-cache`.
+fn cache_dir(no_cache: bool) -> Option<PathBuf> {
+    if no_cache {
+        None
+    } else {
+        crate::driver::cache::cache_dir()
+    }
+}
+
 /// Runs the command line.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -170,6 +191,7 @@ pub fn main() -> ExitCode {
             criterion,
             format,
             trace,
+            no_cache,
         } => {
             let stop = match horizon {
                 Some(h) => line::Stop::Horizon(h),
@@ -181,6 +203,7 @@ pub fn main() -> ExitCode {
                 stop,
                 criterion: criterion.map(CriterionArg::criterion),
                 trace,
+                cache: cache_dir(no_cache),
             };
             run::run(&args, format)
         }
@@ -188,6 +211,7 @@ pub fn main() -> ExitCode {
             cell,
             policy,
             output,
+            no_cache,
         } => synth::run(&synth::SynthArgs {
             cell,
             policy: match policy {
@@ -196,6 +220,7 @@ pub fn main() -> ExitCode {
                 PolicyArg::Optimal => crate::synth::Policy::Optimal,
             },
             output,
+            cache: cache_dir(no_cache),
         }),
         Command::Plan {
             cell,
@@ -204,6 +229,7 @@ pub fn main() -> ExitCode {
             holding,
             criterion,
             format,
+            no_cache,
         } => plan::run(
             &plan::PlanArgs {
                 cell: &cell,
@@ -211,6 +237,7 @@ pub fn main() -> ExitCode {
                 to: &to,
                 holding,
                 criterion: criterion.map(CriterionArg::criterion),
+                cache: cache_dir(no_cache),
             },
             format,
         ),

@@ -21,6 +21,8 @@ pub struct PlanArgs<'a> {
     pub holding: bool,
     /// `--criterion`, else the cell's.
     pub criterion: Option<Criterion>,
+    /// The plan cache's directory; none: the move is planned afresh.
+    pub cache: Option<std::path::PathBuf>,
 }
 
 /// The `path` object of TORPL.md section 5.
@@ -151,16 +153,22 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
     let (Some(from), Some(to)) = (from, to) else {
         return done(files, diagnostics, Outcome::BadInput);
     };
-    let planner = Planner::new(&cell, file);
+    let cache = crate::driver::cache::open(args.cache.as_deref());
+    let planner = Planner::new(&cell, file).with_cache(cache.clone());
     let planned = planner
         .start_at(from)
         .and_then(|c_init| planner.plan(from, to, args.holding, &c_init));
+    diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let planned = match planned {
         Ok(p) => p,
-        Err(d) => return done(files, vec![*d], Outcome::ProgramErrors),
+        Err(d) => {
+            diagnostics.insert(0, *d);
+            return done(files, diagnostics, Outcome::ProgramErrors);
+        }
     };
     let criterion = args.criterion.unwrap_or(cell.motion.criterion);
     let motion = planner.motion(from, to, args.holding, &planned.path, criterion);
+    diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let (motion, outcome) = match motion {
         Ok(m) => (Some(m), Outcome::Ok),
         Err(d) => {

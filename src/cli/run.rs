@@ -25,6 +25,8 @@ pub struct RunArgs {
     /// `--criterion`, else the cell's.
     pub criterion: Option<Criterion>,
     pub trace: Option<PathBuf>,
+    /// The plan cache's directory; none: every move is planned afresh.
+    pub cache: Option<PathBuf>,
 }
 
 /// What `torpl run` did, without printing.
@@ -33,6 +35,8 @@ pub struct RunResult {
     pub diagnostics: Vec<Diagnostic>,
     pub report: Option<RunReport>,
     pub outcome: Outcome,
+    /// Searches and motions planned (not answered by the plan cache).
+    pub plans_made: u64,
 }
 
 pub fn run(args: &RunArgs, format: Format) -> Outcome {
@@ -77,6 +81,7 @@ pub fn execute(args: &RunArgs) -> RunResult {
         diagnostics,
         report: None,
         outcome,
+        plans_made: 0,
     };
     let loaded = match load_program(&mut files, &args.file) {
         Ok(l) => l,
@@ -113,7 +118,8 @@ pub fn execute(args: &RunArgs) -> RunResult {
     let cell_file = cells.file(&path).unwrap_or_default();
     // Moves are planned as the interpreter first meets them (and cached): a
     // run whose every move is overridden searches nothing.
-    let moves = PlannedMoves::new(&cell, cell_file);
+    let cache = crate::driver::cache::open(args.cache.as_deref());
+    let moves = PlannedMoves::with_cache(&cell, cell_file, cache.clone());
     let interp =
         match interp::interpreter(loaded.file, &loaded.parse.program, &cell, &moves, criterion) {
             Ok(i) => i,
@@ -190,11 +196,14 @@ pub fn execute(args: &RunArgs) -> RunResult {
         &moves,
         end,
     );
+    diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
+    let plans_made = moves.planner.searches() + moves.planner.motions();
     RunResult {
         files,
         diagnostics,
         report: Some(report),
         outcome,
+        plans_made,
     }
 }
 

@@ -7,9 +7,11 @@ use super::{Format, Outcome};
 use crate::cell::Cell;
 use crate::diag::{Code, Diagnostic, FileId, Files, Span};
 use crate::driver::input::Cells;
+use crate::plan::cache::PlanCache;
 use crate::plan::planned::PlannedMoves;
 use crate::synth::{self, Policy, Synthesis};
 use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
 
 /// What `torpl synth` was asked.
 #[derive(Clone, Debug)]
@@ -17,11 +19,19 @@ pub struct SynthArgs {
     pub cell: PathBuf,
     pub policy: Policy,
     pub output: Option<PathBuf>,
+    /// The plan cache's directory; none: every move is planned afresh.
+    pub cache: Option<PathBuf>,
 }
 
 pub fn run(args: &SynthArgs) -> Outcome {
     let mut files = Files::new();
-    match execute(args, &mut files) {
+    let cache = crate::driver::cache::open(args.cache.as_deref());
+    let result = execute(args, &mut files, cache.clone());
+    let mut warnings = crate::driver::cache::warnings(&mut files, cache.as_deref());
+    if result.is_ok() && !warnings.is_empty() {
+        print_diagnostics(&files, &warnings, Format::Human);
+    }
+    match result {
         Ok(s) => match &args.output {
             None => {
                 print!("{}", s.text);
@@ -44,14 +54,20 @@ pub fn run(args: &SynthArgs) -> Outcome {
             },
         },
         Err(diags) => {
-            print_diagnostics(&files, &diags, Format::Human);
+            warnings.splice(0..0, diags);
+            print_diagnostics(&files, &warnings, Format::Human);
             Outcome::BadInput
         }
     }
 }
 
-/// Reads the cell and synthesises the program, without printing.
-pub fn execute(args: &SynthArgs, files: &mut Files) -> Result<Synthesis, Vec<Diagnostic>> {
+/// Reads the cell and synthesises the program, without printing, with the
+/// plan cache `cache` (none: every move is planned afresh).
+pub fn execute(
+    args: &SynthArgs,
+    files: &mut Files,
+    cache: Option<Arc<PlanCache>>,
+) -> Result<Synthesis, Vec<Diagnostic>> {
     let mut diags = Vec::new();
     let mut cells = Cells::default();
     let Some(cell) = cells.get(files, &args.cell, &mut diags).cloned() else {
@@ -59,7 +75,7 @@ pub fn execute(args: &SynthArgs, files: &mut Files) -> Result<Synthesis, Vec<Dia
     };
     let cell_text_file = cells.file(&args.cell).unwrap_or_default();
     let cell_file = cell_reference(&args.cell, args.output.as_deref());
-    let moves = planned_source(&cell, cell_text_file);
+    let moves = planned_source(&cell, cell_text_file, cache);
     // The generated programs are added as the next file, for the spans of
     // a diagnostic in one of them.
     let file = FileId(files.iter().count() as u32);
@@ -83,8 +99,12 @@ pub fn execute(args: &SynthArgs, files: &mut Files) -> Result<Synthesis, Vec<Dia
 /// one move of every kind the synthesiser asks for planned in parallel
 /// first, so that the cycle times it states are the ones `torpl run`
 /// measures.
-pub fn planned_source(cell: &Cell, cell_file: FileId) -> PlannedMoves {
-    let moves = PlannedMoves::new(cell, cell_file);
+pub fn planned_source(
+    cell: &Cell,
+    cell_file: FileId,
+    cache: Option<Arc<PlanCache>>,
+) -> PlannedMoves {
+    let moves = PlannedMoves::with_cache(cell, cell_file, cache);
     let k = cell.devices.len();
     let mut kinds: Vec<(usize, usize, bool)> = (0..k)
         .flat_map(|a| (0..k).filter(move |&b| b != a).map(move |b| (a, b, false)))

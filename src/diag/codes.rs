@@ -312,6 +312,19 @@ codes! {
     /// reachable state was explored: what it reports holds for the states it
     /// saw, but the program is not proved safe.
     W0010 "verification-incomplete" Warning "verification incomplete";
+
+    /// A file of the plan cache (see the book's chapter on running programs)
+    /// could not be used: it does not parse (truncated, or not a cache file),
+    /// holds another entry than its name says, does not match its checksum, or
+    /// holds a plan that does not fit the cell. torpl never trusts such a file:
+    /// it plans the move afresh and writes the file again. The output is what
+    /// it would be without the cache.
+    W0020 "plan-cache-file-ignored" Warning "plan cache file ignored";
+
+    /// The plan cache's directory cannot be created or written (reported once
+    /// per command): the plans are made but not kept for the next run. Set
+    /// `TORPL_CACHE_DIR` to a writable directory, or pass `--no-cache`.
+    W0021 "plan-cache-unwritable" Warning "plan cache directory not writable";
     // ---- E4xxx: geometry ----------------------------------------------------------
     //
     // The path planner (`torpl plan`, and `torpl run` for every MOVE) reports

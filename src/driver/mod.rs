@@ -4,6 +4,7 @@
 //! its CLI and its server). It reads the files a command names, loads their
 //! cells, and runs the checks; it prints nothing.
 
+pub mod cache;
 pub mod check;
 pub mod input;
 

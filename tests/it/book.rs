@@ -381,6 +381,8 @@ fn run_torpl(dir: &Path, command: &str) -> (i32, String) {
         .args(&args[1..])
         .current_dir(dir)
         .env("NO_COLOR", "1")
+        // A plan cache of the chapter's own, never the user's.
+        .env("TORPL_CACHE_DIR", dir.join(".torpl-cache"))
         .output()
         .expect("the torpl binary runs");
     let mut text = String::from_utf8_lossy(&output.stdout).into_owned();

@@ -137,6 +137,7 @@ fn example(path: &str, stop: Stop) -> RunReport {
         stop,
         criterion: None,
         trace: None,
+        cache: None,
     });
     assert!(r.diagnostics.is_empty(), "{path}: {:?}", r.diagnostics);
     assert_eq!(r.outcome, Outcome::Ok);

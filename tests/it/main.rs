@@ -13,6 +13,7 @@ mod line_devices;
 mod line_generator;
 mod lsp;
 mod plan;
+mod plan_cache;
 mod plan_scenes;
 mod programs;
 mod run_trace;

@@ -118,6 +118,10 @@ fn the_binary_exits_with_the_documented_codes() {
     let bin = env!("CARGO_BIN_EXE_torpl");
     let status = |args: &[&str]| {
         std::process::Command::new(bin)
+            .env(
+                "TORPL_CACHE_DIR",
+                std::env::temp_dir().join(format!("torpl-programs-cache-{}", std::process::id())),
+            )
             .args(args)
             .output()
             .expect("the binary runs")

@@ -16,6 +16,7 @@ fn the_trace_has_every_delivery_and_device_change_in_time_order() {
         stop: Stop::Parts(3),
         criterion: None,
         trace: Some(path.clone()),
+        cache: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);
     let text = std::fs::read_to_string(&path).expect("the trace was written");
@@ -56,6 +57,7 @@ fn the_json_report_has_every_key_of_the_contract() {
         stop: Stop::Parts(50),
         criterion: None,
         trace: None,
+        cache: None,
     });
     let v: serde_json::Value =
         serde_json::from_str(&torpl::cli::run::json(&r)).expect("one JSON object");

@@ -253,7 +253,7 @@ fn the_programs_directory_holds_the_synthesised_optimal_programs() {
     ] {
         let cell = load(&format!("{dir}/{cell_file}"));
         // The move times `torpl synth` uses: planned trajectories.
-        let moves = torpl::cli::synth::planned_source(&cell, FileId(0));
+        let moves = torpl::cli::synth::planned_source(&cell, FileId(0), None);
         let s = synth::synthesise(
             FileId(0),
             &cell,
@@ -333,6 +333,7 @@ fn the_command_writes_a_program_that_checks_and_runs_and_reports_an_unwritable_f
     let out = dir.join("out/optimal.torpl");
     let torpl = env!("CARGO_BIN_EXE_torpl");
     let status = std::process::Command::new(torpl)
+        .env("TORPL_CACHE_DIR", dir.join("cache"))
         .args([
             "synth",
             "programs/mill-lathe/mill-lathe.cell.toml",

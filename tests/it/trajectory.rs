@@ -152,6 +152,7 @@ fn torpl_plan_prints_the_trajectory_with_every_key() {
         to: "B",
         holding: false,
         criterion: None,
+        cache: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);
     let (json, human) = r.output.expect("a planned move");
@@ -182,6 +183,7 @@ fn torpl_run_times_planned_moves_by_either_criterion() {
             stop: Stop::Parts(3),
             criterion: Some(criterion),
             trace: None,
+            cache: None,
         });
         assert_eq!(r.outcome, Outcome::Ok, "{:?}", r.diagnostics);
         r.report.expect("a report")
@@ -211,6 +213,7 @@ fn a_path_the_shoulder_cannot_hold_is_e5001_naming_the_joint() {
         to: "A",
         holding: true,
         criterion: None,
+        cache: None,
     });
     assert_eq!(r.outcome, Outcome::ProgramErrors);
     let codes: Vec<&str> = r.diagnostics.iter().map(|d| d.code.as_str()).collect();
@@ -231,6 +234,7 @@ fn a_path_the_shoulder_cannot_hold_is_e5001_naming_the_joint() {
         to: "A",
         holding: false,
         criterion: None,
+        cache: None,
     });
     assert_eq!(empty.outcome, Outcome::Ok);
     // Gravity alone: the payload's weight at the effector is what breaks it.
