@@ -14,6 +14,11 @@
 //! - `mill-lathe example chain`: the moves of the example's cycle, each from
 //!   where the previous one ended (eq. 49), as `torpl run` makes them.
 //!
+//! - `run ... cold` and `run ... warm cache`: `torpl run` of the mill-lathe
+//!   example's `line_service` (100 parts) without the plan cache, and with a
+//!   cache that a first run filled; `synth ...` likewise for
+//!   `torpl synth --policy optimal`.
+//!
 //! Each set's per-move figures (plan time, nodes expanded, collision checks,
 //! path length) are printed once before criterion times it.
 
@@ -135,7 +140,9 @@ fn bench(c: &mut Criterion) {
     println!("mill-lathe, the example's chain of moves:");
     plan_set(&mill, mf, &chain, true);
     let mut g = c.benchmark_group("plan");
-    g.sample_size(10);
+    // Each iteration takes seconds: ten of them, not ten growing batches.
+    g.sample_size(10)
+        .sampling_mode(criterion::SamplingMode::Flat);
     g.bench_function("mill-lathe 24 device pairs", |b| {
         b.iter(|| plan_set(&mill, mf, &pairs, false))
     });
@@ -146,6 +153,49 @@ fn bench(c: &mut Criterion) {
         b.iter(|| plan_set(&mill, mf, &chain, false))
     });
     g.finish();
+
+    let cache = std::env::temp_dir().join(format!("torpl-bench-cache-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&cache);
+    let run = |cache: Option<&std::path::Path>| {
+        let r = torpl::cli::run::execute(&torpl::cli::run::RunArgs {
+            file: "programs/mill-lathe/line_service.torpl".into(),
+            cell: None,
+            stop: torpl::line::Stop::Parts(100),
+            criterion: None,
+            trace: None,
+            cache: cache.map(std::path::Path::to_path_buf),
+        });
+        assert!(r.diagnostics.is_empty(), "the example runs");
+        r.plans_made
+    };
+    let synth = |cache: Option<&std::path::Path>| {
+        let args = torpl::cli::synth::SynthArgs {
+            cell: CELL.into(),
+            policy: torpl::synth::Policy::Optimal,
+            output: None,
+            cache: cache.map(std::path::Path::to_path_buf),
+        };
+        let handle = torpl::driver::cache::open(args.cache.as_deref());
+        torpl::cli::synth::execute(&args, &mut Files::new(), handle)
+            .expect("the example synthesises")
+            .cycle_time
+    };
+    run(Some(&cache));
+    assert_eq!(run(Some(&cache)), 0, "a warm cache plans nothing");
+    synth(Some(&cache));
+    let mut g = c.benchmark_group("cache");
+    g.sample_size(10)
+        .sampling_mode(criterion::SamplingMode::Flat);
+    g.bench_function("run line_service cold", |b| b.iter(|| run(None)));
+    g.bench_function("run line_service warm cache", |b| {
+        b.iter(|| run(Some(&cache)))
+    });
+    g.bench_function("synth optimal cold", |b| b.iter(|| synth(None)));
+    g.bench_function("synth optimal warm cache", |b| {
+        b.iter(|| synth(Some(&cache)))
+    });
+    g.finish();
+    let _ = std::fs::remove_dir_all(&cache);
 }
 
 criterion_group!(benches, bench);
