@@ -83,6 +83,10 @@ enum Command {
         /// Write every event of the run to this CSV file (time, model, event, state).
         #[arg(long, value_name = "F.csv")]
         trace: Option<PathBuf>,
+        /// Plan every move afresh: neither read nor write the plan cache
+        /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
+        #[arg(long)]
+        no_cache: bool,
     },
     /// Emit a complete, commented program for the cell's line: the paper's scan loop,
     /// the generator's nearest policy, or the optimal 1-unit cyclic schedule.
@@ -94,6 +98,10 @@ enum Command {
         /// Write the program to this file instead of standard output.
         #[arg(short = 'o', long = "output", value_name = "F.torpl")]
         output: Option<PathBuf>,
+        /// Plan every move afresh: neither read nor write the plan cache
+        /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
+        #[arg(long)]
+        no_cache: bool,
     },
     /// Plan one move: the collision-free path of the effector from one position to another (A*).
     Plan {
@@ -114,6 +122,10 @@ enum Command {
         criterion: Option<CriterionArg>,
         #[arg(long, value_enum, default_value_t)]
         format: Format,
+        /// Plan every move afresh: neither read nor write the plan cache
+        /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
+        #[arg(long)]
+        no_cache: bool,
     },
     /// Rewrite programs in the canonical layout, keeping every comment.
     Fmt {
@@ -195,6 +207,15 @@ pub(crate) fn err(text: &str) {
     let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
+/// The plan cache's directory, unless `--no-cache`.
+fn cache_dir(no_cache: bool) -> Option<PathBuf> {
+    if no_cache {
+        None
+    } else {
+        crate::driver::cache::cache_dir()
+    }
+}
+
 /// Runs the command line.
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -228,6 +249,7 @@ pub fn main() -> ExitCode {
             criterion,
             format,
             trace,
+            no_cache,
         } => {
             let stop = match horizon {
                 Some(h) => line::Stop::Horizon(h),
@@ -239,6 +261,7 @@ pub fn main() -> ExitCode {
                 stop,
                 criterion: criterion.map(CriterionArg::criterion),
                 trace,
+                cache: cache_dir(no_cache),
             };
             run::run(&args, format)
         }
@@ -246,6 +269,7 @@ pub fn main() -> ExitCode {
             cell,
             policy,
             output,
+            no_cache,
         } => synth::run(&synth::SynthArgs {
             cell,
             policy: match policy {
@@ -254,6 +278,7 @@ pub fn main() -> ExitCode {
                 PolicyArg::Optimal => crate::synth::Policy::Optimal,
             },
             output,
+            cache: cache_dir(no_cache),
         }),
         Command::Plan {
             cell,
@@ -262,6 +287,7 @@ pub fn main() -> ExitCode {
             holding,
             criterion,
             format,
+            no_cache,
         } => plan::run(
             &plan::PlanArgs {
                 cell: &cell,
@@ -269,6 +295,7 @@ pub fn main() -> ExitCode {
                 to: &to,
                 holding,
                 criterion: criterion.map(CriterionArg::criterion),
+                cache: cache_dir(no_cache),
             },
             format,
         ),

@@ -21,6 +21,8 @@ pub struct PlanArgs<'a> {
     pub holding: bool,
     /// `--criterion`, else the cell's.
     pub criterion: Option<Criterion>,
+    /// The plan cache's directory; none: the move is planned afresh.
+    pub cache: Option<std::path::PathBuf>,
 }
 
 /// The `path` object of TORPL.md section 5.
@@ -74,8 +76,10 @@ pub struct PlannerJson {
     pub edge_checks: u32,
     /// How much every shape is grown in the tests (m).
     pub edge_margin: f64,
+    /// The configurations a search may expand before E4004.
     pub node_budget: u64,
-    pub time_budget_s: f64,
+    /// The wall-clock safety net (s) before E4006.
+    pub time_limit_s: f64,
 }
 
 /// The JSON object of `torpl plan`.
@@ -149,16 +153,22 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
     let (Some(from), Some(to)) = (from, to) else {
         return done(files, diagnostics, Outcome::BadInput);
     };
-    let planner = Planner::new(&cell, file);
+    let cache = crate::driver::cache::open(args.cache.as_deref());
+    let planner = Planner::new(&cell, file).with_cache(cache.clone());
     let planned = planner
         .start_at(from)
         .and_then(|c_init| planner.plan(from, to, args.holding, &c_init));
+    diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let planned = match planned {
         Ok(p) => p,
-        Err(d) => return done(files, vec![*d], Outcome::ProgramErrors),
+        Err(d) => {
+            diagnostics.insert(0, *d);
+            return done(files, diagnostics, Outcome::ProgramErrors);
+        }
     };
     let criterion = args.criterion.unwrap_or(cell.motion.criterion);
     let motion = planner.motion(from, to, args.holding, &planned.path, criterion);
+    diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let (motion, outcome) = match motion {
         Ok(m) => (Some(m), Outcome::Ok),
         Err(d) => {
@@ -229,7 +239,7 @@ fn planner_json(planner: &Planner, holding: bool) -> PlannerJson {
         edge_checks: edge.steps,
         edge_margin: edge.margin,
         node_budget: planner.budget.nodes,
-        time_budget_s: planner.budget.time.as_secs_f64(),
+        time_limit_s: planner.budget.time.as_secs_f64(),
     }
 }
 

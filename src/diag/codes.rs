@@ -360,6 +360,18 @@ codes! {
     /// radian key. Write the `_deg` key instead (`max_deg = 180`). The cell
     /// still loads.
     W0012 "more-than-a-turn" Warning "a radian value of more than a turn";
+    /// A file of the plan cache (see the book's chapter on running programs)
+    /// could not be used: it does not parse (truncated, or not a cache file),
+    /// holds another entry than its name says, does not match its checksum, or
+    /// holds a plan that does not fit the cell. torpl never trusts such a file:
+    /// it plans the move afresh and writes the file again. The output is what
+    /// it would be without the cache.
+    W0020 "plan-cache-file-ignored" Warning "plan cache file ignored";
+
+    /// The plan cache's directory cannot be created or written (reported once
+    /// per command): the plans are made but not kept for the next run. Set
+    /// `TORPL_CACHE_DIR` to a writable directory, or pass `--no-cache`.
+    W0021 "plan-cache-unwritable" Warning "plan cache directory not writable";
     // ---- E4xxx: geometry ----------------------------------------------------------
     //
     // The path planner (`torpl plan`, and `torpl run` for every MOVE) reports
@@ -382,13 +394,29 @@ codes! {
     E4003 "goal-in-collision" Error "every configuration at the target collides";
 
     /// A* found no collision-free path: every configuration reachable from the
-    /// start was expanded (the target is walled in), or the node or time
-    /// budget ran out first. The message gives the nodes expanded.
+    /// start was expanded (the target is walled in), or the node budget
+    /// (3,000,000 expanded configurations) ran out first. The verdict depends
+    /// on the input alone. The message gives the nodes expanded.
     E4004 "no-path" Error "no collision-free path";
 
     /// The planner takes arms of at most 8 joints whose joint grid (the product
     /// of the joints' step counts) can be indexed in 128 bits.
     E4005 "arm-too-large-to-plan" Error "the arm is too large for the path planner";
+
+    /// The path search ran into the planner's wall-clock limit (300 s) before
+    /// its node budget. The limit is only a safety net for inputs whose every
+    /// node is slow to expand (a scene of very many bodies): unlike E4004,
+    /// this verdict depends on the machine's speed and load. Simplify the
+    /// scene, or make the joint steps coarser.
+    E4006 "planning-time-limit" Error "the path search ran out of time";
+
+    /// A move between two distinct positions whose planned path is a single
+    /// configuration: the start configuration already puts the effector
+    /// within the terminal tolerance ε of the target, so the joint grid
+    /// cannot tell the two positions apart (its steps are too coarse for
+    /// positions this close), and the move would take no time. Make the
+    /// joint steps smaller, or move the positions apart.
+    E4007 "positions-indistinguishable" Error "the joint grid cannot tell the positions apart";
 
     // ---- E5xxx: dynamics ----------------------------------------------------------
     //
