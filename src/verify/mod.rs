@@ -25,14 +25,19 @@ use crate::line::{DeviceEvent, DeviceState, RobotInput};
 use crate::plan::estimate::CellMoveTimes;
 use crate::syntax::Program;
 use std::collections::{HashMap, VecDeque};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// How far the search may go.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Budget {
     /// Distinct states stored.
     pub states: usize,
     pub time: Duration,
+    /// Set by another thread to stop the search (a language server's newer
+    /// text): looked at with the time, every 4096 states.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Default for Budget {
@@ -41,6 +46,7 @@ impl Default for Budget {
         Budget {
             states: 2_000_000,
             time: Duration::from_secs(10),
+            cancel: None,
         }
     }
 }
@@ -173,7 +179,9 @@ pub fn verify(
     let mut complete = true;
     while let Some((id, s)) = queue.pop_front() {
         if search.nodes.len() >= budget.states
-            || (search.nodes.len().is_multiple_of(4096) && started.elapsed() > budget.time)
+            || (search.nodes.len().is_multiple_of(4096)
+                && (started.elapsed() > budget.time
+                    || budget.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))))
         {
             complete = false;
             break;

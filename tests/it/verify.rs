@@ -95,7 +95,7 @@ fn a_tiny_budget_ends_the_search_with_a_warning() {
         &five_machine(),
         Budget {
             states: 50,
-            time: std::time::Duration::from_secs(10),
+            ..Budget::default()
         },
     );
     assert!(!v.complete);
