@@ -76,3 +76,70 @@ pub fn check_program(
     diags.extend(file_diags);
     (diags, outcome)
 }
+
+/// The first stage of [`check_program`], for an editor that shows it at once
+/// and the verification later: syntax, names, indices and lints, with the
+/// program's cell loaded. When the program is to be verified (it has a cell,
+/// parses, and names nothing unknown), `verify` is true and the
+/// diagnostics are those that need no exploration; [`verify_program`] then
+/// gives the whole set. Otherwise they are already the whole set, the same
+/// as [`check_program`]'s.
+pub struct StaticCheck {
+    pub diagnostics: Vec<Diagnostic>,
+    pub verify: bool,
+}
+
+/// See [`StaticCheck`].
+pub fn check_program_static(
+    files: &mut Files,
+    cells: &mut Cells,
+    path: &Path,
+    loaded: &Loaded,
+) -> StaticCheck {
+    let mut diags = Vec::new();
+    let cell = match cell_path(path, &loaded.parse, None) {
+        Some(cell_path) => cells.get(files, &cell_path, &mut diags),
+        None => None,
+    };
+    let parse = &loaded.parse;
+    let mut file_diags = parse.diagnostics.clone();
+    let names = cell.map(crate::check::LineNames::from);
+    let named = crate::check::check(loaded.file, &parse.program, names.as_ref());
+    let verify = cell.is_some() && !parse.has_errors() && !named.iter().any(Diagnostic::is_error);
+    if verify {
+        file_diags.extend(named);
+        file_diags.extend(crate::check::lints::lint(loaded.file, &parse.program, cell));
+    } else {
+        // Nothing to explore: this is the whole check (no verification runs).
+        let text = &files.get(loaded.file).text;
+        file_diags.extend(verify::check_file(
+            loaded.file,
+            text,
+            parse,
+            cell,
+            verify::Budget::default(),
+        ));
+    }
+    file_diags.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
+    diags.extend(file_diags);
+    StaticCheck {
+        diagnostics: diags,
+        verify,
+    }
+}
+
+/// The program's own diagnostics as [`check_program`] reports them, with
+/// verification against `cell` within `budget` (whose cancellation flag,
+/// when set, ends the search early: the result is then incomplete).
+pub fn verify_program(
+    file: crate::diag::FileId,
+    text: &str,
+    parse: &crate::syntax::Parse,
+    cell: &crate::cell::Cell,
+    budget: verify::Budget,
+) -> Vec<Diagnostic> {
+    let mut diags = parse.diagnostics.clone();
+    diags.extend(verify::check_file(file, text, parse, Some(cell), budget));
+    diags.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
+    diags
+}
