@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Parses every .torpl file of programs/ and tests/ with the tree-sitter
+# grammar and fails if a valid one (every file but the syntax-error examples,
+# programs/errors/E0*.torpl) has an ERROR or MISSING node.
+set -euo pipefail
+cd "$(dirname "$0")"
+TS=${TREE_SITTER:-tree-sitter}
+root=../..
+valid=()
+while IFS= read -r f; do
+  case "$(basename "$f")" in
+    E0*) ;;
+    *) valid+=("$f") ;;
+  esac
+done < <(find "$root/programs" "$root/tests" -name '*.torpl' | sort)
+failed=0
+for f in "${valid[@]}"; do
+  out=$("$TS" parse --quiet "$f" 2>&1 || true)
+  if grep -Eq 'ERROR|MISSING' <<<"$out"; then
+    echo "tree-sitter: $f does not parse cleanly:"
+    "$TS" parse "$f" 2>/dev/null | grep -E 'ERROR|MISSING' | head -5
+    failed=1
+  fi
+done
+echo "tree-sitter: ${#valid[@]} valid programs parsed"
+exit $failed

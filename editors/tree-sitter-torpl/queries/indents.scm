@@ -1,0 +1,9 @@
+[
+  (macro_definition)
+  (if_statement)
+  (loop_statement)
+  (for_statement)
+  (select_statement)
+] @indent.begin
+
+[ "END" "ELSE" "ELSIF" ] @indent.branch
