@@ -5,20 +5,24 @@
 //! file; a macro call to the macro's name in its definition; the `CELL` file
 //! name to the start of the cell file.
 
-use super::Server;
 use super::lookup::{self, Item, Target};
 use super::uri;
+use super::{Answer, Snapshot};
 use crate::diag::{FileId, Loc, Span};
 use gen_lsp_types::{Definition, DefinitionParams, DefinitionResponse, Location, Uri};
 
 pub(super) fn definition(
-    server: &mut Server,
+    s: &Snapshot,
     params: DefinitionParams,
-) -> Option<DefinitionResponse> {
-    let encoding = server.encoding;
+) -> Answer<Option<DefinitionResponse>> {
+    Ok(definition_at(s, params))
+}
+
+fn definition_at(s: &Snapshot, params: DefinitionParams) -> Option<DefinitionResponse> {
+    let encoding = s.encoding();
     let at = params.text_document_position_params;
     let doc_uri = at.text_document.uri.0;
-    let (text, analysis) = server.document(&doc_uri)?;
+    let (text, analysis) = (s.text(), &*s.analysis);
     let program = analysis.program.as_ref()?;
     let offset = analysis.index.offset(text, at.position);
     let item = lookup::item_at(&program.parse.program, offset)?;

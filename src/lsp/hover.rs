@@ -8,8 +8,8 @@
 //! is defined. On the `CELL` file: the line it describes. On a keyword: what
 //! the statement or word does.
 
-use super::Server;
 use super::lookup::{self, Item, Target};
+use super::{Answer, Snapshot};
 use crate::cell::{Cell, DeviceKind, StartMode};
 use crate::diag::Span;
 use crate::syntax::Program;
@@ -17,9 +17,13 @@ use crate::syntax::lexer::Token;
 use gen_lsp_types::{Contents, Hover, HoverParams, MarkupContent, MarkupKind};
 use std::fmt::Write as _;
 
-pub(super) fn hover(server: &mut Server, params: HoverParams) -> Option<Hover> {
+pub(super) fn hover(s: &Snapshot, params: HoverParams) -> Answer<Option<Hover>> {
+    Ok(hover_at(s, params))
+}
+
+fn hover_at(s: &Snapshot, params: HoverParams) -> Option<Hover> {
     let at = params.text_document_position_params;
-    let (text, analysis) = server.document(&at.text_document.uri.0)?;
+    let (text, analysis) = (s.text(), &*s.analysis);
     let program = analysis.program.as_ref()?;
     let offset = analysis.index.offset(text, at.position);
     let cell = program.cell();
@@ -98,7 +102,7 @@ fn describe(
 
 /// A device's facts. (Writing into a `String` cannot fail: the results of
 /// `write!` here and below are dropped.)
-fn device(cell: &Cell, i: usize) -> Option<String> {
+pub(super) fn device(cell: &Cell, i: usize) -> Option<String> {
     let d = cell.devices.get(i)?;
     let mut s = format!(
         "**{}**: {} `M[{i}]` of the line `{}`\n\n",
@@ -128,7 +132,7 @@ fn device(cell: &Cell, i: usize) -> Option<String> {
 }
 
 /// An extra position's facts.
-fn position(cell: &Cell, i: usize) -> Option<String> {
+pub(super) fn position(cell: &Cell, i: usize) -> Option<String> {
     let p = cell.positions.get(i)?;
     let [x, y, z] = p.position;
     let mut s = format!(
@@ -160,7 +164,7 @@ fn line(cell: &Cell) -> String {
 }
 
 /// What a keyword does, in one line.
-fn keyword(token: Token<'_>) -> Option<&'static str> {
+pub(super) fn keyword(token: Token<'_>) -> Option<&'static str> {
     Some(match token {
         Token::Program => "`PROGRAM name`: names the program",
         Token::Cell => "`CELL \"file\"`: the cell file, relative to this program's file",

@@ -181,7 +181,10 @@ pub fn verify(
         if search.nodes.len() >= budget.states
             || (search.nodes.len().is_multiple_of(4096)
                 && (started.elapsed() > budget.time
-                    || budget.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))))
+                    || budget
+                        .cancel
+                        .as_ref()
+                        .is_some_and(|c| c.load(Ordering::Relaxed))))
         {
             complete = false;
             break;

@@ -1,154 +1,10 @@
-//! `torpl lsp` driven in-process: a client on one end of
-//! `lsp_server::Connection::memory()`, the server on a thread at the other,
-//! speaking JSON as an editor would.
+//! The server's first capabilities, in-process: diagnostics, formatting,
+//! hover and definition, protocol errors, shutdown.
 
-use lsp_server::{Connection, Message, Notification, Request, RequestId, ResponseError};
+use super::{CELL, Client, PROGRAM, range, read, repo, uri};
 use serde_json::{Value, json};
-use std::path::{Path, PathBuf};
-use std::thread::JoinHandle;
-use std::time::Duration;
-use torpl::lsp::{Ended, serve};
-
-/// How long a test waits for one message before it fails.
-const WAIT: Duration = Duration::from_secs(60);
-
-struct Client {
-    conn: Connection,
-    server: Option<JoinHandle<Ended>>,
-    next_id: i32,
-    /// Notifications that arrived while waiting for something else.
-    pending: Vec<Notification>,
-}
-
-impl Client {
-    /// A server, initialised with `capabilities` as the client's.
-    fn start_with(capabilities: Value) -> (Client, Value) {
-        let (server_end, client_end) = Connection::memory();
-        let server = std::thread::spawn(move || serve(server_end));
-        let mut client = Client {
-            conn: client_end,
-            server: Some(server),
-            next_id: 0,
-            pending: Vec::new(),
-        };
-        let init = client.request(
-            "initialize",
-            json!({ "processId": null, "rootUri": null, "capabilities": capabilities }),
-        );
-        let result = init.expect("initialize succeeds");
-        client.notify("initialized", json!({}));
-        (client, result)
-    }
-
-    fn start() -> Client {
-        Client::start_with(json!({})).0
-    }
-
-    fn send(&self, msg: impl Into<Message>) {
-        self.conn
-            .sender
-            .send(msg.into())
-            .expect("the server is running");
-    }
-
-    fn notify(&self, method: &str, params: Value) {
-        self.send(Notification::new(method.to_string(), params));
-    }
-
-    fn request(&mut self, method: &str, params: Value) -> Result<Value, ResponseError> {
-        self.next_id += 1;
-        let id = RequestId::from(self.next_id);
-        self.send(Request::new(id.clone(), method.to_string(), params));
-        loop {
-            match self.recv() {
-                Message::Response(r) if r.id == id => return r.response_result,
-                Message::Response(r) => panic!("a response to another request: {r:?}"),
-                Message::Notification(n) => self.pending.push(n),
-                Message::Request(r) => panic!("the server sent a request: {r:?}"),
-            }
-        }
-    }
-
-    fn recv(&self) -> Message {
-        self.conn
-            .receiver
-            .recv_timeout(WAIT)
-            .expect("the server answers in time")
-    }
-
-    /// The next notification `method`, skipping others.
-    fn notification(&mut self, method: &str) -> Value {
-        if let Some(i) = self.pending.iter().position(|n| n.method == method) {
-            return self.pending.remove(i).params;
-        }
-        loop {
-            match self.recv() {
-                Message::Notification(n) if n.method == method => return n.params,
-                Message::Notification(_) => {}
-                other => panic!("expected `{method}`, got {other:?}"),
-            }
-        }
-    }
-
-    /// The next diagnostics published for `uri`.
-    fn diagnostics(&mut self, uri: &str) -> Vec<Value> {
-        loop {
-            let params = self.notification("textDocument/publishDiagnostics");
-            if params["uri"] == uri {
-                return params["diagnostics"]
-                    .as_array()
-                    .cloned()
-                    .unwrap_or_default();
-            }
-        }
-    }
-
-    fn open(&mut self, uri: &str, text: &str) -> Vec<Value> {
-        self.notify(
-            "textDocument/didOpen",
-            json!({ "textDocument": { "uri": uri, "languageId": "torpl", "version": 1, "text": text } }),
-        );
-        self.diagnostics(uri)
-    }
-
-    fn at(&mut self, method: &str, uri: &str, line: u32, character: u32) -> Value {
-        let r = self.request(
-            method,
-            json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } }),
-        );
-        r.expect("the request succeeds")
-    }
-
-    /// Shuts the server down and returns how its thread ended.
-    fn shutdown(mut self) -> Ended {
-        let r = self.request("shutdown", Value::Null);
-        assert!(r.is_ok(), "{r:?}");
-        self.notify("exit", Value::Null);
-        self.join()
-    }
-
-    fn join(mut self) -> Ended {
-        let server = self.server.take().expect("joined once");
-        server.join().expect("the server thread does not panic")
-    }
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The `file:` URI of a path under the repository (which has no characters
-/// that need escaping).
-fn uri(rel: &str) -> String {
-    format!("file://{}", repo().join(rel).display())
-}
-
-fn read(rel: &str) -> String {
-    std::fs::read_to_string(repo().join(rel)).expect("a readable file")
-}
-
-const CELL: &str = "programs/mill-lathe/mill-lathe.cell.toml";
-const PROGRAM: &str = "programs/mill-lathe/line_service.torpl";
+use std::path::Path;
+use torpl::lsp::Ended;
 
 /// The 0-based line of `name = "<name>"` in the mill-lathe cell, and the
 /// column of its value.
@@ -160,16 +16,6 @@ fn cell_name_line(name: &str) -> (u64, u64) {
         .position(|l| l.starts_with(&needle))
         .expect("the name in the cell");
     (line as u64, "name = ".len() as u64)
-}
-
-fn range(v: &Value) -> (u64, u64, u64, u64) {
-    let p = |k: &str, f: &str| v["range"][k][f].as_u64().expect("a position");
-    (
-        p("start", "line"),
-        p("start", "character"),
-        p("end", "line"),
-        p("end", "character"),
-    )
 }
 
 #[test]
@@ -468,7 +314,9 @@ fn hover_and_definition_on_devices_of_the_mill_lathe_programs() {
 #[test]
 fn unknown_methods_and_bad_params_are_errors_not_crashes() {
     let mut client = Client::start();
-    let r = client.request("textDocument/rename", json!({}));
+    let r = client.request("textDocument/typeDefinition", json!({}));
+    assert_eq!(r.expect_err("an error").code, -32601, "MethodNotFound");
+    let r = client.request("$/torpl/nothing", json!({}));
     assert_eq!(r.expect_err("an error").code, -32601, "MethodNotFound");
     let r = client.request("textDocument/hover", json!({ "textDocument": 7 }));
     assert_eq!(r.expect_err("an error").code, -32602, "InvalidParams");
