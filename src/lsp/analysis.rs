@@ -20,6 +20,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
+/// Diagnostics in the protocol's form, by the URI of the file each is in.
+pub type LspDiagnostics = std::collections::BTreeMap<String, Vec<gen_lsp_types::Diagnostic>>;
+
 /// The static check of one version of a document's text.
 pub struct Analysis {
     pub version: i32,
@@ -33,6 +36,8 @@ pub struct Analysis {
     pub diagnostics: Vec<Diagnostic>,
     /// Whether verification remains to be done.
     pub verify: bool,
+    /// `diagnostics` in the protocol's form, by the URI of the file each is in.
+    pub lsp: LspDiagnostics,
     /// `None` for a cell file.
     pub program: Option<ProgramAnalysis>,
 }
@@ -63,6 +68,12 @@ impl Analysis {
 /// The static check of a document's text; `doc_uri` says where it is (for
 /// its `CELL` line).
 pub fn analyze(doc_uri: &str, version: i32, text: &str, encoding: Encoding) -> Analysis {
+    let mut analysis = check(doc_uri, version, text, encoding);
+    analysis.lsp = super::diagnostics::to_lsp(doc_uri, &analysis, &analysis.diagnostics, encoding);
+    analysis
+}
+
+fn check(doc_uri: &str, version: i32, text: &str, encoding: Encoding) -> Analysis {
     let path = uri::to_path(doc_uri);
     let shown = path
         .as_ref()
@@ -85,6 +96,7 @@ pub fn analyze(doc_uri: &str, version: i32, text: &str, encoding: Encoding) -> A
             index,
             diagnostics,
             verify: false,
+            lsp: LspDiagnostics::new(),
             program: None,
         };
     }
@@ -118,6 +130,7 @@ pub fn analyze(doc_uri: &str, version: i32, text: &str, encoding: Encoding) -> A
         index,
         diagnostics,
         verify: checked.verify,
+        lsp: LspDiagnostics::new(),
         program: Some(ProgramAnalysis {
             parse: loaded.parse,
             cells,
@@ -133,12 +146,14 @@ pub struct Verified {
     pub diagnostics: Vec<Diagnostic>,
     /// The guards proved to remove an E3001 ([`super::code_actions`]).
     pub guards: Vec<super::code_actions::Guard>,
+    /// `diagnostics` in the protocol's form.
+    pub lsp: LspDiagnostics,
 }
 
 /// Verifies the program of `analysis` against its cell, unless `cancel` is
 /// set first; `None` if it was (the result is then stale and dropped) or if
 /// there is nothing to verify.
-pub fn verify(analysis: &Analysis, cancel: &Arc<AtomicBool>) -> Option<Verified> {
+pub fn verify(doc_uri: &str, analysis: &Analysis, cancel: &Arc<AtomicBool>) -> Option<Verified> {
     let program = analysis.program.as_ref()?;
     let (cell, ..) = program.cell()?;
     let budget = crate::verify::Budget {
@@ -160,10 +175,13 @@ pub fn verify(analysis: &Analysis, cancel: &Arc<AtomicBool>) -> Option<Verified>
     if cancelled() {
         return None;
     }
+    let encoding = analysis.index.encoding();
+    let lsp = super::diagnostics::to_lsp(doc_uri, analysis, &diagnostics, encoding);
     Some(Verified {
         version: analysis.version,
         diagnostics,
         guards,
+        lsp,
     })
 }
 

@@ -1,7 +1,6 @@
 //! `textDocument/inlayHint`: after each MOVE, the time its moves took in the
-//! last run of the program (the Run lens, [`super::code_lens`]), e.g.
-//! `⟨0.93 s⟩`, or the range `⟨0.88–1.74 s⟩` when it made moves of several
-//! durations. Without a run in this session there are no hints: move times
+//! last run of the program (the Run lens, [`super::code_lens`]): `⟨t s⟩`,
+//! or the range `⟨t1–t2 s⟩` when it made moves of several durations. Without a run in this session there are no hints: move times
 //! are planned by a run, and the server plans nothing on its own.
 //!
 //! The run reports move times by kind (from, to, EMPTY or HOLDING), not by

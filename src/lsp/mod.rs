@@ -711,21 +711,25 @@ impl Server {
             doc.verify_due = Some(doc.changed + DEBOUNCE);
         }
         // Until the new text is verified, the last verification's findings
-        // stay, moved with the text around them.
-        let mut shown = analysis.diagnostics.clone();
+        // stay, moved with the text around them. (The checker converted the
+        // static diagnostics; only these few are converted here.)
+        let mut shown = analysis.lsp.clone();
         if analysis.verify
             && let Some((base, verified)) = &doc.verified
         {
-            shown.extend(analysis::carry_over(
+            let carried = analysis::carry_over(
                 verified,
                 &base.diagnostics,
                 base.text(),
                 analysis.text(),
                 analysis.file,
-            ));
-            shown.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
+            );
+            let encoding = self.client.encoding;
+            for (u, mut list) in diagnostics::to_lsp(&uri, &analysis, &carried, encoding) {
+                shown.entry(u).or_default().append(&mut list);
+            }
         }
-        self.publish_analysis(&uri, &analysis, &shown);
+        self.publish_analysis(&uri, analysis.version, shown);
         for req in waiting {
             self.on_request(req);
         }
@@ -758,7 +762,7 @@ impl Server {
         };
         stats.verifications += 1;
         doc.verified = Some((analysis.clone(), verified.clone()));
-        self.publish_analysis(&uri, &analysis, &verified.diagnostics);
+        self.publish_analysis(&uri, analysis.version, verified.lsp.clone());
     }
 
     /// Starts the verifications whose debounce has passed.
@@ -785,17 +789,15 @@ impl Server {
         }
     }
 
-    /// Publishes `diagnostics` (of `analysis`'s files) for the document and
-    /// for the other files they are in, and clears the other files that no
-    /// longer have any.
+    /// Publishes the diagnostics of one version of a document (`by_uri`: by
+    /// the file they are in) for the document and for the other files, and
+    /// clears the other files that no longer have any.
     fn publish_analysis(
         &mut self,
         uri: &str,
-        analysis: &Analysis,
-        diagnostics: &[crate::diag::Diagnostic],
+        version: i32,
+        mut by_uri: std::collections::BTreeMap<String, Vec<gen_lsp_types::Diagnostic>>,
     ) {
-        let encoding = self.client.encoding;
-        let mut by_uri = diagnostics::to_lsp(uri, analysis, diagnostics, encoding);
         let own = by_uri.remove(uri).unwrap_or_default();
         let others: BTreeSet<String> = by_uri.keys().cloned().collect();
         let Some(doc) = self.docs.get_mut(uri) else {
@@ -803,7 +805,7 @@ impl Server {
         };
         let cleared: Vec<String> = doc.published.difference(&others).cloned().collect();
         doc.published = others;
-        self.publish(uri.to_string(), Some(analysis.version), own);
+        self.publish(uri.to_string(), Some(version), own);
         for (other, diags) in by_uri {
             // An open document's own diagnostics win over another's view of it.
             if !self.docs.contains_key(&other) {

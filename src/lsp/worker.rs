@@ -16,7 +16,7 @@
 
 use super::analysis::{self, Analysis, Verified};
 use super::line_index::Encoding;
-use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, unbounded};
+use crossbeam_channel::{Receiver, Sender, unbounded};
 use lsp_server::{RequestId, Response};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -150,10 +150,8 @@ fn checker(jobs: &Receiver<CheckJob>, encoding: Encoding, events: &Sender<Event>
                 }
             }
             let left = MAX_WAIT.saturating_sub(started.elapsed());
-            next = match jobs.recv_timeout(QUIET.min(left)) {
-                Ok(job) => Some(job),
-                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => None,
-            };
+            // A timeout or a closed channel: check what there is.
+            next = jobs.recv_timeout(QUIET.min(left)).ok();
         }
         for (uri, job) in newest {
             let analysis = guarded(&format!("checking {uri}"), || {
@@ -187,7 +185,7 @@ fn verifier(jobs: &Receiver<VerifyJob>, events: &Sender<Event>) {
                 None
             } else {
                 guarded(&format!("verifying {}", job.uri), || {
-                    analysis::verify(&job.analysis, &job.cancel)
+                    analysis::verify(&job.uri, &job.analysis, &job.cancel)
                 })
                 .flatten()
                 .map(Arc::new)
