@@ -236,6 +236,7 @@ pub fn main() -> ExitCode {
                     states: usize::try_from(max_states).unwrap_or(usize::MAX),
                     time: std::time::Duration::try_from_secs_f64(max_seconds)
                         .unwrap_or(std::time::Duration::MAX),
+                    cancel: None,
                 },
                 allow_unproved,
             };

@@ -28,14 +28,19 @@ use crate::line::{DeviceEvent, DeviceState, RobotInput};
 use crate::plan::estimate::CellMoveTimes;
 use crate::syntax::Program;
 use std::collections::{HashMap, VecDeque};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// How far the search may go.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Budget {
     /// Distinct states stored.
     pub states: usize,
     pub time: Duration,
+    /// Set by another thread to stop the search (a language server's newer
+    /// text): looked at with the time, every 4096 states.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Default for Budget {
@@ -46,6 +51,7 @@ impl Default for Budget {
         Budget {
             states: 2_000_000,
             time: Duration::from_secs(60),
+            cancel: None,
         }
     }
 }
@@ -195,7 +201,15 @@ pub fn verify(
             stopped = Some(Stopped::States);
             break;
         }
-        if popped.is_multiple_of(CLOCK_EVERY) && started.elapsed() > budget.time {
+        // A cancelled search (the editor's text changed) is stopped like one
+        // out of time; its caller drops the result.
+        if popped.is_multiple_of(CLOCK_EVERY)
+            && (started.elapsed() > budget.time
+                || budget
+                    .cancel
+                    .as_ref()
+                    .is_some_and(|c| c.load(Ordering::Relaxed)))
+        {
             stopped = Some(Stopped::Clock);
             break;
         }
