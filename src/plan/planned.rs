@@ -161,12 +161,15 @@ struct SceneKey<'a> {
     /// Every position, devices first.
     positions: Vec<[u64; 3]>,
     devices: usize,
-    /// (device index or none, obstacle index or none, shape, pose).
-    bodies: Vec<(Option<usize>, Option<usize>, ShapeKey, [u64; 6])>,
+    bodies: Vec<BodyKey>,
     part_half: [u64; 3],
     payload: u64,
     node_budget: u64,
 }
+
+/// A body of the scene in a cache key: (device index or none, obstacle
+/// index or none, shape, pose).
+type BodyKey = (Option<usize>, Option<usize>, ShapeKey, [u64; 6]);
 
 #[derive(Serialize)]
 enum ShapeKey {
