@@ -126,6 +126,11 @@ enum Command {
         /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
         #[arg(long)]
         no_cache: bool,
+        /// Also report the planning's wall times (`plan_ms`, "planned in N
+        /// ms"), which vary from run to run; without it the output is the
+        /// same on every run.
+        #[arg(long)]
+        timings: bool,
     },
     /// Rewrite programs in the canonical layout, keeping every comment.
     Fmt {
@@ -289,6 +294,7 @@ pub fn main() -> ExitCode {
             criterion,
             format,
             no_cache,
+            timings,
         } => plan::run(
             &plan::PlanArgs {
                 cell: &cell,
@@ -297,6 +303,7 @@ pub fn main() -> ExitCode {
                 holding,
                 criterion: criterion.map(CriterionArg::criterion),
                 cache: cache_dir(no_cache),
+                timings,
             },
             format,
         ),

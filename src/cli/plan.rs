@@ -23,6 +23,10 @@ pub struct PlanArgs<'a> {
     pub criterion: Option<Criterion>,
     /// The plan cache's directory; none: the move is planned afresh.
     pub cache: Option<std::path::PathBuf>,
+    /// `--timings`: report the planning's wall times (`plan_ms`), which
+    /// differ from run to run; without it the output depends on the input
+    /// alone.
+    pub timings: bool,
 }
 
 /// The `path` object of TORPL.md section 5.
@@ -35,7 +39,9 @@ pub struct PathJson {
     pub nodes_expanded: u64,
     /// Configurations tested for collision (nodes and points inside edges).
     pub collision_checks: u64,
-    pub plan_ms: f64,
+    /// Wall time of the search (`--timings` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plan_ms: Option<f64>,
 }
 
 /// The `trajectory` object of TORPL.md section 5.
@@ -56,8 +62,9 @@ pub struct TrajectoryJson<'a> {
     pub levels: Option<usize>,
     /// The time weight w of the energy criterion.
     pub time_weight: f64,
-    /// Wall time of smoothing and the trajectory.
-    pub plan_ms: f64,
+    /// Wall time of smoothing and the trajectory (`--timings` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plan_ms: Option<f64>,
     /// The time history at every grid point: t (s), s (rad), sdot (rad/s),
     /// q (rad), qd (rad/s), qdd (rad/s²), torque (N m).
     pub samples: &'a [Sample],
@@ -181,8 +188,8 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
         to: args.to,
         holding: args.holding,
         criterion,
-        path: path_json(&planner, &planned),
-        trajectory: motion.as_ref().map(trajectory_json),
+        path: path_json(&planner, &planned, args.timings),
+        trajectory: motion.as_ref().map(|m| trajectory_json(m, args.timings)),
         robot: &cell.robot,
         planner: planner_json(&planner, args.holding),
     };
@@ -197,7 +204,7 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
     }
 }
 
-fn trajectory_json(m: &Motion) -> TrajectoryJson<'_> {
+fn trajectory_json(m: &Motion, timings: bool) -> TrajectoryJson<'_> {
     let t = &m.trajectory;
     TrajectoryJson {
         criterion: t.criterion,
@@ -211,12 +218,12 @@ fn trajectory_json(m: &Motion) -> TrajectoryJson<'_> {
         },
         levels: (t.criterion == Criterion::Energy).then_some(ENERGY_GRID.1),
         time_weight: ENERGY_TIME_WEIGHT,
-        plan_ms: m.plan_time.as_secs_f64() * 1000.0,
+        plan_ms: timings.then_some(m.plan_time.as_secs_f64() * 1000.0),
         samples: &t.samples,
     }
 }
 
-fn path_json(planner: &Planner, m: &PlannedMove) -> PathJson {
+fn path_json(planner: &Planner, m: &PlannedMove, timings: bool) -> PathJson {
     PathJson {
         waypoints: m
             .path
@@ -227,7 +234,7 @@ fn path_json(planner: &Planner, m: &PlannedMove) -> PathJson {
         effector_length: m.path.effector_length,
         nodes_expanded: m.path.nodes_expanded,
         collision_checks: m.path.collision_checks,
-        plan_ms: m.plan_time.as_secs_f64() * 1000.0,
+        plan_ms: timings.then_some(m.plan_time.as_secs_f64() * 1000.0),
     }
 }
 
@@ -241,6 +248,12 @@ fn planner_json(planner: &Planner, holding: bool) -> PlannerJson {
         node_budget: planner.budget.nodes,
         time_limit_s: planner.budget.time.as_secs_f64(),
     }
+}
+
+/// `, planned in N ms` with `--timings`, else nothing.
+fn planned_in(ms: Option<f64>) -> String {
+    ms.map(|ms| format!(", planned in {ms:.1} ms"))
+        .unwrap_or_default()
 }
 
 fn human(planner: &Planner, j: &PlanJson) -> String {
@@ -280,13 +293,15 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
     );
     let _ = writeln!(
         s,
-        "  search         {} nodes expanded, {} collision checks, planned in {:.1} ms",
-        j.path.nodes_expanded, j.path.collision_checks, j.path.plan_ms
+        "  search         {} nodes expanded, {} collision checks{}",
+        j.path.nodes_expanded,
+        j.path.collision_checks,
+        planned_in(j.path.plan_ms)
     );
     if let Some(t) = &j.trajectory {
         let _ = writeln!(
             s,
-            "  trajectory     {:.3} s, effort {:.3} ({} optimal, through {} waypoints{}), planned in {:.1} ms",
+            "  trajectory     {:.3} s, effort {:.3} ({} optimal, through {} waypoints{}){}",
             t.duration,
             t.energy,
             match t.criterion {
@@ -299,7 +314,7 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
             } else {
                 ", spline not verified"
             },
-            t.plan_ms
+            planned_in(t.plan_ms)
         );
         if let Some(peak) = peak_torques(t.samples) {
             let _ = writeln!(s, "  peak torque    {peak} N m");

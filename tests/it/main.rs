@@ -6,6 +6,7 @@
 
 mod book;
 mod cell_files;
+mod determinism;
 mod devs_kernel;
 mod hostile;
 mod interp_closed_forms;

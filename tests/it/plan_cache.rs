@@ -71,6 +71,7 @@ fn plan_json(from: &str, to: &str, holding: bool, cache: Option<&Path>) -> serde
         holding,
         criterion: None,
         cache: cache.map(Path::to_path_buf),
+        timings: false,
     });
     assert!(r.diagnostics.is_empty(), "{:?}", r.diagnostics);
     let (mut v, _) = r.output.expect("a plan");

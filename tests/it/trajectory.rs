@@ -153,6 +153,7 @@ fn torpl_plan_prints_the_trajectory_with_every_key() {
         holding: false,
         criterion: None,
         cache: None,
+        timings: false,
     });
     assert_eq!(r.outcome, Outcome::Ok);
     let (json, human) = r.output.expect("a planned move");
@@ -214,6 +215,7 @@ fn a_path_the_shoulder_cannot_hold_is_e5001_naming_the_joint() {
         holding: true,
         criterion: None,
         cache: None,
+        timings: false,
     });
     assert_eq!(r.outcome, Outcome::ProgramErrors);
     let codes: Vec<&str> = r.diagnostics.iter().map(|d| d.code.as_str()).collect();
@@ -235,6 +237,7 @@ fn a_path_the_shoulder_cannot_hold_is_e5001_naming_the_joint() {
         holding: false,
         criterion: None,
         cache: None,
+        timings: false,
     });
     assert_eq!(empty.outcome, Outcome::Ok);
     // Gravity alone: the payload's weight at the effector is what breaks it.
