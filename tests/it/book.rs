@@ -591,3 +591,150 @@ fn no_fence_opens_a_block_without_a_language() {
         }
     }
 }
+
+/// The decimal numbers of a text, as written (`633.297`, `0.0279`), with
+/// their byte offsets. Digits inside a longer word (`E3005`, `v0.5`) are no
+/// number.
+fn decimals(text: &str) -> Vec<(usize, &str)> {
+    let bytes = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < bytes.len() {
+        let starts = bytes[i].is_ascii_digit()
+            && (i == 0
+                || !(bytes[i - 1].is_ascii_alphanumeric() || b"._-".contains(&bytes[i - 1])));
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let mut j = i;
+        while j < bytes.len() && (bytes[j].is_ascii_digit() || bytes[j] == b'.') {
+            j += 1;
+        }
+        let word = text[i..j].trim_end_matches('.');
+        let followed = bytes
+            .get(i + word.len())
+            .is_some_and(|b| b.is_ascii_alphanumeric());
+        if word.matches('.').count() == 1 && !followed {
+            out.push((i, word));
+        }
+        i = j.max(i + 1);
+    }
+    out
+}
+
+/// Whether `written` (a prose figure) is `value` rounded to its decimals.
+fn rounds_to(value: f64, written: &str) -> bool {
+    let places = written.len() - written.find('.').map_or(written.len(), |d| d + 1);
+    format!("{value:.places$}") == written
+}
+
+/// Words after which a decimal number is a label, not a figure.
+const LABELS: [&str; 7] = [
+    "section", "sections", "Section", "eq.", "mdBook", "Neovim", "version",
+];
+
+/// The prose's figures against the chapter's blocks (issue 17: "every
+/// figure the book states about torpl's output must come from output that a
+/// test produces"). A decimal number in a paragraph must be, to its written
+/// decimals, a number of one of the chapter's blocks (whose outputs the
+/// tests above produce) or of a file it includes from `generated/` (which a
+/// test writes), unless the paragraph names where it comes from in a
+/// `<!-- source: ... -->` comment: a benchmark (with the machine and its
+/// load), a cell file's input, the paper, another tool. Section and version
+/// numbers, inline code and headings are not figures.
+#[test]
+fn every_figure_in_the_prose_comes_from_a_block_or_names_its_source() {
+    let mut stale = Vec::new();
+    for chapter in chapters() {
+        if chapter.path.ends_with("diagnostics.md") {
+            continue; // generated from the codes, checked above
+        }
+        let mut known: Vec<f64> = Vec::new();
+        let mut add = |text: &str| {
+            known.extend(
+                decimals(text)
+                    .iter()
+                    .filter_map(|(_, n)| n.parse::<f64>().ok()),
+            );
+            // Integers too, as a prose figure may round to `N.0`.
+            known.extend(
+                text.split(|c: char| !c.is_ascii_digit())
+                    .filter_map(|n| n.parse::<f64>().ok()),
+            );
+        };
+        for block in &chapter.blocks {
+            add(&block.text);
+        }
+        let dir = chapter.path.parent().expect("a chapter is in a directory");
+        for (_, line) in chapter.prose() {
+            if let Some(target) = line
+                .trim()
+                .strip_prefix("{{#include ")
+                .and_then(|r| r.strip_suffix("}}"))
+            {
+                let target = target.trim();
+                assert!(
+                    target.starts_with("generated/"),
+                    "{}: prose includes only generated files, not {target}",
+                    chapter.name()
+                );
+                add(&std::fs::read_to_string(dir.join(target)).expect("an included file"));
+            }
+        }
+        // Paragraphs: runs of prose lines between blank lines and blocks.
+        let mut paragraph: Vec<(usize, &str)> = Vec::new();
+        let mut flush = |paragraph: &mut Vec<(usize, &str)>| {
+            let sourced = paragraph.iter().any(|(_, l)| l.contains("<!-- source:"));
+            for (i, line) in paragraph.drain(..) {
+                if sourced || line.starts_with('#') {
+                    continue;
+                }
+                // Inline code is not prose.
+                let prose: String = line
+                    .split('`')
+                    .enumerate()
+                    .map(|(k, part)| if k % 2 == 0 { part } else { "" })
+                    .collect::<Vec<_>>()
+                    .join(" ");
+                // A label's number (section 4.2, Neovim 0.7), and the end
+                // of a range after one (Neovim 0.7 to 0.10).
+                let mut after_label = false;
+                for (at, n) in decimals(&prose) {
+                    let before = prose[..at].trim_end();
+                    let label = LABELS.iter().any(|w| before.ends_with(w))
+                        || (after_label && ["to", "and", "-"].iter().any(|w| before.ends_with(w)));
+                    after_label = label;
+                    if label {
+                        continue;
+                    }
+                    let value: f64 = n.parse().expect("a decimal");
+                    if !known.iter().any(|k| rounds_to(*k, n) || *k == value) {
+                        stale.push(format!(
+                            "{}:{}: {n} in \"{}\"",
+                            chapter.name(),
+                            i + 1,
+                            line.trim()
+                        ));
+                    }
+                }
+            }
+        };
+        let mut last = usize::MAX;
+        for (i, line) in chapter.prose() {
+            if line.trim().is_empty() || last != i.wrapping_sub(1) {
+                flush(&mut paragraph);
+            }
+            if !line.trim().is_empty() {
+                paragraph.push((i, line));
+            }
+            last = i;
+        }
+        flush(&mut paragraph);
+    }
+    assert!(
+        stale.is_empty(),
+        "figures in the prose that no block of their chapter shows and no `<!-- source: -->` explains:\n{}",
+        stale.join("\n")
+    );
+}

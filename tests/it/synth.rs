@@ -245,8 +245,13 @@ fn optimal_on_the_small_example_is_the_brute_force_minimum_by_simulation() {
     );
 }
 
+/// The book's table of the policies' cycle times (`book/src/synthesis.md`
+/// includes it); `TORPL_BLESS=1` writes it instead of comparing.
+const CYCLE_TIMES_TABLE: &str = "book/src/generated/synthesis-cycle-times.md";
+
 #[test]
 fn the_programs_directory_holds_the_synthesised_optimal_programs() {
+    let mut table = String::from("| line | scan | nearest | optimal |\n|---|---|---|---|\n");
     for (dir, cell_file) in [
         ("programs/mill-lathe", "mill-lathe.cell.toml"),
         ("programs/five-machine", "five-machine.cell.toml"),
@@ -268,6 +273,20 @@ fn the_programs_directory_holds_the_synthesised_optimal_programs() {
         assert_eq!(
             file, s.text,
             "{path} is `torpl synth --policy optimal` output"
+        );
+        let line = dir.trim_start_matches("programs/");
+        table.push_str(&format!(
+            "| {line} | {:.3} s | {:.3} s | {:.3} s |\n",
+            s.scan, s.nearest, s.cycle_time
+        ));
+    }
+    if std::env::var_os("TORPL_BLESS").is_some_and(|v| v == "1") {
+        std::fs::write(CYCLE_TIMES_TABLE, &table).expect("the book's sources are writable");
+    } else {
+        let committed = std::fs::read_to_string(CYCLE_TIMES_TABLE).unwrap_or_default();
+        assert_eq!(
+            committed, table,
+            "{CYCLE_TIMES_TABLE} is out of date: run the tests with TORPL_BLESS=1"
         );
     }
 }
