@@ -258,9 +258,13 @@ pub fn balance_into<'a>(
     let eof = last.map_or(Span::default(), |s| {
         Span::new(s.end as usize, s.end as usize)
     });
-    if skipping_to.is_none() {
-        close_until(file, &mut stack, out, None, eof, diags);
+    // Blocks opened past the limit were never kept: only the kept ones are
+    // closed, or the parser would meet every one of them unclosed (its
+    // recovery over hundreds of open blocks takes seconds).
+    if let Some(kept) = skipping_to {
+        stack.truncate(kept);
     }
+    close_until(file, &mut stack, out, None, eof, diags);
     deepest
 }
 
@@ -339,6 +343,27 @@ mod tests {
         let (s, c) = run("END IF\nFOR i = 0 TO 1\nWAIT FOR HOLDING");
         assert_eq!(s, "\\n FOR i = 0 TO 1 \\n WAIT FOR HOLDING END FOR");
         assert_eq!(c, vec![Code::E0102, Code::E0102]);
+    }
+
+    #[test]
+    fn a_file_that_ends_while_skipping_closes_the_kept_blocks() {
+        // Past the limit, back under it, past it again, and the file ends
+        // inside the skipped blocks: the kept blocks are closed, each once.
+        let text = format!(
+            "{}HALT\n{}{}HALT\n{}",
+            "LOOP\n".repeat(MAX_DEPTH + 1),
+            "END LOOP\n".repeat(40),
+            "LOOP\n".repeat(127),
+            "END LOOP\n".repeat(40)
+        );
+        let (s, codes) = run(&text);
+        assert_eq!(s.matches("LOOP").count() % 2, 0, "every kept LOOP closed");
+        assert_eq!(s.matches("END").count(), s.matches("LOOP").count() / 2);
+        assert_eq!(codes.iter().filter(|c| **c == Code::E0202).count(), 1);
+        assert_eq!(
+            codes.iter().filter(|c| **c == Code::E0102).count(),
+            MAX_DEPTH
+        );
     }
 
     #[test]
