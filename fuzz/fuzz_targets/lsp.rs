@@ -10,7 +10,9 @@ use lsp_server::{Connection, Message};
 use std::io::Cursor;
 use torpl::lsp::transport::{read_messages, write_messages};
 
-const INITIALIZE: &str = r#"{"jsonrpc":"2.0","id":1,"method":"initialize","params":{"capabilities":{}}}"#;
+// A Run lens runs `torplPath` (else this process, the fuzzer itself): the
+// harness gives it a program that does nothing.
+const INITIALIZE: &str = r#"{"jsonrpc":"2.0","id":1,"method":"initialize","params":{"capabilities":{},"initializationOptions":{"torplPath":"/bin/false"}}}"#;
 const INITIALIZED: &str = r#"{"jsonrpc":"2.0","method":"initialized","params":{}}"#;
 
 fn framed(body: &str) -> Vec<u8> {
