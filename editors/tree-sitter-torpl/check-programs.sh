@@ -3,7 +3,7 @@
 # grammar and fails if a valid one has an ERROR or MISSING node. Not valid:
 # the syntax-error examples (programs/errors/E0*.torpl) and the hostile inputs
 # whose expected codes include a syntax or encoding error (`# hostile: ...
-# codes E0...`, tests/hostile/).
+# codes E0...`) or that say `# invalid syntax:` (tests/hostile/).
 set -euo pipefail
 cd "$(dirname "$0")"
 TS=${TREE_SITTER:-tree-sitter}
@@ -12,7 +12,7 @@ valid=()
 while IFS= read -r f; do
   case "$(basename "$f")" in
     E0*) ;;
-    *) if ! grep -aEq '^# hostile:.*codes.* E0[0-9]{3}' "$f"; then valid+=("$f"); fi ;;
+    *) if ! grep -aEq '^# (hostile:.*codes.* E0[0-9]{3}|invalid syntax:)' "$f"; then valid+=("$f"); fi ;;
   esac
 done < <(find "$root/programs" "$root/tests" -name '*.torpl' | sort)
 failed=0
