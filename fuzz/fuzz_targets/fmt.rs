@@ -10,9 +10,22 @@ use libfuzzer_sys::fuzz_target;
 use torpl::diag::FileId;
 use torpl::syntax::{ast, fmt, parse};
 
-const NAMES: &[&str] = &["a", "lathe_B", "part", "blank", "\"0-position\"", "\"i-th position\""];
+const NAMES: &[&str] = &[
+    "a",
+    "lathe_B",
+    "part",
+    "blank",
+    "\"0-position\"",
+    "\"i-th position\"",
+];
 const VARS: &[&str] = &["i", "j", "k", "N", "F"];
-const STATES: &[&str] = &["FREE", "READY", "WORKING", "\"not work-free\"", "\"not work-not free\""];
+const STATES: &[&str] = &[
+    "FREE",
+    "READY",
+    "WORKING",
+    "\"not work-free\"",
+    "\"not work-not free\"",
+];
 const MAX_DEPTH: usize = 4;
 
 #[derive(Arbitrary, Debug)]
@@ -195,7 +208,12 @@ fn stmt(s: &Stmt, depth: usize, out: &mut Vec<String>) {
             out.push("END LOOP".into());
         }
         Stmt::For(v, a, b, body) => {
-            out.push(format!("FOR {} = {} TO {}", pick(VARS, *v % 3), expr(a, 0), expr(b, 0)));
+            out.push(format!(
+                "FOR {} = {} TO {}",
+                pick(VARS, *v % 3),
+                expr(a, 0),
+                expr(b, 0)
+            ));
             block(body, d, out);
             out.push("END FOR".into());
         }
@@ -229,7 +247,11 @@ fn text(p: &Program) -> (String, usize) {
         lines.push("PROGRAM fuzzed".to_string());
     }
     for (i, (_, params, body)) in p.macros.iter().take(3).enumerate() {
-        let params: Vec<&str> = params.iter().take(3).map(|v| pick(&VARS[..3], *v)).collect();
+        let params: Vec<&str> = params
+            .iter()
+            .take(3)
+            .map(|v| pick(&VARS[..3], *v))
+            .collect();
         let mut unique = params.clone();
         unique.dedup();
         if unique.len() != params.len() {
@@ -275,9 +297,20 @@ fuzz_target!(|p: Program| {
     );
     let once = fmt::format(&first, &text).expect("no syntax errors");
     let second = parse(FileId(0), &once);
-    assert!(!second.has_errors(), "formatted text does not parse:\n{once}");
-    assert_eq!(second.comments.len(), comments, "comments lost:\n{text}\n->\n{once}");
-    assert_eq!(tree(&once), tree(&text), "the program changed:\n{text}\n->\n{once}");
+    assert!(
+        !second.has_errors(),
+        "formatted text does not parse:\n{once}"
+    );
+    assert_eq!(
+        second.comments.len(),
+        comments,
+        "comments lost:\n{text}\n->\n{once}"
+    );
+    assert_eq!(
+        tree(&once),
+        tree(&text),
+        "the program changed:\n{text}\n->\n{once}"
+    );
     let twice = fmt::format(&second, &once).expect("no syntax errors");
     assert_eq!(once, twice, "not idempotent:\n{text}");
 });

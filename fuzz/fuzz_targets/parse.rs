@@ -30,9 +30,17 @@ fuzz_target!(|bytes: &[u8]| {
     files.add("fuzz.torpl", text);
     for cell in [None, Some(mill_lathe())] {
         let mut diags = parse.diagnostics.clone();
-        diags.extend(torpl::verify::check_file(FileId(0), text, &parse, cell, budget.clone()));
+        diags.extend(torpl::verify::check_file(
+            FileId(0),
+            text,
+            &parse,
+            cell,
+            budget.clone(),
+        ));
         // Diagnostics in the cell (none for the example) would need its file.
-        diags.retain(|d| d.loc.file == FileId(0) && d.labels.iter().all(|l| l.loc.file == FileId(0)));
+        diags.retain(|d| {
+            d.loc.file == FileId(0) && d.labels.iter().all(|l| l.loc.file == FileId(0))
+        });
         let _ = render::human(&files, &diags, false);
         let _ = render::json(&files, &diags);
     }
