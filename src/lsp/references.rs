@@ -81,53 +81,55 @@ fn hit(span: Span, at: usize) -> bool {
     span.start as usize <= at && at <= span.end as usize
 }
 
-/// The binding under the cursor that can be renamed.
-fn renamable<'a>(scopes: &'a scope::Scopes<'_>, offset: usize) -> Option<&'a Binding> {
-    scopes.at(offset)
+/// Runs `f` on the renamable binding under `position` (with the cursor's
+/// offset and the document's scopes): the lookup that `prepareRename` and
+/// `rename` share. No parsed program answers `null`; no binding there, an
+/// error saying what can be renamed.
+fn with_renamable(
+    s: &Snapshot,
+    position: gen_lsp_types::Position,
+    f: impl FnOnce(usize, &scope::Scopes<'_>, &Binding) -> Answer<Value>,
+) -> Answer<Value> {
+    let analysis = &*s.analysis;
+    let Some(program) = analysis.program.as_ref() else {
+        return Ok(Value::Null);
+    };
+    let offset = analysis.index.offset(s.text(), position);
+    let scopes = scope::resolve(&program.parse.program);
+    let Some(b) = scopes.at(offset) else {
+        return Err(
+            "only macros, macro parameters and FOR and SELECT variables can be renamed".into(),
+        );
+    };
+    f(offset, &scopes, b)
 }
 
 pub(super) fn prepare_rename(s: &Snapshot, params: PrepareRenameParams) -> Answer<Value> {
     let at = params.text_document_position_params;
-    let analysis = &*s.analysis;
-    let Some(program) = analysis.program.as_ref() else {
-        return Ok(Value::Null);
-    };
-    let offset = analysis.index.offset(s.text(), at.position);
-    let scopes = scope::resolve(&program.parse.program);
-    let Some(b) = renamable(&scopes, offset) else {
-        return Err(
-            "only macros, macro parameters and FOR and SELECT variables can be renamed".into(),
-        );
-    };
-    let hit_span = std::iter::once(b.def)
-        .chain(b.refs.iter().copied())
-        .find(|sp| hit(*sp, offset))
-        .unwrap_or(b.def);
-    let range = analysis.index.range(s.text(), hit_span.range());
-    Ok(json!({ "range": range, "placeholder": b.name.as_str() }))
+    with_renamable(s, at.position, |offset, _, b| {
+        let hit_span = std::iter::once(b.def)
+            .chain(b.refs.iter().copied())
+            .find(|sp| hit(*sp, offset))
+            .unwrap_or(b.def);
+        let range = s.analysis.index.range(s.text(), hit_span.range());
+        // The protocol's PrepareRenameResult: the range and the name shown
+        // in the editor's rename box.
+        Ok(json!({ "range": range, "placeholder": b.name.as_str() }))
+    })
 }
 
 pub(super) fn rename(s: &Snapshot, params: RenameParams) -> Answer<Value> {
     let at = params.text_document_position_params;
-    let analysis = &*s.analysis;
-    let Some(program) = analysis.program.as_ref() else {
-        return Ok(Value::Null);
-    };
-    let offset = analysis.index.offset(s.text(), at.position);
-    let scopes = scope::resolve(&program.parse.program);
-    let Some(b) = renamable(&scopes, offset) else {
-        return Err(
-            "only macros, macro parameters and FOR and SELECT variables can be renamed".into(),
-        );
-    };
-    let new = params.new_name.trim();
-    check_new_name(new, b, &scopes)?;
-    let text = s.text();
-    let edits: Vec<Value> = std::iter::once(b.def)
+    with_renamable(s, at.position, |_, scopes, b| {
+        let new = params.new_name.trim();
+        check_new_name(new, b, scopes)?;
+        let text = s.text();
+        let edits: Vec<Value> = std::iter::once(b.def)
         .chain(b.refs.iter().copied())
-        .map(|span| json!({ "range": analysis.index.range(text, span.range()), "newText": new }))
+        .map(|span| json!({ "range": s.analysis.index.range(text, span.range()), "newText": new }))
         .collect();
-    Ok(json!({ "changes": { s.uri.clone(): edits } }))
+        Ok(json!({ "changes": { s.uri.clone(): edits } }))
+    })
 }
 
 /// Why `new` cannot replace `b`'s name, if it cannot.
