@@ -1,5 +1,5 @@
 //! The cell loader on any bytes: TOML with recovery, the raw layer,
-//! validation, and the rendered diagnostics. Nothing may panic.
+//! validation, and the rendered diagnostics (the first of each code). Nothing may panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -15,6 +15,11 @@ fuzz_target!(|bytes: &[u8]| {
         Ok(cell) => cell.warnings,
         Err(diags) => diags,
     };
+    // The first of each code, as in the `parse` target: drawing the rest
+    // took two thirds of the time and takes no new path.
+    let mut diags = diags;
+    let mut codes = std::collections::HashSet::new();
+    diags.retain(|d| codes.insert(d.code));
     let _ = render::human(&files, &diags, false);
     let _ = render::json(&files, &diags);
 });
