@@ -268,7 +268,7 @@ fn five_thousand_lines(c: &mut Criterion) {
 }
 
 /// The paper's loop program on a ring line (scan policy).
-const PAPER: &str = "PROGRAM line_service\nCELL \"ring.cell.toml\"\nMOVE EMPTY FROM parking TO M[0]\nLOOP\n  FOR i = 0 TO N\n    IF M[i] EQ READY AND M[i+1] EQ FREE THEN\n      MOVE EMPTY TO M[i]\n      PICKUP part AT M[i]\n      MOVE HOLDING part TO M[i+1]\n      PLACE part ON M[i+1]\n      START M[i+1]\n    END IF\n  END FOR\nEND LOOP\n";
+const PAPER: &str = include_str!("../tests/programs/paper_loop_on_a_ring.torpl");
 
 fn hover_during_verification(c: &mut Criterion) {
     let dir = std::env::temp_dir().join(format!("torpl-bench-lsp-{}", std::process::id()));

@@ -8,21 +8,8 @@ use torpl::cell::ring::ring_cell_text;
 use torpl::diag::FileId;
 use torpl::verify::{Budget, verify};
 
-const PAPER: &str = "\
-PROGRAM line_service
-MOVE EMPTY FROM parking TO M[0]
-LOOP
-  FOR i = 0 TO N
-    IF M[i] EQ READY AND M[i+1] EQ FREE THEN
-      MOVE EMPTY TO M[i]
-      PICKUP part AT M[i]
-      MOVE HOLDING part TO M[i+1]
-      PLACE part ON M[i+1]
-      START M[i+1]
-    END IF
-  END FOR
-END LOOP
-";
+/// The paper's loop program (its `CELL` line is not read: the bench gives the cell).
+const PAPER: &str = include_str!("../tests/programs/paper_loop_on_a_ring.torpl");
 
 fn bench(c: &mut Criterion) {
     let parsed = torpl::syntax::parse(FileId(0), PAPER);

@@ -8,21 +8,7 @@ use std::time::{Duration, Instant};
 use torpl::cell::ring::ring_cell_text;
 
 /// The paper's loop program (the scan policy).
-const PAPER: &str = "PROGRAM line_service
-CELL \"ring.cell.toml\"
-MOVE EMPTY FROM parking TO M[0]
-LOOP
-  FOR i = 0 TO N
-    IF M[i] EQ READY AND M[i+1] EQ FREE THEN
-      MOVE EMPTY TO M[i]
-      PICKUP part AT M[i]
-      MOVE HOLDING part TO M[i+1]
-      PLACE part ON M[i+1]
-      START M[i+1]
-    END IF
-  END FOR
-END LOOP
-";
+const PAPER: &str = include_str!("../../programs/paper_loop_on_a_ring.torpl");
 
 /// A 10-machine ring line and the paper's program on it, whose verification
 /// explores about 530,000 states (over a second).
