@@ -133,12 +133,13 @@ impl<'a> Checker<'a> {
     /// recursion (a chain of 10,000 macros must not overflow the stack):
     /// linear in macros and calls.
     fn find_recursion(&mut self, program: &'a Program) {
-        let index: HashMap<&str, usize> = program
-            .macros
-            .iter()
-            .enumerate()
-            .map(|(i, m)| (m.name.text.as_str(), i))
-            .collect();
+        // A call means the first definition of its name, as in the
+        // expansion ([`Self::call`]; a second one is E1008): a cycle through
+        // it must be found here, or the expansion would recurse 10,000 deep.
+        let mut index: HashMap<&str, usize> = HashMap::new();
+        for (i, m) in program.macros.iter().enumerate() {
+            index.entry(m.name.text.as_str()).or_insert(i);
+        }
         let graph: Vec<Vec<usize>> = program
             .macros
             .iter()

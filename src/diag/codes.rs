@@ -218,7 +218,8 @@ codes! {
     /// not `N` or `F`.
     E1007 "unknown-variable" Error "unknown variable";
 
-    /// Two macros share one name.
+    /// Two macros share one name. The first definition is the macro: calls
+    /// expand it, and E1010 looks at its calls.
     E1008 "duplicate-macro" Error "macro defined twice";
 
     /// A macro lists one parameter name twice.
