@@ -118,7 +118,12 @@ impl Workers {
 }
 
 fn spawn(name: &str, f: impl FnOnce() + Send + 'static) -> Option<JoinHandle<()>> {
-    match std::thread::Builder::new().name(name.to_string()).spawn(f) {
+    // Checks and requests walk syntax trees and expand macro chains: the
+    // default 2 MiB overflowed on a valid chain of 10,000 macros.
+    let builder = std::thread::Builder::new()
+        .name(name.to_string())
+        .stack_size(crate::syntax::DEEP_STACK_BYTES);
+    match builder.spawn(f) {
         Ok(t) => Some(t),
         Err(e) => {
             eprintln!("torpl lsp: cannot start the thread {name}: {e}");

@@ -67,13 +67,16 @@ pub fn too_large(file: FileId, size: u64) -> Diagnostic {
     )
 }
 
-/// The stack the parser runs on when a file nests deeper than [`INLINE_DEPTH`].
+/// The stack of every thread that walks a syntax tree: the parser when a file
+/// nests deeper than [`INLINE_DEPTH`], and the CLI's and the language server's
+/// threads, whose checks expand macro calls as deep as they are chained (a
+/// chain of 10,000 macros takes 4 to 8 MiB in an optimised build).
 /// Nesting is bounded ([`balance::MAX_DEPTH`]), but one level of the combinator
 /// parser takes about 70 KiB of stack in an unoptimised build (14 MiB at the
 /// limit), more than a test thread's 2 MiB allow, and more than the 64 KiB red
 /// zone within which chumsky's `stacker` feature grows the stack. The memory is
-/// only touched as deep as a file nests.
-const PARSER_STACK_BYTES: usize = 256 * 1024 * 1024;
+/// reserved, and only touched as deep as a file nests.
+pub const DEEP_STACK_BYTES: usize = 256 * 1024 * 1024;
 
 /// Up to this depth the parser runs on the caller's thread: under 1 MiB of
 /// stack unoptimised, about 5 KiB a level optimised. A thread of its own costs
@@ -127,7 +130,7 @@ pub fn parse(file: FileId, text: &str) -> Parse {
     }
 }
 
-/// [`parser::parse_tokens`] on a thread with a [`PARSER_STACK_BYTES`] stack.
+/// [`parser::parse_tokens`] on a thread with a [`DEEP_STACK_BYTES`] stack.
 fn parse_on_own_stack(
     file: FileId,
     tokens: &[(Token<'_>, Span)],
@@ -137,7 +140,7 @@ fn parse_on_own_stack(
     std::thread::scope(|scope| {
         let worker = std::thread::Builder::new()
             .name("torpl-parser".into())
-            .stack_size(PARSER_STACK_BYTES)
+            .stack_size(DEEP_STACK_BYTES)
             .spawn_scoped(scope, || {
                 let mut diags = Vec::new();
                 let program = parser::parse_tokens(file, tokens, text_len, &mut diags);

@@ -7,7 +7,8 @@
 //!
 //! Each case runs the `torpl` binary with ARGS (`{file}` is the file itself,
 //! `{dir}` its directory; paths are relative to the repository) under a limit
-//! of CPU time (`cpu`, 2 s by default) and of address space (4 GiB), and
+//! of CPU time (`cpu`, 2 s by default), of address space (4 GiB) and of the
+//! main thread's stack (1 MiB), and
 //! must exit with N; with `codes`, the JSON output's diagnostics have exactly
 //! those codes (in file order, repeats included); with `contains`, the output
 //! (standard output, then standard error) holds TEXT. A case killed at its
@@ -23,6 +24,9 @@ const DIR: &str = "tests/hostile";
 /// not touched) and the planner's tables fit well below it.
 const ADDRESS_SPACE: u64 = 4 << 30;
 const DEFAULT_CPU_SECONDS: u64 = 2;
+/// The main thread's stack (`ulimit -s`; 8 MiB by default): torpl must not
+/// depend on it, as its work runs on a thread with a stack of its own.
+const MAIN_STACK: u64 = 1 << 20;
 
 /// One `# hostile:` line.
 #[derive(Debug)]
@@ -114,6 +118,7 @@ fn run_limited(args: &[String], cpu: u64) -> (i32, String) {
     let output = Command::new("prlimit")
         .arg(format!("--cpu={cpu}"))
         .arg(format!("--as={ADDRESS_SPACE}"))
+        .arg(format!("--stack={MAIN_STACK}"))
         .arg("--")
         .arg(env!("CARGO_BIN_EXE_torpl"))
         .args(args)
@@ -268,6 +273,20 @@ fn a_chain_of_ten_thousand_macros_is_checked_in_linear_time() {
         "macro-chain.torpl",
         "# hostile: check {file} --format json => exit 0 codes cpu 1\n",
         &body,
+    );
+    // With a cell, verification expands the chain too, 10,000 calls deep
+    // (under the 1 MiB main-thread stack of every case: the CLI's own
+    // thread has the stack it needs), and finds that the program ends
+    // before it delivers (E3008).
+    let with_cell = body.replacen(
+        "PROGRAM chain\n",
+        &format!("PROGRAM chain\nCELL \"{}\"\n", mill_lathe()),
+        1,
+    );
+    generated(
+        "macro-chain-with-cell.torpl",
+        "# hostile: check {file} --format json => exit 1 codes E3008 cpu 4\n",
+        &with_cell,
     );
     // Closed into a ring, every macro is recursive: one E1010 each.
     let ring = body.replace("  HALT\n", "  m0()\n");

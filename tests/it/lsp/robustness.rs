@@ -1,8 +1,9 @@
 //! What an editor (or a broken one) can send: requests about documents that
 //! are not open, positions outside the text, a 5 MB document, 10,000 random
-//! edits, CRLF text. The server answers or ignores, and never exits.
+//! edits, CRLF text, a chain of 10,000 macros. The server answers or ignores,
+//! and never exits.
 
-use super::{Client, PROGRAM, read, uri};
+use super::{Client, PROGRAM, read, repo, scratch_dir, uri};
 use serde_json::{Value, json};
 use torpl::lsp::Ended;
 
@@ -301,5 +302,28 @@ fn formatting_keeps_crlf_line_ends() {
         )
         .expect("formatting");
     assert_eq!(edits, json!([]));
+    assert_eq!(client.shutdown(), Ended::Exit);
+}
+
+/// A valid chain of 10,000 macros, each calling the next: checks and
+/// verification expand it 10,000 calls deep, which overflowed the checker
+/// thread's default 2 MiB stack and ended the server.
+#[test]
+fn a_chain_of_ten_thousand_macros_with_its_cell() {
+    let cell = repo().join("programs/mill-lathe/mill-lathe.cell.toml");
+    let mut text = format!("PROGRAM chain\nCELL \"{}\"\n", cell.display());
+    for k in 0..10_000 {
+        text.push_str(&format!("MACRO m{k}()\n  m{}()\nEND MACRO\n", k + 1));
+    }
+    text.push_str("MACRO m10000()\n  HALT\nEND MACRO\nm0()\n");
+    let dir = scratch_dir("macro-chain");
+    let u = format!("file://{}", dir.join("chain.torpl").display());
+    let mut client = Client::start();
+    let diags = client.open(&u, &text);
+    // Verified: the program ends before it delivers.
+    let codes: Vec<&str> = diags.iter().filter_map(|d| d["code"].as_str()).collect();
+    assert_eq!(codes, ["E3008"], "{diags:?}");
+    let hover = client.at("textDocument/hover", &u, 3, 3);
+    assert!(hover["contents"]["value"].is_string(), "{hover}");
     assert_eq!(client.shutdown(), Ended::Exit);
 }
