@@ -59,6 +59,8 @@ fn torpl_run(parts: u64) -> u64 {
         stop: Stop::Parts(parts),
         criterion: None,
         trace: None,
+        report: None,
+        window: None,
         cache: None,
     });
     r.report.map_or(0, |r| r.details_completed)

@@ -163,6 +163,8 @@ fn bench(c: &mut Criterion) {
             stop: torpl::line::Stop::Parts(100),
             criterion: None,
             trace: None,
+            report: None,
+            window: None,
             cache: cache.map(std::path::Path::to_path_buf),
         });
         assert!(r.diagnostics.is_empty(), "the example runs");

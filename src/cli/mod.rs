@@ -83,6 +83,13 @@ enum Command {
         /// Write every event of the run to this CSV file (time, model, event, state).
         #[arg(long, value_name = "F.csv")]
         trace: Option<PathBuf>,
+        /// Write a self-contained HTML page of the run's figures (Gantt chart, flow times,
+        /// utilisation) to this file.
+        #[arg(long, value_name = "F.html")]
+        report: Option<PathBuf>,
+        /// The Gantt chart's window, in seconds [default: two cycles of the run's second half].
+        #[arg(long, value_name = "T0..T1", value_parser = parse_window, requires = "report")]
+        window: Option<(f64, f64)>,
         /// Plan every move afresh: neither read nor write the plan cache
         /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
         #[arg(long)]
@@ -176,6 +183,17 @@ fn parse_seconds(s: &str) -> Result<f64, String> {
     }
 }
 
+fn parse_window(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("`{s}` is not a window `T0..T1` of seconds with 0 <= T0 < T1");
+    let (a, b) = s.split_once("..").ok_or_else(bad)?;
+    match (a.trim().parse::<f64>(), b.trim().parse::<f64>()) {
+        (Ok(t0), Ok(t1)) if t0.is_finite() && t1.is_finite() && 0.0 <= t0 && t0 < t1 => {
+            Ok((t0, t1))
+        }
+        _ => Err(bad()),
+    }
+}
+
 fn parse_horizon(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
@@ -250,6 +268,8 @@ pub fn main() -> ExitCode {
             criterion,
             format,
             trace,
+            report,
+            window,
             no_cache,
         } => {
             let stop = match horizon {
@@ -262,6 +282,8 @@ pub fn main() -> ExitCode {
                 stop,
                 criterion: criterion.map(CriterionArg::criterion),
                 trace,
+                report,
+                window,
                 cache: cache_dir(no_cache),
             };
             run::run(&args, format)

@@ -1,7 +1,9 @@
 //! `torpl run FILE [--cell C] [--details N | --horizon S] [--criterion time|energy]
-//! [--format human|json] [--trace F.csv]`: the program against the simulated
-//! line, and the timing report (TORPL.md sections 3 and 5). Move times come
-//! from the cell's overrides, else from planned paths ([`PlannedMoves`]).
+//! [--format human|json] [--trace F.csv] [--report F.html [--window T0..T1]]`:
+//! the program against the simulated line, and the timing report (TORPL.md
+//! sections 3 and 5), with the HTML page of its figures
+//! ([`crate::report::html`]). Move times come from the cell's overrides,
+//! else from planned paths ([`PlannedMoves`]).
 
 use super::check::print_diagnostics;
 use super::{Format, Outcome};
@@ -12,6 +14,7 @@ use crate::driver::input::{Cells, cell_path, load_program};
 use crate::interp::{self, Ending};
 use crate::line::Stop;
 use crate::plan::planned::PlannedMoves;
+use crate::report::timeline::{Recorder, Window};
 use crate::report::trace::Trace;
 use crate::report::{RunEnd, RunReport};
 use std::path::{Path, PathBuf};
@@ -25,6 +28,11 @@ pub struct RunArgs {
     /// `--criterion`, else the cell's.
     pub criterion: Option<Criterion>,
     pub trace: Option<PathBuf>,
+    /// `--report F.html`: the page of the run's figures.
+    pub report: Option<PathBuf>,
+    /// `--window T0..T1`: the Gantt chart's window; by default two cycles of
+    /// the run's second half.
+    pub window: Option<(f64, f64)>,
     /// The plan cache's directory; none: every move is planned afresh.
     pub cache: Option<PathBuf>,
 }
@@ -156,10 +164,17 @@ pub fn execute(args: &RunArgs) -> RunResult {
             }
         },
     };
+    let recorder = args.report.as_ref().map(|_| {
+        let window = match args.window {
+            Some((t0, t1)) => Window::Times(t0, t1),
+            None => Window::Steady,
+        };
+        Recorder::new(spec.kinds().collect(), positions.clone(), args.stop, window)
+    });
     let progress = super::progress::RunProgress::new(cell.devices.len(), args.stop);
-    let outcome = match interp::run(interp, &spec, args.stop, (trace, progress)) {
+    let outcome = match interp::run(interp, &spec, args.stop, ((trace, recorder), progress)) {
         Ok(o) => {
-            let (trace, progress) = o.observer;
+            let ((trace, recorder), progress) = o.observer;
             if let Some(p) = progress {
                 p.finish();
             }
@@ -169,11 +184,11 @@ pub fn execute(args: &RunArgs) -> RunResult {
                 diagnostics.push(unwritable(&mut files, trace_path, &e));
                 return done(files, diagnostics, Outcome::BadInput);
             }
-            Ok((o.report, o.ending))
+            Ok((o.report, o.ending, recorder))
         }
         Err(e) => Err(e),
     };
-    let (report, ending) = match outcome {
+    let (report, ending, recorder) = match outcome {
         Ok(r) => r,
         Err(e) => {
             // A validated cell gives a valid line; say so if it ever does not.
@@ -203,6 +218,14 @@ pub fn execute(args: &RunArgs) -> RunResult {
         &moves,
         end,
     );
+    if let (Some(rec), Some(page_path)) = (recorder, &args.report) {
+        let timeline = rec.finish(report.sim_time);
+        let page = crate::report::html::run_page(&report, &timeline);
+        if let Err(e) = std::fs::write(page_path, page) {
+            diagnostics.push(unwritable(&mut files, page_path, &e));
+            return done(files, diagnostics, Outcome::BadInput);
+        }
+    }
     diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let plans_made = moves.planner.searches() + moves.planner.motions();
     RunResult {

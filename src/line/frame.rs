@@ -310,6 +310,42 @@ pub struct TransducerState {
     waiting: f64,
     /// Per (from, to, holding), row-major, holding fastest.
     moves: Vec<Tally>,
+    /// The part delivered last: what an observer reads for per-part figures.
+    last_part: Option<PartTimes>,
+}
+
+/// Where one delivered part's time went (its flow time, TORPL.md section 5).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PartTimes {
+    /// The start of its PICKUP at the feeder.
+    pub feeder_pickup: f64,
+    /// The end of its PLACE at the output.
+    pub completion: f64,
+    /// Seconds WORKING on machines.
+    pub processing: f64,
+    /// Seconds in the robot's hand or being picked up and placed.
+    pub transfer: f64,
+    /// Seconds on a device neither working nor being handled.
+    pub waiting: f64,
+}
+
+impl PartTimes {
+    /// `completion - feeder_pickup`.
+    pub fn flow(&self) -> f64 {
+        self.completion - self.feeder_pickup
+    }
+}
+
+impl TransducerState {
+    /// Parts delivered so far.
+    pub fn deliveries(&self) -> u64 {
+        self.deliveries
+    }
+
+    /// The part delivered last, if any.
+    pub fn last_part(&self) -> Option<PartTimes> {
+        self.last_part
+    }
 }
 
 fn column(s: DeviceState) -> usize {
@@ -340,6 +376,7 @@ impl Transducer {
             transfer: 0.0,
             waiting: 0.0,
             moves: vec![Tally::default(); self.positions * self.positions * 2],
+            last_part: None,
         }
     }
 
@@ -441,6 +478,13 @@ impl Transducer {
         s.processing += p.processing;
         s.transfer += p.transfer;
         s.waiting += p.waiting;
+        s.last_part = Some(PartTimes {
+            feeder_pickup: p.start,
+            completion: now,
+            processing: p.processing,
+            transfer: p.transfer,
+            waiting: p.waiting,
+        });
         match self.rule {
             CycleRule::AfterDelivery(h) if s.deliveries == h => s.cycle_mark = Some((h, now)),
             CycleRule::FromTime(t) if s.cycle_mark.is_none() && now >= t => {

@@ -32,8 +32,8 @@ pub use device::{
 };
 pub use frame::{
     Deliveries, DeviceReport, End, FailureReport, FlowTime, LineComponent, LineEvent, LineOutput,
-    LineState, MoveReport, NoDelivery, Report, Run, Stop, generator_deliveries, simulate,
-    simulate_generator, simulate_run,
+    LineState, MoveReport, NoDelivery, PartTimes, Report, Run, Stop, generator_deliveries,
+    simulate, simulate_generator, simulate_run,
 };
 pub use generator::{Generator, GeneratorPhase, GeneratorState, acceptor_set, nearest};
 pub use robot::{DeviceOp, Move, RobotInput, RobotModel, RobotOutput, RobotTimes};

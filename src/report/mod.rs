@@ -2,6 +2,8 @@
 //! with the names of the program, the cell, its devices and positions, as a
 //! human table and as the JSON object; and the `--trace` CSV ([`trace`]).
 
+pub mod html;
+pub mod timeline;
 pub mod trace;
 
 use crate::cell::Criterion;
@@ -9,6 +11,28 @@ use crate::line::{End, FlowTime, Report, RobotTimes};
 use crate::plan::{MoveQuery, MoveSource, MoveTimeSource};
 use serde::Serialize;
 use std::fmt::Write;
+
+/// A long duration in days, hours and minutes (`7 d 8 h 2 min`), for a
+/// person to read beside the seconds; `None` under a minute.
+pub fn human_duration(seconds: f64) -> Option<String> {
+    if !seconds.is_finite() || seconds < 60.0 {
+        return None;
+    }
+    let total = seconds.round() as u64;
+    let (d, h, m, s) = (
+        total / 86_400,
+        total / 3600 % 24,
+        total / 60 % 60,
+        total % 60,
+    );
+    Some(if d > 0 {
+        format!("{d} d {h} h {m} min")
+    } else if h > 0 {
+        format!("{h} h {m} min")
+    } else {
+        format!("{m} min {s} s")
+    })
+}
 
 /// One device's share of sim_time in each state.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -137,6 +137,8 @@ fn example(path: &str, stop: Stop) -> RunReport {
         stop,
         criterion: None,
         trace: None,
+        report: None,
+        window: None,
         cache: None,
     });
     assert!(r.diagnostics.is_empty(), "{path}: {:?}", r.diagnostics);

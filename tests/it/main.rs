@@ -17,6 +17,7 @@ mod plan;
 mod plan_cache;
 mod plan_scenes;
 mod programs;
+mod run_report;
 mod run_trace;
 mod runtime;
 mod syntax_props;

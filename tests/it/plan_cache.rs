@@ -31,6 +31,8 @@ fn run_with(cell: &Path, cache: Option<&Path>) -> RunResult {
         stop: Stop::Parts(20),
         criterion: None,
         trace: None,
+        report: None,
+        window: None,
         cache: cache.map(Path::to_path_buf),
     })
 }

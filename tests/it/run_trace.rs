@@ -16,6 +16,8 @@ fn the_trace_has_every_delivery_and_device_change_in_time_order() {
         stop: Stop::Parts(3),
         criterion: None,
         trace: Some(path.clone()),
+        report: None,
+        window: None,
         cache: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);
@@ -57,6 +59,8 @@ fn the_json_report_has_every_key_of_the_contract() {
         stop: Stop::Parts(50),
         criterion: None,
         trace: None,
+        report: None,
+        window: None,
         cache: None,
     });
     let v: serde_json::Value =

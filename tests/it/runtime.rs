@@ -40,6 +40,8 @@ fn every_runtime_error_program_stops_with_its_code_and_matches_its_snapshot() {
             stop: Stop::Parts(10),
             criterion: None,
             trace: None,
+            report: None,
+            window: None,
             cache: None,
         });
         let codes: Vec<&str> = r.diagnostics.iter().map(|d| d.code.as_str()).collect();
@@ -74,6 +76,8 @@ fn a_program_without_a_cell_is_bad_input() {
         stop: Stop::Parts(1),
         criterion: None,
         trace: None,
+        report: None,
+        window: None,
         cache: None,
     });
     assert_eq!(r.outcome, Outcome::BadInput);

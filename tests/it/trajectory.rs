@@ -183,6 +183,8 @@ fn torpl_run_times_planned_moves_by_either_criterion() {
             stop: Stop::Parts(3),
             criterion: Some(criterion),
             trace: None,
+            report: None,
+            window: None,
             cache: None,
         });
         assert_eq!(r.outcome, Outcome::Ok, "{:?}", r.diagnostics);

@@ -1,0 +1,178 @@
+//! `torpl run --report F.html`: one self-contained HTML page of the run's
+//! figures (the paper's Fig. 8-10) with inline SVG and an inline style
+//! sheet, no script, font or any other file: it works offline from a
+//! `file://` URL. Each figure is its own module and takes plain data, so
+//! that it can be tested without a run:
+//!
+//! - [`gantt`]: the Gantt chart of the window (Fig. 10a);
+//! - [`flow`]: each part's flow time split, and the distribution (Fig. 10b);
+//! - [`utilisation`]: the devices' and the robot's shares of the run.
+//!
+//! [`svg`] holds what they share. The data the page draws is in it too, as
+//! an inert JSON block (`<script type="application/json" id="report-data">`,
+//! which a browser never runs).
+
+pub mod flow;
+pub mod gantt;
+pub mod svg;
+pub mod utilisation;
+
+use super::timeline::Timeline;
+use super::{RunEnd, RunReport, human_duration};
+use std::fmt::Write;
+
+/// `text` with `&`, `<`, `>` and `"` escaped, for HTML text and attributes.
+pub fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+const STYLE: &str = "body{font-family:sans-serif;margin:2em auto;max-width:1100px;color:#222;padding:0 1em}\
+h1{font-size:1.5em}h2{font-size:1.2em;margin-top:2em;border-bottom:1px solid #ccc}\
+dl.summary{display:grid;grid-template-columns:max-content auto;gap:.3em 1.5em}\
+dl.summary dt{font-weight:bold}figure{margin:1em 0}svg.figure{max-width:100%;height:auto}\
+figcaption{color:#555;font-size:.9em;margin-top:.4em}\
+table{border-collapse:collapse}td,th{padding:.2em .8em;text-align:right;border-bottom:1px solid #eee}\
+th:first-child,td:first-child{text-align:left}";
+
+/// A duration in seconds, with days, hours and minutes beside it when long.
+fn seconds(s: f64) -> String {
+    match human_duration(s) {
+        Some(h) => format!("{s:.3} s ({h})"),
+        None => format!("{s:.3} s"),
+    }
+}
+
+/// The page of a run: its report and the timeline the run recorded.
+pub fn run_page(report: &RunReport, timeline: &Timeline) -> String {
+    let mut o = String::new();
+    let title = format!("{} on {}", report.program, report.cell);
+    // Writing to a String cannot fail.
+    let _ = write!(
+        o,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <meta name=\"viewport\" content=\"width=device-width\">\
+         <title>torpl run: {}</title><style>{STYLE}</style></head><body>\n",
+        escape(&title)
+    );
+    let _ = writeln!(o, "<h1>torpl run: {}</h1>", escape(&title));
+    o.push_str(&summary(report));
+    let g = &timeline.gantt;
+    let _ = writeln!(
+        o,
+        "<section id=\"gantt\"><h2>Who waits for whom (Gantt chart, Fig. 10a)</h2>\n<figure>{}\
+         <figcaption>From {:.3} s to {:.3} s. One lane per device and one for the robot; \
+         the stripe under a bar and the number in it name the part (numbered in the order \
+         of their pickup at the feeder); hover over a bar for its times.{}</figcaption></figure></section>",
+        gantt::svg(g),
+        g.start,
+        g.end,
+        if g.truncated {
+            " The window holds more bars than the page keeps: it is cut short."
+        } else {
+            ""
+        }
+    );
+    let f = &timeline.flow;
+    let _ = writeln!(
+        o,
+        "<section id=\"flow\"><h2>Where a part's time goes (flow time, Fig. 10b)</h2>\n\
+         <figure>{}<figcaption>The parts of the Gantt chart's window that were delivered: \
+         processing (WORKING on a machine), transfer (picked, carried, placed) and waiting \
+         (on a device, neither worked on nor handled).</figcaption></figure>\n{}\n<figure>{}\
+         <figcaption>The flow time of all {} delivered parts.</figcaption></figure></section>",
+        flow::split_svg(&timeline.parts),
+        spread_table(timeline),
+        flow::histogram_svg(f),
+        f.count
+    );
+    let _ = writeln!(
+        o,
+        "<section id=\"utilisation\"><h2>Utilisation</h2>\n<figure>{}<figcaption>Each \
+         device's share of the run FREE, READY and WORKING; the robot's time moving, \
+         picking, placing and idle.</figcaption></figure></section>",
+        utilisation::svg(&report.devices, &report.robot, report.sim_time)
+    );
+    let data = serde_json::json!({ "report": report, "timeline": timeline });
+    // Plain data always serialises; "</" is escaped so that no text ends the block.
+    let data = serde_json::to_string(&data)
+        .unwrap_or_default()
+        .replace("</", "<\\/");
+    let _ = writeln!(
+        o,
+        "<script type=\"application/json\" id=\"report-data\">{data}</script>\n</body></html>"
+    );
+    o
+}
+
+fn summary(r: &RunReport) -> String {
+    let mut o = String::from("<section id=\"summary\"><h2>Summary</h2><dl class=\"summary\">");
+    let mut item = |k: &str, v: String| {
+        let _ = write!(o, "<dt>{}</dt><dd>{}</dd>", escape(k), escape(&v));
+    };
+    item(
+        "cycle time",
+        r.cycle_time.map_or("too few deliveries in the second half of the run".into(), |c| {
+            format!("{c:.3} s per detail (the mean interval between deliveries over the run's second half)")
+        }),
+    );
+    if let Some(t) = r.throughput_per_hour {
+        item("throughput", format!("{t:.3} details per hour"));
+    }
+    if let Some(f) = r.flow_time {
+        item(
+            "flow time",
+            format!(
+                "{:.3} s per detail = processing {:.3} + transfer {:.3} + waiting {:.3}",
+                f.mean, f.processing, f.transfer, f.waiting
+            ),
+        );
+    }
+    let ended = match r.end {
+        RunEnd::Details => "the details asked for were delivered",
+        RunEnd::Horizon => "the horizon was reached",
+        RunEnd::Halted => "the program ended",
+        RunEnd::Error => "an error stopped it (see the diagnostics)",
+    };
+    item(
+        "run",
+        format!(
+            "{} details in {}: {ended}; {} events",
+            r.details_completed,
+            seconds(r.sim_time),
+            r.events
+        ),
+    );
+    let busy = r.robot.total() - r.robot.idle;
+    if r.sim_time > 0.0 {
+        item(
+            "robot",
+            format!("busy {:.1} % of the run", 100.0 * busy / r.sim_time),
+        );
+    }
+    o.push_str("</dl></section>\n");
+    o
+}
+
+fn spread_table(t: &Timeline) -> String {
+    let f = &t.flow;
+    let mut o = String::from(
+        "<table class=\"flow-spread\"><tr><th>over all parts</th><th>min s</th><th>mean s</th><th>max s</th></tr>",
+    );
+    for (name, s) in [
+        ("flow time", f.flow),
+        ("processing", f.processing),
+        ("transfer", f.transfer),
+        ("waiting", f.waiting),
+    ] {
+        let _ = write!(
+            o,
+            "<tr><td>{name}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td></tr>",
+            s.min, s.mean, s.max
+        );
+    }
+    o.push_str("</table>");
+    o
+}

@@ -1,0 +1,163 @@
+//! `torpl run --report F.html`: the page of the mill-lathe run holds every
+//! figure, drawn from the run's own numbers, and nothing that reaches out of
+//! the file.
+
+use torpl::cli::Outcome;
+use torpl::cli::run::{RunArgs, execute};
+use torpl::line::Stop;
+
+/// Runs the mill-lathe line and returns the page and the run's report.
+fn page(stop: Stop, window: Option<(f64, f64)>, name: &str) -> (String, torpl::report::RunReport) {
+    let dir = std::env::temp_dir().join(format!("torpl-report-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a writable temporary directory");
+    let path = dir.join("report.html");
+    let r = execute(&RunArgs {
+        file: "programs/mill-lathe/line_service.torpl".into(),
+        cell: None,
+        stop,
+        criterion: None,
+        trace: None,
+        report: Some(path.clone()),
+        window,
+        cache: None,
+    });
+    assert_eq!(r.outcome, Outcome::Ok);
+    let html = std::fs::read_to_string(&path).expect("the page was written");
+    std::fs::remove_dir_all(&dir).ok();
+    (html, r.report.expect("a report"))
+}
+
+/// Every `<svg>...</svg>` of the page, as its text.
+fn figures(html: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut rest = html;
+    while let Some(i) = rest.find("<svg") {
+        let j = rest[i..].find("</svg>").expect("every svg is closed") + i + "</svg>".len();
+        out.push(&rest[i..j]);
+        rest = &rest[j..];
+    }
+    out
+}
+
+fn class_of<'a>(doc: &'a roxmltree::Document, c: &str) -> Vec<roxmltree::Node<'a, 'a>> {
+    doc.descendants()
+        .filter(|n| n.attribute("class") == Some(c))
+        .collect()
+}
+
+fn num(n: &roxmltree::Node, a: &str) -> f64 {
+    n.attribute(a)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+#[test]
+fn the_page_draws_the_runs_figures_from_its_numbers() {
+    let (html, report) = page(Stop::Parts(20), None, "steady");
+    let svgs = figures(&html);
+    let docs: Vec<roxmltree::Document> = svgs
+        .iter()
+        .map(|s| roxmltree::Document::parse(s).expect("each figure is XML"))
+        .collect();
+    let kinds: Vec<&str> = docs
+        .iter()
+        .filter_map(|d| d.root_element().attribute("class"))
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "figure figure-gantt",
+            "figure figure-flow-split",
+            "figure figure-flow-histogram",
+            "figure figure-utilisation"
+        ]
+    );
+    // Gantt: one lane per device (I, A, B, O) and the robot.
+    let gantt = &docs[0];
+    let names: Vec<&str> = class_of(gantt, "lane-name")
+        .iter()
+        .filter_map(|n| n.text().map(str::trim))
+        .collect();
+    assert_eq!(names, ["I", "A", "B", "O", "robot"]);
+    // A's unclipped WORKING bars last its tooling time, 620 s: the widest
+    // of its bars, in px, is 620 s on the window's scale.
+    let lanes = class_of(gantt, "lane");
+    let a_working: Vec<_> = lanes[1]
+        .children()
+        .filter(|n| n.attribute("data-activity") == Some("working"))
+        .collect();
+    assert!(!a_working.is_empty());
+    let titles: Vec<String> = a_working
+        .iter()
+        .filter_map(|n| n.children().find(|c| c.has_tag_name("title")))
+        .filter_map(|t| t.text().map(str::to_string))
+        .collect();
+    assert!(
+        titles.iter().any(|t| t.contains("(620.000 s)")),
+        "{titles:?}"
+    );
+    // The page's data block is the run's report.
+    let start =
+        html.find("id=\"report-data\">").expect("the data block") + "id=\"report-data\">".len();
+    let end = start + html[start..].find("</script>").expect("closed");
+    let data: serde_json::Value = serde_json::from_str(&html[start..end]).expect("JSON");
+    assert_eq!(data["report"]["details_completed"], 20);
+    let t0 = data["timeline"]["gantt"]["start"].as_f64().expect("start");
+    let t1 = data["timeline"]["gantt"]["end"].as_f64().expect("end");
+    // Two cycles of the second half: about twice the cycle time.
+    let cycle = report.cycle_time.expect("a cycle time");
+    assert!(
+        (t1 - t0 - 2.0 * cycle).abs() < 0.2 * cycle,
+        "{t0}..{t1}, cycle {cycle}"
+    );
+    // Flow split: the parts' segments add up to their flow times, and
+    // processing is A's and B's tooling, 620 + 450 s.
+    for part in data["timeline"]["parts"].as_array().expect("parts") {
+        let f = |k: &str| part[k].as_f64().expect("a number");
+        let flow = f("completion") - f("feeder_pickup");
+        let sum = f("processing") + f("transfer") + f("waiting");
+        assert!((flow - sum).abs() < 1e-6, "{part}");
+        assert!((f("processing") - 1070.0).abs() < 1e-6, "{part}");
+    }
+    let split = class_of(&docs[1], "part");
+    assert_eq!(
+        split.len(),
+        data["timeline"]["parts"].as_array().map_or(0, Vec::len)
+    );
+    assert!(!split.is_empty());
+    let counted: u64 = class_of(&docs[2], "bin")
+        .iter()
+        .filter_map(|b| b.attribute("data-count")?.parse::<u64>().ok())
+        .sum();
+    assert_eq!(counted, 20, "every delivered part is in the histogram");
+    // Utilisation: A's WORKING share as the report gives it.
+    let rows = class_of(&docs[3], "utilisation");
+    assert_eq!(rows.len(), 5);
+    let a = rows[1]
+        .children()
+        .find(|n| n.attribute("data-activity") == Some("working"))
+        .expect("A's working share");
+    let share = report.devices[1].working;
+    assert!((num(&a, "width") - share * 700.0).abs() < 0.01);
+    // Self-contained: no script to run, nothing loaded from elsewhere.
+    for bad in [
+        "<script src",
+        "<link",
+        "<img",
+        "<iframe",
+        "url(",
+        "@import",
+        "src=",
+    ] {
+        assert!(!html.contains(bad), "the page holds `{bad}`");
+    }
+    assert_eq!(html.matches("<script").count(), 1);
+    assert!(html.contains("<script type=\"application/json\" id=\"report-data\">"));
+}
+
+#[test]
+fn a_window_over_a_long_run_keeps_the_page_small() {
+    let (html, _) = page(Stop::Parts(1000), Some((0.0, 1e9)), "long");
+    assert!(html.len() < 2_000_000, "{} bytes", html.len());
+    assert!(html.contains("cut short"));
+}
