@@ -14,6 +14,7 @@ use crate::driver::input::{Cells, cell_path, load_program};
 use crate::interp::{self, Ending};
 use crate::line::Stop;
 use crate::plan::planned::PlannedMoves;
+use crate::report::html::topview::TopView;
 use crate::report::timeline::{Recorder, Window};
 use crate::report::trace::Trace;
 use crate::report::{RunEnd, RunReport};
@@ -220,7 +221,21 @@ pub fn execute(args: &RunArgs) -> RunResult {
     );
     if let (Some(rec), Some(page_path)) = (recorder, &args.report) {
         let timeline = rec.finish(report.sim_time);
-        let page = crate::report::html::run_page(&report, &timeline);
+        let made = moves.motions_made(criterion);
+        let name = |i: usize| positions.get(i).map_or("?", String::as_str);
+        let paths: Vec<(String, bool, &crate::plan::planned::Motion)> = made
+            .iter()
+            .map(|((f, t, h), m)| {
+                let how = if *h { "holding" } else { "empty" };
+                (
+                    format!("{} -> {} {how}", name(*f), name(*t)),
+                    *h,
+                    m.as_ref(),
+                )
+            })
+            .collect();
+        let top = TopView::of(&cell, &moves.planner.arm, &paths);
+        let page = crate::report::html::run_page(&report, &timeline, Some(&top));
         if let Err(e) = std::fs::write(page_path, page) {
             diagnostics.push(unwritable(&mut files, page_path, &e));
             return done(files, diagnostics, Outcome::BadInput);

@@ -1096,6 +1096,25 @@ impl PlannedMoves {
             .collect()
     }
 
+    /// One planned motion per kind of move made so far, (from, to, holding),
+    /// for the report's figures: of the motions of a kind (one per start
+    /// configuration and criterion), one under `criterion` if there is one,
+    /// of the least start configuration (the same one run after run).
+    pub fn motions_made(&self, criterion: Criterion) -> Vec<(Kind, Arc<Motion>)> {
+        let made = self.made();
+        let motions = lock(&self.motions);
+        made.into_iter()
+            .filter_map(|(kind, _)| {
+                motions
+                    .iter()
+                    .filter(|((k, _), m)| (k.0, k.1, k.2) == kind && m.is_ok())
+                    .min_by_key(|((k, c), _)| (*c != criterion, k.3))
+                    .and_then(|(_, m)| m.as_ref().ok().cloned())
+                    .map(|m| (kind, m))
+            })
+            .collect()
+    }
+
     /// The planned moves made so far, by (from, to, holding), with their sums.
     pub fn made(&self) -> Vec<(Kind, Made)> {
         let mut v: Vec<_> = lock(&self.made).iter().map(|(&k, &m)| (k, m)).collect();

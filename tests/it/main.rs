@@ -5,6 +5,7 @@
 //! to it.
 
 mod book;
+mod browser;
 mod cell_files;
 mod devs_kernel;
 mod hostile;

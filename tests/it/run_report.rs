@@ -69,9 +69,13 @@ fn the_page_draws_the_runs_figures_from_its_numbers() {
             "figure figure-gantt",
             "figure figure-flow-split",
             "figure figure-flow-histogram",
-            "figure figure-utilisation"
+            "figure figure-utilisation",
+            "figure figure-topview"
         ]
     );
+    // Top view: one path per planned kind of move, one outline per body.
+    assert_eq!(class_of(&docs[4], "path").len(), report.moves.len());
+    assert_eq!(class_of(&docs[4], "position").len(), 5);
     // Gantt: one lane per device (I, A, B, O) and the robot.
     let gantt = &docs[0];
     let names: Vec<&str> = class_of(gantt, "lane-name")
@@ -160,4 +164,38 @@ fn a_window_over_a_long_run_keeps_the_page_small() {
     let (html, _) = page(Stop::Parts(1000), Some((0.0, 1e9)), "long");
     assert!(html.len() < 2_000_000, "{} bytes", html.len());
     assert!(html.contains("cut short"));
+}
+
+/// The book's "Running a program" shows the figures of the mill-lathe run
+/// of 20 details as this test writes them (`TORPL_BLESS=1` rewrites them).
+#[test]
+fn the_books_figures_are_the_runs() {
+    let (html, _) = page(Stop::Parts(20), None, "book");
+    let svgs = figures(&html);
+    let names = [
+        "gantt",
+        "flow-split",
+        "flow-histogram",
+        "utilisation",
+        "topview",
+    ];
+    assert_eq!(svgs.len(), names.len());
+    let dir = std::path::Path::new("book/src/figures");
+    let bless = std::env::var_os("TORPL_BLESS").is_some_and(|v| v == "1");
+    for (name, svg) in names.iter().zip(svgs) {
+        let path = dir.join(format!("run-{name}.svg"));
+        // An SVG file of its own needs the namespace the svg crate writes.
+        let text = format!("{svg}\n");
+        if bless {
+            std::fs::create_dir_all(dir).expect("a writable book/src");
+            std::fs::write(&path, &text).expect("a writable book/src/figures");
+        } else {
+            let have = std::fs::read_to_string(&path).unwrap_or_default();
+            assert!(
+                have == text,
+                "{} differs from the run's figure (bless with TORPL_BLESS=1)",
+                path.display()
+            );
+        }
+    }
 }

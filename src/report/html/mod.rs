@@ -6,7 +6,8 @@
 //!
 //! - [`gantt`]: the Gantt chart of the window (Fig. 10a);
 //! - [`flow`]: each part's flow time split, and the distribution (Fig. 10b);
-//! - [`utilisation`]: the devices' and the robot's shares of the run.
+//! - [`utilisation`]: the devices' and the robot's shares of the run;
+//! - [`topview`]: the workcell from above with the planned paths (Fig. 8).
 //!
 //! [`svg`] holds what they share. The data the page draws is in it too, as
 //! an inert JSON block (`<script type="application/json" id="report-data">`,
@@ -15,6 +16,7 @@
 pub mod flow;
 pub mod gantt;
 pub mod svg;
+pub mod topview;
 pub mod utilisation;
 
 use super::timeline::Timeline;
@@ -46,7 +48,7 @@ fn seconds(s: f64) -> String {
 }
 
 /// The page of a run: its report and the timeline the run recorded.
-pub fn run_page(report: &RunReport, timeline: &Timeline) -> String {
+pub fn run_page(report: &RunReport, timeline: &Timeline, top: Option<&topview::TopView>) -> String {
     let mut o = String::new();
     let title = format!("{} on {}", report.program, report.cell);
     // Writing to a String cannot fail.
@@ -95,6 +97,18 @@ pub fn run_page(report: &RunReport, timeline: &Timeline) -> String {
          picking, placing and idle.</figcaption></figure></section>",
         utilisation::svg(&report.devices, &report.robot, report.sim_time)
     );
+    if let Some(v) = top {
+        let _ = writeln!(
+            o,
+            "<section id=\"topview\"><h2>The workcell from above (Fig. 8)</h2>\n<figure>{}\
+             <figcaption>The devices' bodies (blue) and the obstacles (red) seen from above, \
+             the positions, the robot's reach about its base (dashed circle), and the \
+             effector's path of each planned move, one colour each (solid: holding a part, \
+             dashed: empty). Moves timed by the cell's override table have no planned path.\
+             </figcaption></figure></section>",
+            topview::svg(v)
+        );
+    }
     let data = serde_json::json!({ "report": report, "timeline": timeline });
     // Plain data always serialises; "</" is escaped so that no text ends the block.
     let data = serde_json::to_string(&data)

@@ -1,0 +1,100 @@
+//! The report in a real browser: headless Chromium (Debian's `chromium`)
+//! opens the page of the mill-lathe run from a `file://` URL, renders every
+//! figure, logs no console error, and its screenshot is not blank. The page
+//! and the screenshot stay under `target/browser/` for a person to look at.
+//! Without `chromium` on the PATH the test says so and passes.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use torpl::cli::Outcome;
+use torpl::cli::run::{RunArgs, execute};
+use torpl::line::Stop;
+
+fn chromium() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|d| d.join("chromium"))
+        .find(|p| p.is_file())
+}
+
+/// Runs headless Chromium on `url` with `args`; its standard output and error.
+fn headless(bin: &Path, profile: &Path, url: &str, args: &[&str]) -> (String, String) {
+    let out = Command::new("timeout")
+        .arg("120")
+        .arg(bin)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--enable-logging=stderr",
+            "--v=0",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .args(args)
+        .arg(url)
+        .output()
+        .expect("chromium starts");
+    assert!(out.status.success(), "chromium failed: {:?}", out.status);
+    (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn chromium_renders_every_figure_of_the_run_report() {
+    let Some(bin) = chromium() else {
+        eprintln!("SKIPPED: no `chromium` on the PATH (apt-get install -y chromium)");
+        return;
+    };
+    let dir = std::env::current_dir()
+        .expect("a working directory")
+        .join("target/browser");
+    std::fs::create_dir_all(&dir).expect("a writable target/");
+    let page = dir.join("mill-lathe.html");
+    let r = execute(&RunArgs {
+        file: "programs/mill-lathe/line_service.torpl".into(),
+        cell: None,
+        stop: Stop::Parts(20),
+        criterion: None,
+        trace: None,
+        report: Some(page.clone()),
+        window: None,
+        cache: None,
+    });
+    assert_eq!(r.outcome, Outcome::Ok);
+    let url = format!("file://{}", page.display());
+    let profile = dir.join(format!("profile-{}", std::process::id()));
+    let (dom, log) = headless(&bin, &profile, &url, &["--dump-dom"]);
+    // Chromium logs each console message as `INFO:CONSOLE:<line>] "..."`.
+    assert!(!log.contains(":CONSOLE"), "console messages:\n{log}");
+    // The rendered DOM holds every figure, each with its marks.
+    for (figure, mark) in [
+        ("figure-gantt", "class=\"bar\""),
+        ("figure-flow-split", "class=\"segment\""),
+        ("figure-flow-histogram", "class=\"bin\""),
+        ("figure-utilisation", "class=\"utilisation\""),
+        ("figure-topview", "class=\"path\""),
+    ] {
+        let at = dom
+            .find(&format!("figure {figure}"))
+            .unwrap_or_else(|| panic!("{figure} is not in the page"));
+        let end = at + dom[at..].find("</svg>").expect("the figure is closed");
+        assert!(dom[at..end].contains(mark), "{figure} has no {mark}");
+    }
+    let shot = dir.join("mill-lathe.png");
+    std::fs::remove_file(&shot).ok();
+    let arg = format!("--screenshot={}", shot.display());
+    headless(&bin, &profile, &url, &[&arg, "--window-size=1200,2200"]);
+    let png = std::fs::read(&shot).expect("a screenshot");
+    assert!(png.starts_with(b"\x89PNG"), "not a PNG");
+    // A blank 1200 × 2200 page compresses to a few kB; the figures do not.
+    assert!(
+        png.len() > 30_000,
+        "the screenshot is blank ({} bytes)",
+        png.len()
+    );
+    std::fs::remove_dir_all(&profile).ok();
+}
