@@ -14,6 +14,8 @@ use crate::driver::input::{Cells, cell_path, load_program};
 use crate::interp::{self, Ending};
 use crate::line::Stop;
 use crate::plan::planned::PlannedMoves;
+use crate::report::html::MoveSection;
+use crate::report::html::motion::MoveFigures;
 use crate::report::html::topview::TopView;
 use crate::report::timeline::{Recorder, Window};
 use crate::report::trace::Trace;
@@ -235,7 +237,23 @@ pub fn execute(args: &RunArgs) -> RunResult {
             })
             .collect();
         let top = TopView::of(&cell, &moves.planner.arm, &paths);
-        let page = crate::report::html::run_page(&report, &timeline, Some(&top));
+        let limits: Vec<f64> = cell.robot.joints.iter().map(|j| j.torque_max).collect();
+        let sections: Vec<MoveSection> = report
+            .moves
+            .iter()
+            .map(|m| {
+                let how = if m.holding { "holding" } else { "empty" };
+                let label = format!("{} -> {} {how}", m.from, m.to);
+                let figures = paths
+                    .iter()
+                    .find(|(l, _, _)| *l == label)
+                    .map(|(_, _, motion)| {
+                        MoveFigures::of(label.clone(), &motion.trajectory, &limits)
+                    });
+                (label, figures)
+            })
+            .collect();
+        let page = crate::report::html::run_page(&report, &timeline, Some(&top), &sections);
         if let Err(e) = std::fs::write(page_path, page) {
             diagnostics.push(unwritable(&mut files, page_path, &e));
             return done(files, diagnostics, Outcome::BadInput);

@@ -64,7 +64,7 @@ fn the_page_draws_the_runs_figures_from_its_numbers() {
         .filter_map(|d| d.root_element().attribute("class"))
         .collect();
     assert_eq!(
-        kinds,
+        kinds[..5],
         [
             "figure figure-gantt",
             "figure figure-flow-split",
@@ -73,6 +73,15 @@ fn the_page_draws_the_runs_figures_from_its_numbers() {
             "figure figure-topview"
         ]
     );
+    // Fig. 9: per kind of move a phase plane, a q(t) chart and one torque
+    // chart per joint.
+    let phase = kinds.iter().filter(|k| k.ends_with("figure-phase")).count();
+    let torque = kinds
+        .iter()
+        .filter(|k| k.ends_with("figure-torque"))
+        .count();
+    assert_eq!(phase, report.moves.len());
+    assert_eq!(torque, 3 * report.moves.len());
     // Top view: one path per planned kind of move, one outline per body.
     assert_eq!(class_of(&docs[4], "path").len(), report.moves.len());
     assert_eq!(class_of(&docs[4], "position").len(), 5);
@@ -172,14 +181,19 @@ fn a_window_over_a_long_run_keeps_the_page_small() {
 fn the_books_figures_are_the_runs() {
     let (html, _) = page(Stop::Parts(20), None, "book");
     let svgs = figures(&html);
+    // The page's figures, then the first move's phase plane, joints and
+    // first torque.
     let names = [
         "gantt",
         "flow-split",
         "flow-histogram",
         "utilisation",
         "topview",
+        "move-phase",
+        "move-joints",
+        "move-torque",
     ];
-    assert_eq!(svgs.len(), names.len());
+    assert!(svgs.len() > names.len(), "{} figures", svgs.len());
     let dir = std::path::Path::new("book/src/figures");
     let bless = std::env::var_os("TORPL_BLESS").is_some_and(|v| v == "1");
     for (name, svg) in names.iter().zip(svgs) {

@@ -7,7 +7,8 @@
 //! - [`gantt`]: the Gantt chart of the window (Fig. 10a);
 //! - [`flow`]: each part's flow time split, and the distribution (Fig. 10b);
 //! - [`utilisation`]: the devices' and the robot's shares of the run;
-//! - [`topview`]: the workcell from above with the planned paths (Fig. 8).
+//! - [`topview`]: the workcell from above with the planned paths (Fig. 8);
+//! - [`motion`]: each planned move's phase plane, q(t) and torques (Fig. 9).
 //!
 //! [`svg`] holds what they share. The data the page draws is in it too, as
 //! an inert JSON block (`<script type="application/json" id="report-data">`,
@@ -15,6 +16,7 @@
 
 pub mod flow;
 pub mod gantt;
+pub mod motion;
 pub mod svg;
 pub mod topview;
 pub mod utilisation;
@@ -35,7 +37,7 @@ const STYLE: &str = "body{font-family:sans-serif;margin:2em auto;max-width:1100p
 h1{font-size:1.5em}h2{font-size:1.2em;margin-top:2em;border-bottom:1px solid #ccc}\
 dl.summary{display:grid;grid-template-columns:max-content auto;gap:.3em 1.5em}\
 dl.summary dt{font-weight:bold}figure{margin:1em 0}svg.figure{max-width:100%;height:auto}\
-figcaption{color:#555;font-size:.9em;margin-top:.4em}\
+h3{font-size:1em}figcaption{color:#555;font-size:.9em;margin-top:.4em}\
 table{border-collapse:collapse}td,th{padding:.2em .8em;text-align:right;border-bottom:1px solid #eee}\
 th:first-child,td:first-child{text-align:left}";
 
@@ -48,7 +50,18 @@ fn seconds(s: f64) -> String {
 }
 
 /// The page of a run: its report and the timeline the run recorded.
-pub fn run_page(report: &RunReport, timeline: &Timeline, top: Option<&topview::TopView>) -> String {
+/// A move's section: its label, and its figures, or none for a move timed
+/// by the cell's override table.
+pub type MoveSection = (String, Option<motion::MoveFigures>);
+
+/// The page of a run: its report, the timeline the run recorded, the top
+/// view and the moves' sections.
+pub fn run_page(
+    report: &RunReport,
+    timeline: &Timeline,
+    top: Option<&topview::TopView>,
+    moves: &[MoveSection],
+) -> String {
     let mut o = String::new();
     let title = format!("{} on {}", report.program, report.cell);
     // Writing to a String cannot fail.
@@ -108,6 +121,32 @@ pub fn run_page(report: &RunReport, timeline: &Timeline, top: Option<&topview::T
              </figcaption></figure></section>",
             topview::svg(v)
         );
+    }
+    if !moves.is_empty() {
+        o.push_str(
+            "<section id=\"moves\"><h2>The moves (Fig. 9)</h2>\n<p>For each kind of move the \
+             run made: the chosen profile in the phase plane s–ṡ (s the parameter along the \
+             path's spline), the joint angles q(t), and each joint's torque against its \
+             ±limit (dashed).</p>\n",
+        );
+        for (label, figures) in moves {
+            let _ = write!(o, "<section class=\"move\"><h3>{}</h3>\n", escape(label));
+            match figures {
+                Some(m) => {
+                    o.push_str("<figure>");
+                    for svg in motion::svgs(m) {
+                        o.push_str(&svg.to_string());
+                    }
+                    o.push_str("</figure>");
+                }
+                None => o.push_str(
+                    "<p class=\"override\">Its time comes from the cell's override table: \
+                     no path or trajectory was planned.</p>",
+                ),
+            }
+            o.push_str("</section>\n");
+        }
+        o.push_str("</section>\n");
     }
     let data = serde_json::json!({ "report": report, "timeline": timeline });
     // Plain data always serialises; "</" is escaped so that no text ends the block.
