@@ -130,7 +130,7 @@ pub fn run_page(
              ±limit (dashed).</p>\n",
         );
         for (label, figures) in moves {
-            let _ = write!(o, "<section class=\"move\"><h3>{}</h3>\n", escape(label));
+            let _ = writeln!(o, "<section class=\"move\"><h3>{}</h3>", escape(label));
             match figures {
                 Some(m) => {
                     o.push_str("<figure>");

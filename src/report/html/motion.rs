@@ -40,7 +40,11 @@ impl MoveFigures {
             .iter()
             .step_by(every)
             // The last sample, unless step_by took it.
-            .chain(samples.last().filter(|_| (samples.len() - 1) % every != 0))
+            .chain(
+                samples
+                    .last()
+                    .filter(|_| !(samples.len() - 1).is_multiple_of(every)),
+            )
             .collect();
         let joints = samples.first().map_or(0, |s| s.q.len());
         let series =

@@ -337,8 +337,7 @@ mod tests {
         // its centre, and the mill's position 0.75 m right and up of it.
         let pos = doc
             .descendants()
-            .filter(|n| n.attribute("class") == Some("position"))
-            .next()
+            .find(|n| n.attribute("class") == Some("position"))
             .expect("the mill's position");
         let num = |a: &str| {
             pos.attribute(a)
