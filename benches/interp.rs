@@ -61,6 +61,7 @@ fn torpl_run(parts: u64) -> u64 {
         trace: None,
         report: None,
         window: None,
+        no_parts: false,
         cache: None,
     });
     r.report.map_or(0, |r| r.details_completed)

@@ -165,6 +165,7 @@ fn bench(c: &mut Criterion) {
             trace: None,
             report: None,
             window: None,
+            no_parts: false,
             cache: cache.map(std::path::Path::to_path_buf),
         });
         assert!(r.diagnostics.is_empty(), "the example runs");

@@ -90,6 +90,9 @@ enum Command {
         /// The Gantt chart's window, in seconds [default: two cycles of the run's second half].
         #[arg(long, value_name = "T0..T1", value_parser = parse_window, requires = "report")]
         window: Option<(f64, f64)>,
+        /// Leave the per-part list `parts` out of the JSON report (for long runs).
+        #[arg(long)]
+        no_parts: bool,
         /// Plan every move afresh: neither read nor write the plan cache
         /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
         #[arg(long)]
@@ -275,6 +278,7 @@ pub fn main() -> ExitCode {
             trace,
             report,
             window,
+            no_parts,
             no_cache,
         } => {
             let stop = match horizon {
@@ -289,6 +293,7 @@ pub fn main() -> ExitCode {
                 trace,
                 report,
                 window,
+                no_parts,
                 cache: cache_dir(no_cache),
             };
             run::run(&args, format)

@@ -1,5 +1,5 @@
 //! `torpl run FILE [--cell C] [--details N | --horizon S] [--criterion time|energy]
-//! [--format human|json] [--trace F.csv] [--report F.html [--window T0..T1]]`:
+//! [--format human|json] [--trace F.csv] [--report F.html [--window T0..T1]] [--no-parts]`:
 //! the program against the simulated line, and the timing report (TORPL.md
 //! sections 3 and 5), with the HTML page of its figures
 //! ([`crate::report::html`]). Move times come from the cell's overrides,
@@ -17,6 +17,7 @@ use crate::plan::planned::PlannedMoves;
 use crate::report::html::MoveSection;
 use crate::report::html::motion::MoveFigures;
 use crate::report::html::topview::TopView;
+use crate::report::parts::PartLog;
 use crate::report::timeline::{Recorder, Window};
 use crate::report::trace::Trace;
 use crate::report::{RunEnd, RunReport};
@@ -36,6 +37,8 @@ pub struct RunArgs {
     /// `--window T0..T1`: the Gantt chart's window; by default two cycles of
     /// the run's second half.
     pub window: Option<(f64, f64)>,
+    /// `--no-parts`: leave the report's per-part list out.
+    pub no_parts: bool,
     /// The plan cache's directory; none: every move is planned afresh.
     pub cache: Option<PathBuf>,
 }
@@ -175,9 +178,11 @@ pub fn execute(args: &RunArgs) -> RunResult {
         Recorder::new(spec.kinds().collect(), positions.clone(), args.stop, window)
     });
     let progress = super::progress::RunProgress::new(cell.devices.len(), args.stop);
-    let outcome = match interp::run(interp, &spec, args.stop, ((trace, recorder), progress)) {
+    let log = (!args.no_parts).then(PartLog::default);
+    let observer = ((trace, recorder), (log, progress));
+    let outcome = match interp::run(interp, &spec, args.stop, observer) {
         Ok(o) => {
-            let ((trace, recorder), progress) = o.observer;
+            let ((trace, recorder), (log, progress)) = o.observer;
             if let Some(p) = progress {
                 p.finish();
             }
@@ -187,11 +192,11 @@ pub fn execute(args: &RunArgs) -> RunResult {
                 diagnostics.push(unwritable(&mut files, trace_path, &e));
                 return done(files, diagnostics, Outcome::BadInput);
             }
-            Ok((o.report, o.ending, recorder))
+            Ok((o.report, o.ending, (recorder, log)))
         }
         Err(e) => Err(e),
     };
-    let (report, ending, recorder) = match outcome {
+    let (report, ending, (recorder, log)) = match outcome {
         Ok(r) => r,
         Err(e) => {
             // A validated cell gives a valid line; say so if it ever does not.
@@ -212,15 +217,17 @@ pub fn execute(args: &RunArgs) -> RunResult {
             (RunEnd::Error, Outcome::ProgramErrors)
         }
     };
-    let report = RunReport::new(
+    let mut report = RunReport::new(
         program_name,
         cell.name.clone(),
         criterion,
         &positions,
+        &spec,
         &report,
         &moves,
         end,
     );
+    report.parts = log.map(|l| l.parts);
     if let (Some(rec), Some(page_path)) = (recorder, &args.report) {
         let timeline = rec.finish(report.sim_time);
         let made = moves.motions_made(criterion);

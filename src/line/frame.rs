@@ -253,7 +253,9 @@ impl Part {
     /// The part was idle from `mark` to `from`, then busy until `to`.
     #[inline]
     fn transfer(&mut self, from: f64, to: f64) {
-        self.waiting += from - self.mark;
+        // `from` is an end time less a duration: with zero-time moves it can
+        // fall an ulp before `mark`, and waiting is never negative.
+        self.waiting += (from - self.mark).max(0.0);
         self.transfer += to - from;
         self.mark = to;
     }
@@ -312,7 +314,25 @@ pub struct TransducerState {
     moves: Vec<Tally>,
     /// The part delivered last: what an observer reads for per-part figures.
     last_part: Option<PartTimes>,
+    /// The least and the greatest flow time.
+    flow_min: f64,
+    flow_max: f64,
+    /// Flow times of the parts delivered after the cycle window's mark.
+    steady_flow: f64,
+    /// The last [`MAX_PERIOD`] delivery intervals after the mark, a ring.
+    intervals: [f64; MAX_PERIOD],
+    /// Intervals seen after the mark.
+    interval_count: u64,
+    /// Bit p − 1 set: every interval so far equals the one p before it.
+    periods: u64,
 }
+
+/// The longest `cycle_period` looked for, in parts.
+pub const MAX_PERIOD: usize = 64;
+
+/// Two delivery intervals are the same when they differ by at most this
+/// much relative to the larger (at least 1 s): the rounding of sums.
+const SAME_INTERVAL: f64 = 1e-9;
 
 /// Where one delivered part's time went (its flow time, TORPL.md section 5).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -377,6 +397,12 @@ impl Transducer {
             waiting: 0.0,
             moves: vec![Tally::default(); self.positions * self.positions * 2],
             last_part: None,
+            flow_min: f64::INFINITY,
+            flow_max: f64::NEG_INFINITY,
+            steady_flow: 0.0,
+            intervals: [0.0; MAX_PERIOD],
+            interval_count: 0,
+            periods: u64::MAX,
         }
     }
 
@@ -389,7 +415,7 @@ impl Transducer {
                 let since = s.since[j];
                 let now = s.clock;
                 if let Some(p) = &mut s.parts[j] {
-                    p.waiting += since - p.mark;
+                    p.waiting += (since - p.mark).max(0.0);
                     p.processing += now - since;
                     p.mark = now;
                 }
@@ -462,7 +488,7 @@ impl Transducer {
                     && old != DeviceState::Working
                     && let Some(p) = &mut s.parts[j]
                 {
-                    p.waiting += now - p.mark;
+                    p.waiting += (now - p.mark).max(0.0);
                     p.mark = now;
                 }
             }
@@ -473,8 +499,16 @@ impl Transducer {
     #[inline]
     fn deliver(&self, s: &mut TransducerState, p: &Part, now: f64) {
         s.deliveries += 1;
+        let interval = now - s.last_delivery;
         s.last_delivery = now;
-        s.flow += now - p.start;
+        let flow = now - p.start;
+        s.flow += flow;
+        s.flow_min = s.flow_min.min(flow);
+        s.flow_max = s.flow_max.max(flow);
+        if s.cycle_mark.is_some() {
+            s.steady_flow += flow;
+            period(s, interval);
+        }
         s.processing += p.processing;
         s.transfer += p.transfer;
         s.waiting += p.waiting;
@@ -493,6 +527,25 @@ impl Transducer {
             _ => {}
         }
     }
+}
+
+/// Counts a delivery interval of the cycle window: a period p stays a
+/// candidate while every interval equals the one p deliveries before it.
+#[inline]
+fn period(s: &mut TransducerState, interval: f64) {
+    let k = s.interval_count;
+    for p in 1..=MAX_PERIOD.min(k as usize) {
+        let bit = 1u64 << (p - 1);
+        if s.periods & bit != 0 {
+            let before = s.intervals[(k as usize - p) % MAX_PERIOD];
+            if (interval - before).abs() > SAME_INTERVAL * interval.abs().max(before.abs()).max(1.0)
+            {
+                s.periods &= !bit;
+            }
+        }
+    }
+    s.intervals[k as usize % MAX_PERIOD] = interval;
+    s.interval_count += 1;
 }
 
 /// Device j changed from `old` to `new` at the transducer's clock.
@@ -574,6 +627,11 @@ pub struct FlowTime {
     pub processing: f64,
     pub transfer: f64,
     pub waiting: f64,
+    /// The mean over the parts delivered in the cycle-time window (the
+    /// run's second half, like `cycle_time`); `None` when it has none.
+    pub steady_mean: Option<f64>,
+    pub min: f64,
+    pub max: f64,
 }
 
 /// One kind of move: how often, and its mean duration in seconds.
@@ -607,9 +665,9 @@ pub struct Report {
     /// The last delivery's time (or the horizon, or the Failure's time).
     pub sim_time: f64,
     /// Mean interval between deliveries over the second half of the run:
-    /// after delivery ⌊N/2⌋ for `Stop::Parts(N)` (time 0 counting as delivery
-    /// 0), from the first delivery at or after H/2 for `Stop::Horizon(H)`.
-    /// `None` when that half has no interval.
+    /// after delivery max(1, ⌊N/2⌋) for `Stop::Parts(N)`, from the first
+    /// delivery at or after H/2 for `Stop::Horizon(H)`. `None` when that half
+    /// has no interval between two deliveries (one delivered part has none).
     pub cycle_time: Option<f64>,
     pub throughput_per_hour: Option<f64>,
     pub devices: Vec<DeviceReport>,
@@ -624,6 +682,18 @@ pub struct Report {
     pub transitions: u64,
     pub end: End,
     pub failure: Option<FailureReport>,
+    /// The delivery intervals of the cycle-time window repeat with this
+    /// period; `None` when none of at most [`MAX_PERIOD`] parts was seen
+    /// twice over.
+    pub cycle_period: Option<CyclePeriod>,
+}
+
+/// After how many parts the delivery intervals repeat, and the intervals of
+/// one period (s), the last ones of the run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CyclePeriod {
+    pub parts: usize,
+    pub intervals: Vec<f64>,
 }
 
 /// Records the time of every delivery to the output.
@@ -686,7 +756,12 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
     let n = spec.devices();
     let kinds: Vec<DeviceKind> = spec.kinds().collect();
     let (target, horizon, rule) = match stop {
-        Stop::Parts(p) => (Some(p), f64::INFINITY, CycleRule::AfterDelivery(p / 2)),
+        // An interval lies between two deliveries: with one part there is none.
+        Stop::Parts(p) => (
+            Some(p),
+            f64::INFINITY,
+            CycleRule::AfterDelivery((p / 2).max(1)),
+        ),
         Stop::Horizon(h) => (None, h.max(0.0), CycleRule::FromTime(h.max(0.0) / 2.0)),
     };
     let mut b = CoupledBuilder::new();
@@ -876,7 +951,28 @@ fn report(
             processing: ts.processing / n,
             transfer: ts.transfer / n,
             waiting: ts.waiting / n,
+            steady_mean: ts
+                .cycle_mark
+                .filter(|&(m, _)| d > m)
+                .map(|(m, _)| ts.steady_flow / (d - m) as f64),
+            min: ts.flow_min,
+            max: ts.flow_max,
         }
+    });
+    let cycle_period = ts.cycle_mark.and_then(|_| {
+        let k = ts.interval_count;
+        // The least period whose pattern was seen at least twice.
+        (1..=MAX_PERIOD)
+            .find(|&p| ts.periods & (1u64 << (p - 1)) != 0 && k >= 2 * p as u64)
+            .map(|p| {
+                let pattern = (0..p)
+                    .map(|i| ts.intervals[(k as usize - p + i) % MAX_PERIOD])
+                    .collect();
+                CyclePeriod {
+                    parts: p,
+                    intervals: pattern,
+                }
+            })
     });
     let cycle_time = ts
         .cycle_mark
@@ -909,6 +1005,7 @@ fn report(
         transitions,
         end,
         failure,
+        cycle_period,
     }
 }
 

@@ -3,6 +3,7 @@
 //! experimental frame (Fig. 3) that ends a run and collects the timing report
 //! (TORPL.md section 5).
 //!
+//! - [`bound`]: the robot's least unload/reload window of a machine.
 //! - [`device`]: the device states A/B/C (FREE/READY/WORKING), the events
 //!   e1 (PLACE), e2 (PICKUP), e0, and their transition functions (eq. 15-21)
 //!   as plain functions, plus the device's DEVS model.
@@ -19,6 +20,7 @@
 //! at the END of the operation; at equal times device completions are handled
 //! before the robot decides (SELECT puts the devices first).
 
+pub mod bound;
 pub mod device;
 pub mod frame;
 pub mod generator;
@@ -31,9 +33,9 @@ pub use device::{
     device_ta,
 };
 pub use frame::{
-    Deliveries, DeviceReport, End, FailureReport, FlowTime, LineComponent, LineEvent, LineOutput,
-    LineState, MoveReport, NoDelivery, PartTimes, Report, Run, Stop, generator_deliveries,
-    simulate, simulate_generator, simulate_run,
+    CyclePeriod, Deliveries, DeviceReport, End, FailureReport, FlowTime, LineComponent, LineEvent,
+    LineOutput, LineState, MoveReport, NoDelivery, PartTimes, Report, Run, Stop,
+    generator_deliveries, simulate, simulate_generator, simulate_run,
 };
 pub use generator::{Generator, GeneratorPhase, GeneratorState, acceptor_set, nearest};
 pub use robot::{DeviceOp, Move, RobotInput, RobotModel, RobotOutput, RobotTimes};

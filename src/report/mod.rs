@@ -2,12 +2,14 @@
 //! with the names of the program, the cell, its devices and positions, as a
 //! human table and as the JSON object; and the `--trace` CSV ([`trace`]).
 
+pub mod bottleneck;
 pub mod html;
+pub mod parts;
 pub mod timeline;
 pub mod trace;
 
 use crate::cell::Criterion;
-use crate::line::{End, FlowTime, Report, RobotTimes};
+use crate::line::{End, FlowTime, LineSpec, PartTimes, Report, RobotTimes};
 use crate::plan::{MoveQuery, MoveSource, MoveTimeSource};
 use serde::Serialize;
 use std::fmt::Write;
@@ -93,17 +95,28 @@ pub struct RunReport {
     pub moves: Vec<MoveRow>,
     pub events: u64,
     pub end: RunEnd,
+    /// Every delivered part, in order of delivery; left out with `--no-parts`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parts: Option<Vec<PartTimes>>,
+    /// The parts after which the delivery intervals of the second half
+    /// repeat (at most 64), and their pattern (s); `null` when they do not.
+    pub cycle_period: Option<usize>,
+    pub cycle_pattern: Option<Vec<f64>>,
+    /// What binds the cycle ([`bottleneck`]); `None` without a cycle time.
+    pub bottleneck: Option<bottleneck::Bottleneck>,
 }
 
 impl RunReport {
     /// Names the line's report: `positions` are the cell's position names,
     /// devices first; `moves` answers again for each move kind's path length
-    /// and source.
+    /// and source; `spec` gives the devices' times for the bottleneck.
+    #[allow(clippy::too_many_arguments)] // each is one part of the report; a struct would only rename them
     pub fn new(
         program: String,
         cell: String,
         criterion: Criterion,
         positions: &[String],
+        spec: &LineSpec,
         report: &Report,
         moves: &impl MoveTimeSource,
         end: RunEnd,
@@ -161,6 +174,18 @@ impl RunReport {
             moves,
             events: report.events,
             end,
+            parts: None,
+            cycle_period: report.cycle_period.as_ref().map(|c| c.parts),
+            cycle_pattern: report.cycle_period.as_ref().map(|c| c.intervals.clone()),
+            bottleneck: bottleneck::of(
+                &bottleneck::Line {
+                    tooling: &spec.tooling,
+                    pickup: &spec.pickup,
+                    place: &spec.place,
+                    names: &positions[..spec.tooling.len().min(positions.len())],
+                },
+                report,
+            ),
         }
     }
 
@@ -194,15 +219,17 @@ impl RunReport {
         };
         let _ = writeln!(
             o,
-            "  {} details in {:.3} s ({ended}), {} events",
-            self.details_completed, self.sim_time, self.events
+            "  {} details in {}: {ended}, {} events",
+            self.details_completed,
+            seconds(self.sim_time),
+            self.events
         );
         match (self.cycle_time, self.throughput_per_hour) {
             (Some(c), Some(t)) => {
-                let _ = writeln!(o, "  cycle time {c:.3} s, {t:.3} details per hour");
+                let _ = writeln!(o, "  cycle time {}, {t:.3} details per hour", seconds(c));
             }
             (Some(c), None) => {
-                let _ = writeln!(o, "  cycle time {c:.3} s");
+                let _ = writeln!(o, "  cycle time {}", seconds(c));
             }
             _ => {
                 let _ = writeln!(
@@ -214,9 +241,26 @@ impl RunReport {
         if let Some(f) = self.flow_time {
             let _ = writeln!(
                 o,
-                "  flow time {:.3} s per detail = processing {:.3} + transfer {:.3} + waiting {:.3}",
-                f.mean, f.processing, f.transfer, f.waiting
+                "  flow time {} per detail = processing {:.3} + transfer {:.3} + waiting {:.3}",
+                seconds(f.mean),
+                f.processing,
+                f.transfer,
+                nonnegative(f.waiting)
             );
+            let steady = f.steady_mean.map_or(String::new(), |m| {
+                format!(", {} in the second half", seconds(m))
+            });
+            let _ = writeln!(o, "    least {:.3} s, most {:.3} s{steady}", f.min, f.max);
+        }
+        if let Some(p) = self.cycle_period {
+            let _ = writeln!(
+                o,
+                "  the delivery intervals repeat with a period of {p} detail{}",
+                if p == 1 { "" } else { "s" }
+            );
+        }
+        if let Some(b) = &self.bottleneck {
+            let _ = writeln!(o, "  bottleneck {}", b.sentence());
         }
         let width = self
             .devices
@@ -231,14 +275,28 @@ impl RunReport {
             "device", "free", "ready", "working"
         );
         let pct = |x: f64| format!("{:.1}%", 100.0 * x);
-        for d in &self.devices {
+        let mut feeder = false;
+        for (j, d) in self.devices.iter().enumerate() {
             let label = format!("{} M[{}]", d.name, d.index);
+            // The feeder is always READY: a part waits there for ever.
+            let note = if j == 0 && d.ready >= 1.0 - 1e-12 {
+                feeder = true;
+                "  *"
+            } else {
+                ""
+            };
             let _ = writeln!(
                 o,
-                "  {label:<width$}  {:>7}  {:>7}  {:>7}",
+                "  {label:<width$}  {:>7}  {:>7}  {:>7}{note}",
                 pct(d.free),
                 pct(d.ready),
                 pct(d.working)
+            );
+        }
+        if feeder {
+            let _ = writeln!(
+                o,
+                "  * the feeder always holds a part ready to pick up: READY all the run"
             );
         }
         let r = &self.robot;
@@ -249,15 +307,22 @@ impl RunReport {
                 "-".to_string()
             }
         };
-        let _ = writeln!(o, "\n  robot          seconds    share");
-        for (what, secs) in [
+        let rows = [
             ("move empty", r.move_empty),
             ("move holding", r.move_holding),
             ("pickup", r.pickup),
             ("place", r.place),
             ("idle", r.idle),
-        ] {
-            let _ = writeln!(o, "  {what:<12} {secs:>9.3}  {:>7}", share(secs));
+        ];
+        let cells: Vec<String> = rows
+            .iter()
+            .map(|(_, secs)| format!("{:.3}", nonnegative(*secs)))
+            .collect();
+        // As wide as the widest figure, whatever its magnitude.
+        let sw = cells.iter().map(String::len).max().unwrap_or(0).max(7);
+        let _ = writeln!(o, "\n  {:<12} {:>sw$}  {:>7}", "robot", "seconds", "share");
+        for ((what, secs), cell) in rows.iter().zip(&cells) {
+            let _ = writeln!(o, "  {what:<12} {cell:>sw$}  {:>7}", share(*secs));
         }
         if !self.moves.is_empty() {
             let w = self
@@ -269,23 +334,46 @@ impl RunReport {
                 .max(4);
             let _ = writeln!(
                 o,
-                "\n  {:<w$}  {:<7}  {:>7}  {:>8}  {:>7}  {:>7}  source",
-                "move", "", "count", "mean s", "path m", "effort"
+                "\n  {:<w$}  {:<7}  {:>7}  {:>8}  {:>7}  {:>8}  source",
+                "move", "", "count", "mean s", "path m", "effort s"
             );
+            let mut planned = false;
             for m in &self.moves {
                 let label = format!("{} -> {}", m.from, m.to);
                 let how = if m.holding { "holding" } else { "empty" };
                 let effort = m.energy.map_or("-".to_string(), |e| format!("{e:.3}"));
+                planned |= m.energy.is_some();
                 let _ = writeln!(
                     o,
-                    "  {label:<w$}  {how:<7}  {:>7}  {:>8.3}  {:>7.3}  {effort:>7}  {}",
+                    "  {label:<w$}  {how:<7}  {:>7}  {:>8.3}  {:>7.3}  {effort:>8}  {}",
                     m.count,
                     m.duration,
                     m.path_length,
                     m.source.as_str()
                 );
             }
+            if planned {
+                let _ = writeln!(
+                    o,
+                    "  effort: the mean over a move of ∫ Σ_i (u_i / u_max,i)² dt, each joint's \
+                     torque over its limit, squared (s; a move at full torque on one joint \
+                     for 1 s has effort 1)"
+                );
+            }
         }
         o
+    }
+}
+
+/// `x`, or 0 when rounding left it an ulp below 0 (never `-0.000`).
+fn nonnegative(x: f64) -> f64 {
+    x.max(0.0) + 0.0
+}
+
+/// Seconds with 3 decimals, and days, hours and minutes beside long ones.
+fn seconds(s: f64) -> String {
+    match human_duration(s) {
+        Some(h) => format!("{s:.3} s ({h})"),
+        None => format!("{s:.3} s"),
     }
 }

@@ -24,6 +24,7 @@
 //! exact: no simulation, no iteration to convergence; the only rounding is
 //! that of the floating-point sums.
 
+use crate::line::bound::reload_window;
 use rayon::prelude::*;
 
 /// The line's times as the cycles need them, in seconds. Devices 0..=N+1:
@@ -366,7 +367,8 @@ pub fn heuristic(line: &CycleLine) -> Best {
 ///   the cheapest empty move back to the feeder;
 /// - for each machine M_i: between two loads of M_i pass its tooling τ_i,
 ///   A_i's work, at least either the empty move from M_{i+1} to M_{i−1} or
-///   another activity's work, and A_{i−1}'s work.
+///   another activity's work, and A_{i−1}'s work
+///   ([`reload_window`]).
 pub fn lower_bound(line: &CycleLine) -> f64 {
     let n = line.machines;
     let back = (1..=n + 1)
@@ -374,14 +376,7 @@ pub fn lower_bound(line: &CycleLine) -> f64 {
         .fold(f64::INFINITY, f64::min);
     let robot: f64 = line.work.iter().sum::<f64>() + back;
     let machine = (1..=n)
-        .map(|i| {
-            let other = (0..=n)
-                .filter(|&j| j != i && j != i - 1)
-                .map(|j| line.work[j])
-                .fold(f64::INFINITY, f64::min);
-            let gap = line.empty_move(i + 1, i - 1).min(other);
-            line.tooling[i] + line.work[i] + gap + line.work[i - 1]
-        })
+        .map(|i| line.tooling[i] + reload_window(&line.work, |a, b| line.empty_move(a, b), i))
         .fold(0.0, f64::max);
     robot.max(machine)
 }

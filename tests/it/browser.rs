@@ -62,6 +62,7 @@ fn chromium_renders_every_figure_of_the_run_report() {
         trace: None,
         report: Some(page.clone()),
         window: None,
+        no_parts: false,
         cache: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);

@@ -139,6 +139,7 @@ fn example(path: &str, stop: Stop) -> RunReport {
         trace: None,
         report: None,
         window: None,
+        no_parts: false,
         cache: None,
     });
     assert!(r.diagnostics.is_empty(), "{path}: {:?}", r.diagnostics);

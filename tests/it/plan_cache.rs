@@ -33,6 +33,7 @@ fn run_with(cell: &Path, cache: Option<&Path>) -> RunResult {
         trace: None,
         report: None,
         window: None,
+        no_parts: false,
         cache: cache.map(Path::to_path_buf),
     })
 }

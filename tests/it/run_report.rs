@@ -19,6 +19,7 @@ fn page(stop: Stop, window: Option<(f64, f64)>, name: &str) -> (String, torpl::r
         trace: None,
         report: Some(path.clone()),
         window,
+        no_parts: false,
         cache: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);

@@ -18,6 +18,7 @@ fn the_trace_has_every_delivery_and_device_change_in_time_order() {
         trace: Some(path.clone()),
         report: None,
         window: None,
+        no_parts: false,
         cache: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);
@@ -61,6 +62,7 @@ fn the_json_report_has_every_key_of_the_contract() {
         trace: None,
         report: None,
         window: None,
+        no_parts: false,
         cache: None,
     });
     let v: serde_json::Value =

@@ -42,6 +42,7 @@ fn every_runtime_error_program_stops_with_its_code_and_matches_its_snapshot() {
             trace: None,
             report: None,
             window: None,
+            no_parts: false,
             cache: None,
         });
         let codes: Vec<&str> = r.diagnostics.iter().map(|d| d.code.as_str()).collect();
@@ -78,6 +79,7 @@ fn a_program_without_a_cell_is_bad_input() {
         trace: None,
         report: None,
         window: None,
+        no_parts: false,
         cache: None,
     });
     assert_eq!(r.outcome, Outcome::BadInput);

@@ -186,6 +186,7 @@ fn torpl_run_times_planned_moves_by_either_criterion() {
             trace: None,
             report: None,
             window: None,
+            no_parts: false,
             cache: None,
         });
         assert_eq!(r.outcome, Outcome::Ok, "{:?}", r.diagnostics);

@@ -106,8 +106,9 @@ pub fn run_page(
     let _ = writeln!(
         o,
         "<section id=\"utilisation\"><h2>Utilisation</h2>\n<figure>{}<figcaption>Each \
-         device's share of the run FREE, READY and WORKING; the robot's time moving, \
-         picking, placing and idle.</figcaption></figure></section>",
+         device's share of the run FREE, READY and WORKING (the feeder is READY all the \
+         run: it always holds a part to pick up); the robot's time moving, picking, \
+         placing and idle.</figcaption></figure></section>",
         utilisation::svg(&report.devices, &report.robot, report.sim_time)
     );
     if let Some(v) = top {
@@ -198,6 +199,9 @@ fn summary(r: &RunReport) -> String {
             r.events
         ),
     );
+    if let Some(b) = &r.bottleneck {
+        item("bottleneck", b.sentence());
+    }
     let busy = r.robot.total() - r.robot.idle;
     if r.sim_time > 0.0 {
         item(
