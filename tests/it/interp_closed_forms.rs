@@ -207,3 +207,44 @@ fn pick_and_place_runs_as_its_four_statements() {
     assert_eq!(a.sim_time, b.sim_time);
     assert_eq!(a.robot, b.robot);
 }
+
+/// The bottleneck of the scan program on a hand-made line of `tooling`.
+fn bottleneck(tooling: &[f64]) -> torpl::report::bottleneck::Bottleneck {
+    let r = scan_report(tooling, 40);
+    let n = tooling.len() + 2;
+    let mut t = vec![0.0];
+    t.extend_from_slice(tooling);
+    t.push(0.0);
+    let names: Vec<String> = (0..n).map(|j| format!("D{j}")).collect();
+    let line = torpl::report::bottleneck::Line {
+        tooling: &t,
+        pickup: &vec![U; n],
+        place: &vec![P; n],
+        names: &names,
+    };
+    torpl::report::bottleneck::of(&line, &r).expect("a cycle time")
+}
+
+/// τ1 = 500 s binds (the cycle of `two_machines_bound_by_the_first_machine`
+/// is τ1 and the robot's reload of D1): the report names D1, with its
+/// tooling, and the robot idle most of the time.
+#[test]
+fn a_machine_bound_line_names_the_machine() {
+    use torpl::report::bottleneck::Kind;
+    let b = bottleneck(&[500.0, 2.0]);
+    assert_eq!((b.resource.as_str(), b.kind), ("D1", Kind::Machine));
+    assert_eq!(b.tooling, Some(500.0));
+    assert!(b.share > 0.98 && b.share <= 1.0 + 1e-9, "{}", b.share);
+    assert!(b.robot_utilisation < 0.1, "{}", b.robot_utilisation);
+}
+
+/// τ1 = τ2 = 0: the robot never waits (`two_machines_bound_by_the_robot`),
+/// and the report names it, busy all the time.
+#[test]
+fn a_robot_bound_line_names_the_robot() {
+    use torpl::report::bottleneck::Kind;
+    let b = bottleneck(&[0.0, 0.0]);
+    assert_eq!((b.resource.as_str(), b.kind), ("robot", Kind::Robot));
+    assert!(b.share > 0.99, "{}", b.share);
+    assert_eq!(b.tooling, None);
+}

@@ -149,7 +149,12 @@ pub fn run_page(
         }
         o.push_str("</section>\n");
     }
-    let data = serde_json::json!({ "report": report, "timeline": timeline });
+    // Without the per-part list: the page stays small however long the run.
+    let brief = RunReport {
+        parts: None,
+        ..report.clone()
+    };
+    let data = serde_json::json!({ "report": brief, "timeline": timeline });
     // Plain data always serialises; "</" is escaped so that no text ends the block.
     let data = serde_json::to_string(&data)
         .unwrap_or_default()
