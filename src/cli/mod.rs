@@ -141,6 +141,10 @@ enum Command {
         /// same on every run.
         #[arg(long)]
         timings: bool,
+        /// Write a self-contained HTML page of the move's figures (the top view with its
+        /// path, the phase plane, q(t) and the torques) to this file.
+        #[arg(long, value_name = "F.html")]
+        report: Option<PathBuf>,
     },
     /// Rewrite programs in the canonical layout, keeping every comment.
     Fmt {
@@ -322,6 +326,7 @@ pub fn main() -> ExitCode {
             format,
             no_cache,
             timings,
+            report,
         } => plan::run(
             &plan::PlanArgs {
                 cell: &cell,
@@ -331,6 +336,7 @@ pub fn main() -> ExitCode {
                 criterion: criterion.map(CriterionArg::criterion),
                 cache: cache_dir(no_cache),
                 timings,
+                report: report.as_deref(),
             },
             format,
         ),

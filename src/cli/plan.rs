@@ -1,7 +1,8 @@
 //! `torpl plan CELL --from P --to Q [--holding] [--criterion time|energy]
-//! [--format human|json]`: one move's collision-free path (A*, eq. 49-53)
-//! and the optimal trajectory along it (eq. 54-59), with a summary (TORPL.md
-//! section 5).
+//! [--format human|json] [--report F.html]`: one move's collision-free path
+//! (A*, eq. 49-53) and the optimal trajectory along it (eq. 54-59), with a
+//! summary (TORPL.md section 5), and the page of its figures
+//! ([`crate::report::html::plan_page`]).
 
 use super::check::print_diagnostics;
 use super::{Format, Outcome};
@@ -9,6 +10,8 @@ use crate::cell::{self, Cell, Criterion, Robot};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
 use crate::plan::planned::{Motion, PlannedMove, Planner};
 use crate::plan::trajectory::{ENERGY_GRID, ENERGY_TIME_WEIGHT, Sample, TIME_GRID};
+use crate::report::html::motion::MoveFigures;
+use crate::report::html::topview::TopView;
 use serde::Serialize;
 use std::path::Path;
 
@@ -27,6 +30,8 @@ pub struct PlanArgs<'a> {
     /// differ from run to run; without it the output depends on the input
     /// alone.
     pub timings: bool,
+    /// `--report F.html`: the page of the move's figures.
+    pub report: Option<&'a Path>,
 }
 
 /// The `path` object of TORPL.md section 5.
@@ -194,6 +199,20 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
         planner: planner_json(&planner, args.holding),
     };
     let human = human(&planner, &json);
+    if let Some(page_path) = args.report {
+        let page = page(&cell, &planner, &json, motion.as_ref());
+        if let Err(e) = std::fs::write(page_path, page) {
+            let shown = page_path.display().to_string();
+            let file = files.add(shown.clone(), "");
+            diagnostics.push(Diagnostic::new(
+                Code::E0007,
+                file,
+                Span::new(0, 0),
+                format!("cannot write `{shown}`: {e}"),
+            ));
+            return done(files, diagnostics, Outcome::BadInput);
+        }
+    }
     // Plain data (numbers, strings, lists) always serialises.
     let value = serde_json::to_value(&json).unwrap_or_default();
     PlanResult {
@@ -202,6 +221,69 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
         output: Some((value, human)),
         outcome,
     }
+}
+
+/// The page of the move: the search's and the trajectory's figures, the top
+/// view with the move's path and the move's figures.
+fn page(cell: &Cell, planner: &Planner, j: &PlanJson, motion: Option<&Motion>) -> String {
+    let how = if j.holding { "holding" } else { "empty" };
+    let label = format!("{} -> {} {how}", j.from, j.to);
+    let criterion = match j.criterion {
+        Criterion::Time => "time",
+        Criterion::Energy => "energy",
+    };
+    let mut stats = vec![
+        ("move".to_string(), label.clone()),
+        ("criterion".to_string(), criterion.to_string()),
+        (
+            "search".to_string(),
+            format!(
+                "{} nodes expanded, {} collision checks, path* of {} configurations",
+                j.path.nodes_expanded,
+                j.path.collision_checks,
+                j.path.waypoints.len()
+            ),
+        ),
+        (
+            "effector".to_string(),
+            format!("{:.3} m along the path", j.path.effector_length),
+        ),
+    ];
+    if let Some(t) = &j.trajectory {
+        stats.push((
+            "trajectory".to_string(),
+            format!(
+                "{:.3} s, effort {:.3} s, through {} waypoints{}",
+                t.duration,
+                t.energy,
+                t.waypoints.len(),
+                if t.verified {
+                    ""
+                } else {
+                    ", spline not verified"
+                }
+            ),
+        ));
+        if let Some(peak) = peak_torques(t.samples) {
+            stats.push(("peak torque".to_string(), format!("{peak} N m")));
+        }
+    }
+    let limits: Vec<f64> = cell.robot.joints.iter().map(|jt| jt.torque_max).collect();
+    let figures = motion.map(|m| {
+        let mvc = planner.max_velocity_curve(m, j.holding);
+        MoveFigures::of(label.clone(), &m.trajectory, &limits, mvc.as_deref())
+    });
+    let paths: Vec<(String, bool, &Motion)> = motion
+        .map(|m| (label.clone(), j.holding, m))
+        .into_iter()
+        .collect();
+    let top = TopView::of(cell, &planner.arm, &paths);
+    crate::report::html::plan_page(
+        &format!("{label} on {}", cell.name),
+        &stats,
+        Some(&top),
+        &(label, figures),
+    )
 }
 
 fn trajectory_json(m: &Motion, timings: bool) -> TrajectoryJson<'_> {

@@ -251,12 +251,19 @@ pub fn execute(args: &RunArgs) -> RunResult {
             .map(|m| {
                 let how = if m.holding { "holding" } else { "empty" };
                 let label = format!("{} -> {} {how}", m.from, m.to);
-                let figures = paths
-                    .iter()
-                    .find(|(l, _, _)| *l == label)
-                    .map(|(_, _, motion)| {
-                        MoveFigures::of(label.clone(), &motion.trajectory, &limits)
-                    });
+                let figures =
+                    paths
+                        .iter()
+                        .find(|(l, _, _)| *l == label)
+                        .map(|(_, holding, motion)| {
+                            let mvc = moves.max_velocity_curve(motion, *holding);
+                            MoveFigures::of(
+                                label.clone(),
+                                &motion.trajectory,
+                                &limits,
+                                mvc.as_deref(),
+                            )
+                        });
                 (label, figures)
             })
             .collect();

@@ -362,6 +362,20 @@ impl Planner {
         self
     }
 
+    /// The maximum-velocity curve along `motion`'s spline, (s, ṡ_max), for
+    /// the report's phase plane: on the time-optimal grid, with the arm's
+    /// dynamics empty or `holding` the part; `None` for a motion without a
+    /// spline (a move to where the robot is) or one the limits forbid.
+    pub fn max_velocity_curve(&self, motion: &Motion, holding: bool) -> Option<Vec<(f64, f64)>> {
+        let arm = if holding {
+            &self.dynamics_holding
+        } else {
+            &self.dynamics_empty
+        };
+        let spline = trajectory::Spline::through(&motion.waypoints)?;
+        trajectory::max_velocity_curve(arm, &spline, trajectory::TIME_GRID).ok()
+    }
+
     /// The searches made so far (A* searches and scans for the parking
     /// configuration) that the plan cache did not answer.
     pub fn searches(&self) -> u64 {
@@ -1097,6 +1111,11 @@ impl PlannedMoves {
                 (*k, planned.map(|p| p.path.c_final()))
             })
             .collect()
+    }
+
+    /// The maximum-velocity curve along `motion`'s spline ([`Planner::max_velocity_curve`]).
+    pub fn max_velocity_curve(&self, motion: &Motion, holding: bool) -> Option<Vec<(f64, f64)>> {
+        self.planner.max_velocity_curve(motion, holding)
     }
 
     /// One planned motion per kind of move made so far, (from, to, holding),

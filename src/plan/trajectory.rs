@@ -472,6 +472,24 @@ impl<'a> Plane<'a> {
     }
 }
 
+/// The maximum-velocity curve of `arm` along `spline` on a grid of
+/// `segments` segments: (s, ṡ_max(s)) at each grid point, the largest speed
+/// along the path at which some s̈ keeps every joint within its torque and
+/// velocity limits (the curve the phase-plane profile stays under). Capped
+/// at 100 (ṡ² ≤ 10⁴) where no limit binds.
+pub fn max_velocity_curve(
+    arm: &Arm,
+    spline: &Spline,
+    segments: usize,
+) -> Result<Vec<(f64, f64)>, Infeasible> {
+    let plane = Plane::new(arm, spline, segments.max(2));
+    let x = plane.mvc()?;
+    Ok(x.iter()
+        .enumerate()
+        .map(|(k, x)| (k as f64 * plane.ds, x.max(0.0).sqrt()))
+        .collect())
+}
+
 /// The optimal motion of `arm` along `spline` under `criterion`, from rest
 /// to rest, on the default grids.
 pub fn optimal(arm: &Arm, spline: &Spline, criterion: Criterion) -> Result<Trajectory, Infeasible> {
@@ -596,6 +614,30 @@ mod tests {
         }
         assert!(t.samples.first().is_some_and(|s| s.sdot == 0.0));
         assert!(t.samples.last().is_some_and(|s| s.sdot == 0.0));
+    }
+
+    /// The time-optimal profile stays under the maximum-velocity curve at
+    /// every grid point, and touches it somewhere (else it could go faster).
+    #[test]
+    fn the_time_optimal_profile_stays_under_the_maximum_velocity_curve_and_touches_it() {
+        let (a, sp) = (arm(), example_path());
+        let t = time_optimal(&a, &sp, TIME_GRID).expect("feasible");
+        let mvc = max_velocity_curve(&a, &sp, TIME_GRID).expect("feasible");
+        assert_eq!(mvc.len(), t.samples.len());
+        // The smallest relative gap between the profile and the curve.
+        let mut closest = f64::INFINITY;
+        for (sample, (s, top)) in t.samples.iter().zip(&mvc) {
+            assert!((sample.s - s).abs() < 1e-12);
+            assert!(
+                sample.sdot <= top * (1.0 + 1e-6),
+                "{} over {top} at s = {s}",
+                sample.sdot
+            );
+            if sample.sdot > 0.0 {
+                closest = closest.min((top - sample.sdot) / top);
+            }
+        }
+        assert!(closest < 0.02, "{closest}");
     }
 
     #[test]

@@ -75,6 +75,7 @@ fn plan_json(from: &str, to: &str, holding: bool, cache: Option<&Path>) -> serde
         criterion: None,
         cache: cache.map(Path::to_path_buf),
         timings: false,
+        report: None,
     });
     assert!(r.diagnostics.is_empty(), "{:?}", r.diagnostics);
     let (mut v, _) = r.output.expect("a plan");

@@ -83,6 +83,35 @@ fn the_page_draws_the_runs_figures_from_its_numbers() {
         .count();
     assert_eq!(phase, report.moves.len());
     assert_eq!(torque, 3 * report.moves.len());
+    // Each phase plane draws the profile and the maximum-velocity curve,
+    // and the profile stays under the curve (equal s: both on the grid).
+    for d in docs.iter().filter(|d| {
+        d.root_element()
+            .attribute("class")
+            .is_some_and(|c| c.ends_with("figure-phase"))
+    }) {
+        let curves = class_of(d, "curve");
+        assert_eq!(
+            curves.len(),
+            2,
+            "the profile and the maximum-velocity curve"
+        );
+        let pts = |n: &roxmltree::Node| -> Vec<(f64, f64)> {
+            n.attribute("points")
+                .unwrap_or("")
+                .split(' ')
+                .filter_map(|p| p.split_once(','))
+                .map(|(x, y)| (x.parse().unwrap_or(f64::NAN), y.parse().unwrap_or(f64::NAN)))
+                .collect()
+        };
+        let (profile, mvc) = (pts(&curves[0]), pts(&curves[1]));
+        for (x, y) in &profile {
+            if let Some((_, top)) = mvc.iter().find(|(mx, _)| (mx - x).abs() < 0.05) {
+                // SVG y grows downwards: under the curve is a larger y.
+                assert!(y + 0.5 >= *top, "the profile at x = {x} is above the curve");
+            }
+        }
+    }
     // Top view: one path per planned kind of move, one outline per body.
     assert_eq!(class_of(&docs[4], "path").len(), report.moves.len());
     assert_eq!(class_of(&docs[4], "position").len(), 5);

@@ -154,6 +154,7 @@ fn torpl_plan_prints_the_trajectory_with_every_key() {
         criterion: None,
         cache: None,
         timings: false,
+        report: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);
     let (json, human) = r.output.expect("a planned move");
@@ -219,6 +220,7 @@ fn a_path_the_shoulder_cannot_hold_is_e5001_naming_the_joint() {
         criterion: None,
         cache: None,
         timings: false,
+        report: None,
     });
     assert_eq!(r.outcome, Outcome::ProgramErrors);
     let codes: Vec<&str> = r.diagnostics.iter().map(|d| d.code.as_str()).collect();
@@ -241,6 +243,7 @@ fn a_path_the_shoulder_cannot_hold_is_e5001_naming_the_joint() {
         criterion: None,
         cache: None,
         timings: false,
+        report: None,
     });
     assert_eq!(empty.outcome, Outcome::Ok);
     // Gravity alone: the payload's weight at the effector is what breaks it.

@@ -1,5 +1,6 @@
 //! `torpl run --report F.html`: one self-contained HTML page of the run's
-//! figures (the paper's Fig. 8-10) with inline SVG and an inline style
+//! figures (the paper's Fig. 8-10), and `torpl plan --report F.html`, the
+//! page of one move ([`plan_page`]) with inline SVG and an inline style
 //! sheet, no script, font or any other file: it works offline from a
 //! `file://` URL. Each figure is its own module and takes plain data, so
 //! that it can be tested without a run:
@@ -127,7 +128,9 @@ pub fn run_page(
         o.push_str(
             "<section id=\"moves\"><h2>The moves (Fig. 9)</h2>\n<p>For each kind of move the \
              run made: the chosen profile in the phase plane s–ṡ (s the parameter along the \
-             path's spline), the joint angles q(t), and each joint's torque against its \
+             path's spline) under the maximum-velocity curve ṡ_max(s), above which some \
+             joint's torque or velocity limit cannot be kept (drawn up to twice the \
+             profile's top speed), the joint angles q(t), and each joint's torque against its \
              ±limit (dashed).</p>\n",
         );
         for (label, figures) in moves {
@@ -163,6 +166,67 @@ pub fn run_page(
         o,
         "<script type=\"application/json\" id=\"report-data\">{data}</script>\n</body></html>"
     );
+    o
+}
+
+/// The page of one planned move (`torpl plan --report`): the search's and
+/// the trajectory's figures as (name, value) rows, the workcell from above
+/// with the move's path, and the move's figures (Fig. 8 and 9).
+pub fn plan_page(
+    title: &str,
+    stats: &[(String, String)],
+    top: Option<&topview::TopView>,
+    section: &MoveSection,
+) -> String {
+    let mut o = String::new();
+    // Writing to a String cannot fail.
+    let _ = write!(
+        o,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <meta name=\"viewport\" content=\"width=device-width\">\
+         <title>torpl plan: {0}</title><style>{STYLE}</style></head><body>\n\
+         <h1>torpl plan: {0}</h1>\n<section id=\"summary\"><h2>Summary</h2><dl class=\"summary\">",
+        escape(title)
+    );
+    for (k, v) in stats {
+        let _ = write!(o, "<dt>{}</dt><dd>{}</dd>", escape(k), escape(v));
+    }
+    o.push_str("</dl></section>\n");
+    if let Some(v) = top {
+        let _ = writeln!(
+            o,
+            "<section id=\"topview\"><h2>The workcell from above (Fig. 8)</h2>\n<figure>{}\
+             <figcaption>The devices' bodies (blue) and the obstacles (red) seen from above, \
+             the positions, the robot's reach about its base (dashed circle), and the \
+             effector's path of the move (solid: holding a part, dashed: empty).\
+             </figcaption></figure></section>",
+            topview::svg(v)
+        );
+    }
+    let (label, figures) = section;
+    let _ = write!(
+        o,
+        "<section id=\"moves\"><h2>The move (Fig. 9)</h2>\n<p>The chosen profile in the \
+         phase plane s–ṡ (s the parameter along the path's spline) under the maximum-velocity \
+         curve ṡ_max(s), above which some joint's torque or velocity limit cannot be kept \
+         (drawn up to twice the profile's top speed), the joint angles q(t), and each \
+         joint's torque against its ±limit (dashed).</p>\n<section class=\"move\"><h3>{}</h3>",
+        escape(label)
+    );
+    match figures {
+        Some(m) => {
+            o.push_str("<figure>");
+            for svg in motion::svgs(m) {
+                o.push_str(&svg.to_string());
+            }
+            o.push_str("</figure>");
+        }
+        None => o.push_str(
+            "<p class=\"override\">The arm cannot follow the path within its limits: \
+             no trajectory (see the diagnostics).</p>",
+        ),
+    }
+    o.push_str("</section></section>\n</body></html>\n");
     o
 }
 

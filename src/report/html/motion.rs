@@ -22,6 +22,9 @@ pub struct MoveFigures {
     pub label: String,
     /// s–ṡ (m, m/s along the path's parameter).
     pub phase: Series,
+    /// The maximum-velocity curve (s, ṡ_max), drawn up to [`MVC_CAP`] times
+    /// the profile's top speed; `None` when the planner gave none.
+    pub max_velocity: Option<Series>,
     /// q_i(t), one per joint (rad).
     pub joints: Vec<Series>,
     /// u_i(t), one per joint (N·m), with its limit ±u_max,i.
@@ -31,9 +34,20 @@ pub struct MoveFigures {
 /// At most this many points a curve: the page stays small.
 const POINTS: usize = 200;
 
+/// The maximum-velocity curve is drawn up to this many times the profile's
+/// top speed (where no limit binds it is far above), so that the profile
+/// stays readable.
+pub const MVC_CAP: f64 = 2.0;
+
 impl MoveFigures {
-    /// The figures of `trajectory` with the joints' torque limits `limits`.
-    pub fn of(label: String, trajectory: &Trajectory, limits: &[f64]) -> MoveFigures {
+    /// The figures of `trajectory` with the joints' torque limits `limits`
+    /// and the maximum-velocity curve `mvc` (s, ṡ_max) along its path.
+    pub fn of(
+        label: String,
+        trajectory: &Trajectory,
+        limits: &[f64],
+        mvc: Option<&[(f64, f64)]>,
+    ) -> MoveFigures {
         let samples = &trajectory.samples;
         let every = samples.len().div_ceil(POINTS).max(1);
         let picked: Vec<_> = samples
@@ -52,9 +66,33 @@ impl MoveFigures {
                 name,
                 points: picked.iter().map(|s| f(s)).collect(),
             };
+        let top = samples.iter().map(|s| s.sdot).fold(0.0, f64::max);
+        let cap = if top > 0.0 {
+            MVC_CAP * top
+        } else {
+            f64::INFINITY
+        };
+        let max_velocity = mvc.filter(|c| !c.is_empty()).map(|c| {
+            let every = c.len().div_ceil(POINTS).max(1);
+            let mut points: Vec<[f64; 2]> = c
+                .iter()
+                .step_by(every)
+                .map(|&(s, v)| [s, v.min(cap)])
+                .collect();
+            if let Some(&(s, v)) = c.last()
+                && !(c.len() - 1).is_multiple_of(every)
+            {
+                points.push([s, v.min(cap)]);
+            }
+            Series {
+                name: "ṡ_max(s), the maximum-velocity curve".into(),
+                points,
+            }
+        });
         MoveFigures {
             label,
             phase: series("ṡ(s)".into(), &|s| [s.s, s.sdot]),
+            max_velocity,
             joints: (0..joints)
                 .map(|i| series(format!("q{}", i + 1), &|s| [s.t, s.q[i]]))
                 .collect(),
@@ -159,7 +197,10 @@ pub fn svgs(m: &MoveFigures) -> Vec<Document> {
         chart(
             "figure-phase",
             &format!("{}: phase plane", m.label),
-            &[&m.phase],
+            &[Some(&m.phase), m.max_velocity.as_ref()]
+                .into_iter()
+                .flatten()
+                .collect::<Vec<_>>(),
             &[],
             "s (path parameter)",
             "ṡ",
