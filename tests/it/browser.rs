@@ -1,7 +1,8 @@
 //! The report in a real browser: headless Chromium (Debian's `chromium`)
-//! opens the page of the mill-lathe run from a `file://` URL, renders every
-//! figure, logs no console error, and its screenshot is not blank. The page
-//! and the screenshot stay under `target/browser/` for a person to look at.
+//! opens the page of the mill-lathe run, and that of one planned move, from a
+//! `file://` URL, renders every figure, logs no console error, and its
+//! screenshot is not blank. The pages and the screenshots stay under
+//! `target/browser/` for a person to look at.
 //! Without `chromium` on the PATH the test says so and passes.
 
 use std::path::{Path, PathBuf};
@@ -94,6 +95,59 @@ fn chromium_renders_every_figure_of_the_run_report() {
     // A blank 1200 × 2200 page compresses to a few kB; the figures do not.
     assert!(
         png.len() > 30_000,
+        "the screenshot is blank ({} bytes)",
+        png.len()
+    );
+    std::fs::remove_dir_all(&profile).ok();
+}
+
+#[test]
+fn chromium_renders_every_figure_of_the_plan_report() {
+    let Some(bin) = chromium() else {
+        eprintln!("SKIPPED: no `chromium` on the PATH (apt-get install -y chromium)");
+        return;
+    };
+    let dir = std::env::current_dir()
+        .expect("a working directory")
+        .join("target/browser");
+    std::fs::create_dir_all(&dir).expect("a writable target/");
+    let page = dir.join("plan-I-A.html");
+    let r = torpl::cli::plan::execute(&torpl::cli::plan::PlanArgs {
+        cell: Path::new("programs/mill-lathe/mill-lathe.cell.toml"),
+        from: "I",
+        to: "A",
+        holding: true,
+        criterion: None,
+        cache: None,
+        timings: false,
+        report: Some(&page),
+    });
+    assert_eq!(r.outcome, Outcome::Ok);
+    let url = format!("file://{}", page.display());
+    let profile = dir.join(format!("profile-plan-{}", std::process::id()));
+    let (dom, log) = headless(&bin, &profile, &url, &["--dump-dom"]);
+    assert!(!log.contains(":CONSOLE"), "console messages:\n{log}");
+    for (figure, mark) in [
+        ("figure-topview", "class=\"path\""),
+        ("figure-phase", "class=\"curve\""),
+        ("figure-joints", "class=\"curve\""),
+        ("figure-torque", "class=\"limit\""),
+    ] {
+        let at = dom
+            .find(&format!("figure {figure}"))
+            .unwrap_or_else(|| panic!("{figure} is not in the page"));
+        let end = at + dom[at..].find("</svg>").expect("the figure is closed");
+        assert!(dom[at..end].contains(mark), "{figure} has no {mark}");
+    }
+    let shot = dir.join("plan-I-A.png");
+    std::fs::remove_file(&shot).ok();
+    let arg = format!("--screenshot={}", shot.display());
+    headless(&bin, &profile, &url, &[&arg, "--window-size=1200,1600"]);
+    let png = std::fs::read(&shot).expect("a screenshot");
+    assert!(png.starts_with(b"\x89PNG"), "not a PNG");
+    // A blank page compresses to a few kB; the figures do not.
+    assert!(
+        png.len() > 20_000,
         "the screenshot is blank ({} bytes)",
         png.len()
     );

@@ -243,3 +243,57 @@ fn the_books_figures_are_the_runs() {
         }
     }
 }
+
+/// `torpl plan --report`: the page of one move holds the search's figures,
+/// the top view with the move's one path, and the move's phase plane (with
+/// the maximum-velocity curve), q(t) and one torque chart per joint.
+#[test]
+fn the_plan_page_holds_the_moves_figures_and_the_search() {
+    let dir = std::env::temp_dir().join(format!("torpl-plan-page-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a writable temporary directory");
+    let path = dir.join("plan.html");
+    let r = torpl::cli::plan::execute(&torpl::cli::plan::PlanArgs {
+        cell: std::path::Path::new("programs/mill-lathe/mill-lathe.cell.toml"),
+        from: "I",
+        to: "A",
+        holding: true,
+        criterion: None,
+        cache: None,
+        timings: false,
+        report: Some(&path),
+    });
+    assert_eq!(r.outcome, Outcome::Ok);
+    let html = std::fs::read_to_string(&path).expect("the page was written");
+    std::fs::remove_dir_all(&dir).ok();
+    let (json, _) = r.output.expect("a planned move");
+    let nodes = json["path"]["nodes_expanded"].as_u64().expect("a count");
+    assert!(
+        html.contains(&format!("{nodes} nodes expanded")),
+        "the search's statistics"
+    );
+    let svgs = figures(&html);
+    let docs: Vec<roxmltree::Document> = svgs
+        .iter()
+        .map(|s| roxmltree::Document::parse(s).expect("each figure is XML"))
+        .collect();
+    let kinds: Vec<&str> = docs
+        .iter()
+        .filter_map(|d| d.root_element().attribute("class"))
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "figure figure-topview",
+            "figure figure-phase",
+            "figure figure-joints",
+            "figure figure-torque",
+            "figure figure-torque",
+            "figure figure-torque"
+        ]
+    );
+    assert_eq!(class_of(&docs[0], "path").len(), 1);
+    assert_eq!(class_of(&docs[1], "curve").len(), 2);
+    for bad in ["<script src", "<link", "<img", "@import", "url("] {
+        assert!(!html.contains(bad), "the page reaches out: {bad}");
+    }
+}
