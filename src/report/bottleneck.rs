@@ -132,17 +132,21 @@ impl Bottleneck {
         let pct = |x: f64| format!("{:.1} %", 100.0 * x);
         let demand = match (self.tooling, self.reload_window) {
             (Some(t), Some(w)) => format!(
-                "its tooling {t:.3} s plus the robot's unload/reload window {w:.3} s take {} of the cycle",
+                "its tooling {t:.3} s and the robot's least unload/reload window {w:.3} s take {} of the cycle",
                 pct(self.share)
             ),
             _ => format!("it is busy {} of the run", pct(self.robot_utilisation)),
         };
+        let what = match self.tooling {
+            Some(_) => format!("the machine {}", self.resource),
+            None => "the robot".to_string(),
+        };
         match self.kind {
-            Kind::Robot | Kind::Machine => format!("{}: {demand}", self.resource),
+            Kind::Robot | Kind::Machine => format!("{what}: {demand}"),
             Kind::Waits => format!(
                 "no resource alone, a cycle of waits (the robot and the machines wait for each \
-                 other in the program's order); the most loaded is {}: {demand}; robot busy {}",
-                self.resource,
+                 other in the program's order); the most loaded is {what}: {demand}; the robot \
+                 is busy {} of the run",
                 pct(self.robot_utilisation)
             ),
         }

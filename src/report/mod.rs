@@ -248,9 +248,9 @@ impl RunReport {
                 nonnegative(f.waiting)
             );
             let steady = f.steady_mean.map_or(String::new(), |m| {
-                format!(", {} in the second half", seconds(m))
+                format!("; mean over the second half {}", seconds(m))
             });
-            let _ = writeln!(o, "    least {:.3} s, most {:.3} s{steady}", f.min, f.max);
+            let _ = writeln!(o, "    min {:.3} s, max {:.3} s{steady}", f.min, f.max);
         }
         if let Some(p) = self.cycle_period {
             let _ = writeln!(

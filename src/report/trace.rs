@@ -11,7 +11,7 @@
 //! PICKUP or PLACE that follows it at once are one event, `; ` between
 //! them); and as each move, PICKUP and PLACE begins, `begin move empty A ->
 //! B`, `begin pickup A`, ... (START takes no time: its row is its end).
-//! Rows are in time order.
+//! Rows are in time order, up to the run's last event.
 
 use crate::devs::Observer;
 use crate::interp::{Interpreter, Phase, RobotState};
@@ -70,7 +70,9 @@ impl<W: Write> Trace<W> {
 
     /// Flushes the file; the first error of the whole trace, if any.
     pub fn finish(mut self) -> Result<(), std::io::Error> {
-        self.flush_later(f64::INFINITY);
+        // A begin row still deferred lies after the run's last event: the
+        // run ended before that operation began.
+        self.later = None;
         if let Some(e) = self.error.take() {
             return Err(e);
         }
@@ -235,7 +237,6 @@ impl<W: Write, M: MoveTimeSource> Observer<LineComponent<Interpreter<M>>> for Tr
                 let moved = out.moved.filter(|m| m.holding).and(self.hand);
                 let part = out.op.map(|op| self.apply(&op)).unwrap_or(moved);
                 self.row(t, "robot", &event, &state, part);
-                self.robot_began(t, r);
             }
             (Some(LineOutput::Device(o)), _) if i < self.devices => {
                 let event = match o {
@@ -247,6 +248,10 @@ impl<W: Write, M: MoveTimeSource> Observer<LineComponent<Interpreter<M>>> for Tr
                 self.row(t, &model, event, device_state(s), part);
             }
             _ => {}
+        }
+        // The operation that begins now, after the one that ended (if any).
+        if let LineState::Robot(r) = s {
+            self.robot_began(t, r);
         }
     }
 

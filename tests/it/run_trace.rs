@@ -24,9 +24,9 @@ fn the_trace_has_every_delivery_and_device_change_in_time_order() {
     assert_eq!(r.outcome, Outcome::Ok);
     let text = std::fs::read_to_string(&path).expect("the trace was written");
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("time,model,event,state"));
+    assert_eq!(lines.next(), Some("time,model,event,state,part"));
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert!(rows.iter().all(|r| r.len() == 4));
+    assert!(rows.iter().all(|r| r.len() == 5));
     let times: Vec<f64> = rows.iter().map(|r| r[0].parse().expect("a time")).collect();
     assert!(times.windows(2).all(|w| w[0] <= w[1]), "rows in time order");
     let delivered = rows
@@ -46,8 +46,20 @@ fn the_trace_has_every_delivery_and_device_change_in_time_order() {
             other => panic!("unexpected event {other} on A"),
         }
     }
-    let robot_rows = rows.iter().filter(|r| r[1] == "robot").count() as u64;
+    // One row per operation's end (an event of the robot), one per begin.
+    let robot_rows = rows
+        .iter()
+        .filter(|r| r[1] == "robot" && !r[2].starts_with("begin "))
+        .count() as u64;
     assert!(robot_rows > 0 && robot_rows <= report.events);
+    let begins = rows
+        .iter()
+        .filter(|r| r[1] == "robot" && r[2].starts_with("begin "))
+        .count() as u64;
+    assert!(
+        begins >= robot_rows - 3,
+        "{begins} begin rows, {robot_rows} ends"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
