@@ -59,6 +59,9 @@ fn torpl_run(parts: u64) -> u64 {
         stop: Stop::Parts(parts),
         criterion: None,
         trace: None,
+        report: None,
+        window: None,
+        no_parts: false,
         cache: None,
     });
     r.report.map_or(0, |r| r.details_completed)

@@ -83,6 +83,16 @@ enum Command {
         /// Write every event of the run to this CSV file (time, model, event, state).
         #[arg(long, value_name = "F.csv")]
         trace: Option<PathBuf>,
+        /// Write a self-contained HTML page of the run's figures (Gantt chart, flow times,
+        /// utilisation) to this file.
+        #[arg(long, value_name = "F.html")]
+        report: Option<PathBuf>,
+        /// The Gantt chart's window, in seconds [default: two cycles of the run's second half].
+        #[arg(long, value_name = "T0..T1", value_parser = parse_window, requires = "report")]
+        window: Option<(f64, f64)>,
+        /// Leave the per-part list `parts` out of the JSON report (for long runs).
+        #[arg(long)]
+        no_parts: bool,
         /// Plan every move afresh: neither read nor write the plan cache
         /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
         #[arg(long)]
@@ -131,6 +141,10 @@ enum Command {
         /// same on every run.
         #[arg(long)]
         timings: bool,
+        /// Write a self-contained HTML page of the move's figures (the top view with its
+        /// path, the phase plane, q(t) and the torques) to this file.
+        #[arg(long, value_name = "F.html")]
+        report: Option<PathBuf>,
     },
     /// Rewrite programs in the canonical layout, keeping every comment.
     Fmt {
@@ -178,6 +192,17 @@ fn parse_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
         _ => Err(format!("`{s}` is not a number of seconds > 0")),
+    }
+}
+
+fn parse_window(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("`{s}` is not a window `T0..T1` of seconds with 0 <= T0 < T1");
+    let (a, b) = s.split_once("..").ok_or_else(bad)?;
+    match (a.trim().parse::<f64>(), b.trim().parse::<f64>()) {
+        (Ok(t0), Ok(t1)) if t0.is_finite() && t1.is_finite() && 0.0 <= t0 && t0 < t1 => {
+            Ok((t0, t1))
+        }
+        _ => Err(bad()),
     }
 }
 
@@ -255,6 +280,9 @@ pub fn main() -> ExitCode {
             criterion,
             format,
             trace,
+            report,
+            window,
+            no_parts,
             no_cache,
         } => {
             let stop = match horizon {
@@ -267,6 +295,9 @@ pub fn main() -> ExitCode {
                 stop,
                 criterion: criterion.map(CriterionArg::criterion),
                 trace,
+                report,
+                window,
+                no_parts,
                 cache: cache_dir(no_cache),
             };
             run::run(&args, format)
@@ -295,6 +326,7 @@ pub fn main() -> ExitCode {
             format,
             no_cache,
             timings,
+            report,
         } => plan::run(
             &plan::PlanArgs {
                 cell: &cell,
@@ -304,6 +336,7 @@ pub fn main() -> ExitCode {
                 criterion: criterion.map(CriterionArg::criterion),
                 cache: cache_dir(no_cache),
                 timings,
+                report: report.as_deref(),
             },
             format,
         ),

@@ -1,7 +1,9 @@
 //! `torpl run FILE [--cell C] [--details N | --horizon S] [--criterion time|energy]
-//! [--format human|json] [--trace F.csv]`: the program against the simulated
-//! line, and the timing report (TORPL.md sections 3 and 5). Move times come
-//! from the cell's overrides, else from planned paths ([`PlannedMoves`]).
+//! [--format human|json] [--trace F.csv] [--report F.html [--window T0..T1]] [--no-parts]`:
+//! the program against the simulated line, and the timing report (TORPL.md
+//! sections 3 and 5), with the HTML page of its figures
+//! ([`crate::report::html`]). Move times come from the cell's overrides,
+//! else from planned paths ([`PlannedMoves`]).
 
 use super::check::print_diagnostics;
 use super::{Format, Outcome};
@@ -12,6 +14,11 @@ use crate::driver::input::{Cells, cell_path, load_program};
 use crate::interp::{self, Ending};
 use crate::line::Stop;
 use crate::plan::planned::PlannedMoves;
+use crate::report::html::MoveSection;
+use crate::report::html::motion::MoveFigures;
+use crate::report::html::topview::TopView;
+use crate::report::parts::PartLog;
+use crate::report::timeline::{Recorder, Window};
 use crate::report::trace::Trace;
 use crate::report::{RunEnd, RunReport};
 use std::path::{Path, PathBuf};
@@ -25,6 +32,13 @@ pub struct RunArgs {
     /// `--criterion`, else the cell's.
     pub criterion: Option<Criterion>,
     pub trace: Option<PathBuf>,
+    /// `--report F.html`: the page of the run's figures.
+    pub report: Option<PathBuf>,
+    /// `--window T0..T1`: the Gantt chart's window; by default two cycles of
+    /// the run's second half.
+    pub window: Option<(f64, f64)>,
+    /// `--no-parts`: leave the report's per-part list out.
+    pub no_parts: bool,
     /// The plan cache's directory; none: every move is planned afresh.
     pub cache: Option<PathBuf>,
 }
@@ -156,10 +170,19 @@ pub fn execute(args: &RunArgs) -> RunResult {
             }
         },
     };
+    let recorder = args.report.as_ref().map(|_| {
+        let window = match args.window {
+            Some((t0, t1)) => Window::Times(t0, t1),
+            None => Window::Steady,
+        };
+        Recorder::new(spec.kinds().collect(), positions.clone(), args.stop, window)
+    });
     let progress = super::progress::RunProgress::new(cell.devices.len(), args.stop);
-    let outcome = match interp::run(interp, &spec, args.stop, (trace, progress)) {
+    let log = (!args.no_parts).then(PartLog::default);
+    let observer = ((trace, recorder), (log, progress));
+    let outcome = match interp::run(interp, &spec, args.stop, observer) {
         Ok(o) => {
-            let (trace, progress) = o.observer;
+            let ((trace, recorder), (log, progress)) = o.observer;
             if let Some(p) = progress {
                 p.finish();
             }
@@ -169,11 +192,11 @@ pub fn execute(args: &RunArgs) -> RunResult {
                 diagnostics.push(unwritable(&mut files, trace_path, &e));
                 return done(files, diagnostics, Outcome::BadInput);
             }
-            Ok((o.report, o.ending))
+            Ok((o.report, o.ending, (recorder, log)))
         }
         Err(e) => Err(e),
     };
-    let (report, ending) = match outcome {
+    let (report, ending, (recorder, log)) = match outcome {
         Ok(r) => r,
         Err(e) => {
             // A validated cell gives a valid line; say so if it ever does not.
@@ -194,15 +217,62 @@ pub fn execute(args: &RunArgs) -> RunResult {
             (RunEnd::Error, Outcome::ProgramErrors)
         }
     };
-    let report = RunReport::new(
+    let mut report = RunReport::new(
         program_name,
         cell.name.clone(),
         criterion,
         &positions,
+        &spec,
         &report,
         &moves,
         end,
     );
+    report.parts = log.map(|l| l.parts);
+    if let (Some(rec), Some(page_path)) = (recorder, &args.report) {
+        let timeline = rec.finish(report.sim_time);
+        let made = moves.motions_made(criterion);
+        let name = |i: usize| positions.get(i).map_or("?", String::as_str);
+        let paths: Vec<(String, bool, &crate::plan::planned::Motion)> = made
+            .iter()
+            .map(|((f, t, h), m)| {
+                let how = if *h { "holding" } else { "empty" };
+                (
+                    format!("{} -> {} {how}", name(*f), name(*t)),
+                    *h,
+                    m.as_ref(),
+                )
+            })
+            .collect();
+        let top = TopView::of(&cell, &moves.planner.arm, &paths);
+        let limits: Vec<f64> = cell.robot.joints.iter().map(|j| j.torque_max).collect();
+        let sections: Vec<MoveSection> = report
+            .moves
+            .iter()
+            .map(|m| {
+                let how = if m.holding { "holding" } else { "empty" };
+                let label = format!("{} -> {} {how}", m.from, m.to);
+                let figures =
+                    paths
+                        .iter()
+                        .find(|(l, _, _)| *l == label)
+                        .map(|(_, holding, motion)| {
+                            let mvc = moves.max_velocity_curve(motion, *holding);
+                            MoveFigures::of(
+                                label.clone(),
+                                &motion.trajectory,
+                                &limits,
+                                mvc.as_deref(),
+                            )
+                        });
+                (label, figures)
+            })
+            .collect();
+        let page = crate::report::html::run_page(&report, &timeline, Some(&top), &sections);
+        if let Err(e) = std::fs::write(page_path, page) {
+            diagnostics.push(unwritable(&mut files, page_path, &e));
+            return done(files, diagnostics, Outcome::BadInput);
+        }
+    }
     diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let plans_made = moves.planner.searches() + moves.planner.motions();
     RunResult {

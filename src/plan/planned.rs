@@ -362,6 +362,20 @@ impl Planner {
         self
     }
 
+    /// The maximum-velocity curve along `motion`'s spline, (s, ṡ_max), for
+    /// the report's phase plane: on the time-optimal grid, with the arm's
+    /// dynamics empty or `holding` the part; `None` for a motion without a
+    /// spline (a move to where the robot is) or one the limits forbid.
+    pub fn max_velocity_curve(&self, motion: &Motion, holding: bool) -> Option<Vec<(f64, f64)>> {
+        let arm = if holding {
+            &self.dynamics_holding
+        } else {
+            &self.dynamics_empty
+        };
+        let spline = trajectory::Spline::through(&motion.waypoints)?;
+        trajectory::max_velocity_curve(arm, &spline, trajectory::TIME_GRID).ok()
+    }
+
     /// The searches made so far (A* searches and scans for the parking
     /// configuration) that the plan cache did not answer.
     pub fn searches(&self) -> u64 {
@@ -1095,6 +1109,30 @@ impl PlannedMoves {
                     let _ = self.moved(k, p, criterion);
                 }
                 (*k, planned.map(|p| p.path.c_final()))
+            })
+            .collect()
+    }
+
+    /// The maximum-velocity curve along `motion`'s spline ([`Planner::max_velocity_curve`]).
+    pub fn max_velocity_curve(&self, motion: &Motion, holding: bool) -> Option<Vec<(f64, f64)>> {
+        self.planner.max_velocity_curve(motion, holding)
+    }
+
+    /// One planned motion per kind of move made so far, (from, to, holding),
+    /// for the report's figures: of the motions of a kind (one per start
+    /// configuration and criterion), one under `criterion` if there is one,
+    /// of the least start configuration (the same one run after run).
+    pub fn motions_made(&self, criterion: Criterion) -> Vec<(Kind, Arc<Motion>)> {
+        let made = self.made();
+        let motions = lock(&self.motions);
+        made.into_iter()
+            .filter_map(|(kind, _)| {
+                motions
+                    .iter()
+                    .filter(|((k, _), m)| (k.0, k.1, k.2) == kind && m.is_ok())
+                    .min_by_key(|((k, c), _)| (*c != criterion, k.3))
+                    .and_then(|(_, m)| m.as_ref().ok().cloned())
+                    .map(|m| (kind, m))
             })
             .collect()
     }

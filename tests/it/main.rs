@@ -5,6 +5,7 @@
 //! to it.
 
 mod book;
+mod browser;
 mod cell_files;
 mod determinism;
 mod devs_kernel;
@@ -18,6 +19,8 @@ mod plan;
 mod plan_cache;
 mod plan_scenes;
 mod programs;
+mod run_json;
+mod run_report;
 mod run_trace;
 mod runtime;
 mod syntax_props;

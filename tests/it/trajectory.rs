@@ -154,6 +154,7 @@ fn torpl_plan_prints_the_trajectory_with_every_key() {
         criterion: None,
         cache: None,
         timings: false,
+        report: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);
     let (json, human) = r.output.expect("a planned move");
@@ -184,6 +185,9 @@ fn torpl_run_times_planned_moves_by_either_criterion() {
             stop: Stop::Parts(3),
             criterion: Some(criterion),
             trace: None,
+            report: None,
+            window: None,
+            no_parts: false,
             cache: None,
         });
         assert_eq!(r.outcome, Outcome::Ok, "{:?}", r.diagnostics);
@@ -216,6 +220,7 @@ fn a_path_the_shoulder_cannot_hold_is_e5001_naming_the_joint() {
         criterion: None,
         cache: None,
         timings: false,
+        report: None,
     });
     assert_eq!(r.outcome, Outcome::ProgramErrors);
     let codes: Vec<&str> = r.diagnostics.iter().map(|d| d.code.as_str()).collect();
@@ -238,6 +243,7 @@ fn a_path_the_shoulder_cannot_hold_is_e5001_naming_the_joint() {
         criterion: None,
         cache: None,
         timings: false,
+        report: None,
     });
     assert_eq!(empty.outcome, Outcome::Ok);
     // Gravity alone: the payload's weight at the effector is what breaks it.
