@@ -1,9 +1,11 @@
 //! The report in a real browser: headless Chromium (Debian's `chromium`)
 //! opens the page of the mill-lathe run, and that of one planned move, from a
-//! `file://` URL, renders every figure, logs no console error, and its
-//! screenshot is not blank. The pages and the screenshots stay under
+//! `file://` URL, renders every figure, logs no console error, makes no
+//! network request (Chromium's own log of them, `--log-net-log`, says so),
+//! and its screenshot is not blank. The pages and the screenshots stay under
 //! `target/browser/` for a person to look at.
-//! Without `chromium` on the PATH the test says so and passes.
+//! Without `chromium` on the PATH the test says so and passes, unless
+//! `TORPL_REQUIRE_CHROMIUM=1` (as `.ci/run` sets it) makes that a failure.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -13,9 +15,34 @@ use torpl::line::Stop;
 
 fn chromium() -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
+    let found = std::env::split_paths(&path)
         .map(|d| d.join("chromium"))
-        .find(|p| p.is_file())
+        .find(|p| p.is_file());
+    if found.is_none() && std::env::var_os("TORPL_REQUIRE_CHROMIUM").is_some_and(|v| v == "1") {
+        panic!("TORPL_REQUIRE_CHROMIUM=1, and there is no `chromium` on the PATH");
+    }
+    found
+}
+
+/// The requests that the page made, from Chromium's network log: each job
+/// whose initiator is an origin (a `file://` page's is `null`). Chromium's
+/// own requests (updates, the spelling dictionary) have none.
+fn page_requests(netlog: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(netlog).expect("chromium wrote its network log");
+    let log: serde_json::Value = serde_json::from_str(&text).expect("the network log is JSON");
+    let start_job = &log["constants"]["logEventTypes"]["URL_REQUEST_START_JOB"];
+    assert!(
+        start_job.is_number(),
+        "the network log names its event types"
+    );
+    log["events"]
+        .as_array()
+        .expect("the network log has events")
+        .iter()
+        // A job's end is logged under its type too, without parameters.
+        .filter(|e| &e["type"] == start_job && e["params"]["initiator"] != "not an origin")
+        .filter_map(|e| e["params"]["url"].as_str().map(str::to_string))
+        .collect()
 }
 
 /// Runs headless Chromium on `url` with `args`; its standard output and error.
@@ -69,7 +96,14 @@ fn chromium_renders_every_figure_of_the_run_report() {
     assert_eq!(r.outcome, Outcome::Ok);
     let url = format!("file://{}", page.display());
     let profile = dir.join(format!("profile-{}", std::process::id()));
-    let (dom, log) = headless(&bin, &profile, &url, &["--dump-dom"]);
+    let netlog = profile.with_extension("netlog.json");
+    let netlog_arg = format!("--log-net-log={}", netlog.display());
+    let (dom, log) = headless(&bin, &profile, &url, &["--dump-dom", &netlog_arg]);
+    let requests = page_requests(&netlog);
+    assert!(
+        requests.is_empty(),
+        "the page asked the network for {requests:?}"
+    );
     // Chromium logs each console message as `INFO:CONSOLE:<line>] "..."`.
     assert!(!log.contains(":CONSOLE"), "console messages:\n{log}");
     // The rendered DOM holds every figure, each with its marks.
@@ -125,7 +159,14 @@ fn chromium_renders_every_figure_of_the_plan_report() {
     assert_eq!(r.outcome, Outcome::Ok);
     let url = format!("file://{}", page.display());
     let profile = dir.join(format!("profile-plan-{}", std::process::id()));
-    let (dom, log) = headless(&bin, &profile, &url, &["--dump-dom"]);
+    let netlog = profile.with_extension("netlog.json");
+    let netlog_arg = format!("--log-net-log={}", netlog.display());
+    let (dom, log) = headless(&bin, &profile, &url, &["--dump-dom", &netlog_arg]);
+    let requests = page_requests(&netlog);
+    assert!(
+        requests.is_empty(),
+        "the page asked the network for {requests:?}"
+    );
     assert!(!log.contains(":CONSOLE"), "console messages:\n{log}");
     for (figure, mark) in [
         ("figure-topview", "class=\"path\""),
@@ -151,5 +192,29 @@ fn chromium_renders_every_figure_of_the_plan_report() {
         "the screenshot is blank ({} bytes)",
         png.len()
     );
+    std::fs::remove_dir_all(&profile).ok();
+}
+
+/// The network check itself: a page that links an image elsewhere is caught.
+#[test]
+fn chromium_logs_the_request_of_a_page_that_links_elsewhere() {
+    let Some(bin) = chromium() else {
+        eprintln!("SKIPPED: no `chromium` on the PATH (apt-get install -y chromium)");
+        return;
+    };
+    let dir = std::env::current_dir()
+        .expect("a working directory")
+        .join("target/browser");
+    std::fs::create_dir_all(&dir).expect("a writable target/");
+    let page = dir.join("links-elsewhere.html");
+    let html =
+        "<!DOCTYPE html><html><body><img src=\"https://example.invalid/x.png\"></body></html>";
+    std::fs::write(&page, html).expect("a writable target/");
+    let profile = dir.join(format!("profile-elsewhere-{}", std::process::id()));
+    let netlog = profile.with_extension("netlog.json");
+    let netlog_arg = format!("--log-net-log={}", netlog.display());
+    let url = format!("file://{}", page.display());
+    headless(&bin, &profile, &url, &["--dump-dom", &netlog_arg]);
+    assert_eq!(page_requests(&netlog), ["https://example.invalid/x.png"]);
     std::fs::remove_dir_all(&profile).ok();
 }
