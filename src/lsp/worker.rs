@@ -24,8 +24,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// Jobs closer than this to each other are a burst: the checker waits this
-/// long for a newer version of a text before it checks.
+/// How long the checker waits for a newer version of a text before it checks.
 pub const QUIET: Duration = Duration::from_millis(2);
 /// The longest the checker waits while jobs keep coming.
 const MAX_WAIT: Duration = Duration::from_millis(20);
@@ -144,15 +143,9 @@ fn guarded<T>(what: &str, f: impl FnOnce() -> T) -> Option<T> {
 }
 
 fn checker(jobs: &Receiver<CheckJob>, encoding: Encoding, events: &Sender<Event>) {
-    // When the last job arrived: a job within [`QUIET`] of it is part of a
-    // burst and waits for the rest; one after a pause (a keystroke) is
-    // checked at once, with whatever else is queued already.
-    let mut last_arrival: Option<Instant> = None;
     while let Ok(first) = jobs.recv() {
-        let started = Instant::now();
-        let in_burst = last_arrival.is_some_and(|t| started.duration_since(t) < QUIET);
-        last_arrival = Some(started);
         let mut newest: HashMap<String, CheckJob> = HashMap::new();
+        let started = Instant::now();
         let mut next = Some(first);
         while let Some(job) = next {
             match newest.get(&job.uri) {
@@ -161,16 +154,9 @@ fn checker(jobs: &Receiver<CheckJob>, encoding: Encoding, events: &Sender<Event>
                     newest.insert(job.uri.clone(), job);
                 }
             }
-            next = if in_burst {
-                let left = MAX_WAIT.saturating_sub(started.elapsed());
-                // A timeout or a closed channel: check what there is.
-                jobs.recv_timeout(QUIET.min(left)).ok()
-            } else {
-                jobs.try_recv().ok()
-            };
-            if next.is_some() {
-                last_arrival = Some(Instant::now());
-            }
+            let left = MAX_WAIT.saturating_sub(started.elapsed());
+            // A timeout or a closed channel: check what there is.
+            next = jobs.recv_timeout(QUIET.min(left)).ok();
         }
         for (uri, job) in newest {
             let analysis = guarded(&format!("checking {uri}"), || {
