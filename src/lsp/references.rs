@@ -112,9 +112,11 @@ pub(super) fn prepare_rename(s: &Snapshot, params: PrepareRenameParams) -> Answe
             .find(|sp| hit(*sp, offset))
             .unwrap_or(b.def);
         let range = s.analysis.index.range(s.text(), hit_span.range());
-        // The protocol's PrepareRenameResult: the range and the name shown
-        // in the editor's rename box.
-        Ok(json!({ "range": range, "placeholder": b.name.as_str() }))
+        // The range and the name the editor's rename box starts from.
+        let result = gen_lsp_types::PrepareRenameResult::PrepareRenamePlaceholder(
+            gen_lsp_types::PrepareRenamePlaceholder::new(range, b.name.to_string()),
+        );
+        Ok(serde_json::to_value(result).unwrap_or(Value::Null))
     })
 }
 
