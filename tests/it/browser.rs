@@ -71,6 +71,41 @@ fn headless(bin: &Path, profile: &Path, url: &str, args: &[&str]) -> (String, St
     )
 }
 
+/// Each `(figure, mark)`: the rendered DOM holds the figure, and the figure
+/// at least one element of the mark's class.
+fn assert_figures(dom: &str, figures: &[(&str, &str)]) {
+    for (figure, mark) in figures {
+        let at = dom
+            .find(&format!("figure {figure}"))
+            .unwrap_or_else(|| panic!("{figure} is not in the page"));
+        let end = at + dom[at..].find("</svg>").expect("the figure is closed");
+        assert!(dom[at..end].contains(mark), "{figure} has no {mark}");
+    }
+}
+
+/// A screenshot of `url` at `size` (`W,H`) into `shot`: a PNG of more than
+/// `min_bytes` (a blank page compresses to a few kB; the figures do not).
+fn assert_screenshot(
+    bin: &Path,
+    profile: &Path,
+    url: &str,
+    shot: &Path,
+    size: &str,
+    min_bytes: usize,
+) {
+    std::fs::remove_file(shot).ok();
+    let arg = format!("--screenshot={}", shot.display());
+    let window = format!("--window-size={size}");
+    headless(bin, profile, url, &[&arg, &window]);
+    let png = std::fs::read(shot).expect("a screenshot");
+    assert!(png.starts_with(b"\x89PNG"), "not a PNG");
+    assert!(
+        png.len() > min_bytes,
+        "the screenshot is blank ({} bytes)",
+        png.len()
+    );
+}
+
 #[test]
 fn chromium_renders_every_figure_of_the_run_report() {
     let Some(bin) = chromium() else {
@@ -107,30 +142,23 @@ fn chromium_renders_every_figure_of_the_run_report() {
     // Chromium logs each console message as `INFO:CONSOLE:<line>] "..."`.
     assert!(!log.contains(":CONSOLE"), "console messages:\n{log}");
     // The rendered DOM holds every figure, each with its marks.
-    for (figure, mark) in [
-        ("figure-gantt", "class=\"bar\""),
-        ("figure-flow-split", "class=\"segment\""),
-        ("figure-flow-histogram", "class=\"bin\""),
-        ("figure-utilisation", "class=\"utilisation\""),
-        ("figure-topview", "class=\"path\""),
-    ] {
-        let at = dom
-            .find(&format!("figure {figure}"))
-            .unwrap_or_else(|| panic!("{figure} is not in the page"));
-        let end = at + dom[at..].find("</svg>").expect("the figure is closed");
-        assert!(dom[at..end].contains(mark), "{figure} has no {mark}");
-    }
-    let shot = dir.join("mill-lathe.png");
-    std::fs::remove_file(&shot).ok();
-    let arg = format!("--screenshot={}", shot.display());
-    headless(&bin, &profile, &url, &[&arg, "--window-size=1200,2200"]);
-    let png = std::fs::read(&shot).expect("a screenshot");
-    assert!(png.starts_with(b"\x89PNG"), "not a PNG");
-    // A blank 1200 × 2200 page compresses to a few kB; the figures do not.
-    assert!(
-        png.len() > 30_000,
-        "the screenshot is blank ({} bytes)",
-        png.len()
+    assert_figures(
+        &dom,
+        &[
+            ("figure-gantt", "class=\"bar\""),
+            ("figure-flow-split", "class=\"segment\""),
+            ("figure-flow-histogram", "class=\"bin\""),
+            ("figure-utilisation", "class=\"utilisation\""),
+            ("figure-topview", "class=\"path\""),
+        ],
+    );
+    assert_screenshot(
+        &bin,
+        &profile,
+        &url,
+        &dir.join("mill-lathe.png"),
+        "1200,2200",
+        30_000,
     );
     std::fs::remove_dir_all(&profile).ok();
 }
@@ -168,29 +196,22 @@ fn chromium_renders_every_figure_of_the_plan_report() {
         "the page asked the network for {requests:?}"
     );
     assert!(!log.contains(":CONSOLE"), "console messages:\n{log}");
-    for (figure, mark) in [
-        ("figure-topview", "class=\"path\""),
-        ("figure-phase", "class=\"curve\""),
-        ("figure-joints", "class=\"curve\""),
-        ("figure-torque", "class=\"limit\""),
-    ] {
-        let at = dom
-            .find(&format!("figure {figure}"))
-            .unwrap_or_else(|| panic!("{figure} is not in the page"));
-        let end = at + dom[at..].find("</svg>").expect("the figure is closed");
-        assert!(dom[at..end].contains(mark), "{figure} has no {mark}");
-    }
-    let shot = dir.join("plan-I-A.png");
-    std::fs::remove_file(&shot).ok();
-    let arg = format!("--screenshot={}", shot.display());
-    headless(&bin, &profile, &url, &[&arg, "--window-size=1200,1600"]);
-    let png = std::fs::read(&shot).expect("a screenshot");
-    assert!(png.starts_with(b"\x89PNG"), "not a PNG");
-    // A blank page compresses to a few kB; the figures do not.
-    assert!(
-        png.len() > 20_000,
-        "the screenshot is blank ({} bytes)",
-        png.len()
+    assert_figures(
+        &dom,
+        &[
+            ("figure-topview", "class=\"path\""),
+            ("figure-phase", "class=\"curve\""),
+            ("figure-joints", "class=\"curve\""),
+            ("figure-torque", "class=\"limit\""),
+        ],
+    );
+    assert_screenshot(
+        &bin,
+        &profile,
+        &url,
+        &dir.join("plan-I-A.png"),
+        "1200,1600",
+        20_000,
     );
     std::fs::remove_dir_all(&profile).ok();
 }
