@@ -7,6 +7,7 @@
 use super::{MoveQuery, MoveSource, MoveTime, MoveTimeSource};
 use crate::cell::Cell;
 use crate::diag::Diagnostic;
+use rustc_hash::FxHashMap;
 use std::collections::HashMap;
 
 /// The shortest time to travel `distance` (m) from rest to rest with speed at
@@ -35,8 +36,9 @@ pub struct CellMoveTimes {
     points: Vec<[f64; 3]>,
     max_speed: f64,
     max_acceleration: f64,
-    /// (from, to, holding) → seconds.
-    overrides: HashMap<(usize, usize, bool), f64>,
+    /// (from, to, holding) → seconds. Asked once per simulated move, so
+    /// hashed with Fx rather than SipHash (keys are the cell's own indices).
+    overrides: FxHashMap<(usize, usize, bool), f64>,
 }
 
 impl CellMoveTimes {
@@ -52,7 +54,7 @@ impl CellMoveTimes {
             .enumerate()
             .map(|(i, n)| (n, i))
             .collect();
-        let mut overrides = HashMap::new();
+        let mut overrides = FxHashMap::default();
         for o in &cell.motion.overrides {
             // The validator checked that both names exist.
             let (Some(&from), Some(&to)) = (index.get(o.from.as_str()), index.get(o.to.as_str()))
@@ -73,6 +75,11 @@ impl CellMoveTimes {
         }
     }
 
+    /// The cell's time for this move, if it overrides it.
+    pub fn override_time(&self, from: usize, to: usize, holding: bool) -> Option<f64> {
+        self.overrides.get(&(from, to, holding)).copied()
+    }
+
     /// The straight-line distance between two positions (m).
     pub fn distance(&self, from: usize, to: usize) -> f64 {
         let (a, b) = (self.points[from], self.points[to]);
@@ -87,8 +94,8 @@ impl MoveTimeSource for CellMoveTimes {
 
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
         let path_length = self.distance(q.from, q.to);
-        Ok(match self.overrides.get(&(q.from, q.to, q.holding)) {
-            Some(&duration) => MoveTime {
+        Ok(match self.override_time(q.from, q.to, q.holding) {
+            Some(duration) => MoveTime {
                 duration,
                 path_length,
                 energy: None,

@@ -1045,14 +1045,7 @@ impl PlannedMoves {
     }
 
     fn overridden(&self, from: usize, to: usize, holding: bool) -> bool {
-        self.overrides
-            .move_time(MoveQuery {
-                from,
-                to,
-                holding,
-                criterion: super::Criterion::Time,
-            })
-            .is_ok_and(|t| t.source == MoveSource::Override)
+        self.overrides.override_time(from, to, holding).is_some()
     }
 
     fn cached(&self, key: &Key) -> Planned {
