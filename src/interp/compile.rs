@@ -29,6 +29,10 @@ pub enum Expr {
     Slot(Slot),
     Neg(ExprId),
     Bin(BinOp, ExprId, ExprId),
+    /// A variable plus a constant: `i+1`, `i-1`, `1+i`, folded from `Bin` so
+    /// that `M[i+1]`, which every SELECT evaluates for each candidate, costs
+    /// one step. Its overflow is the `Bin`'s (the same expression, E1012).
+    SlotPlus(Slot, i64),
 }
 
 /// A position reference: a fixed position, or the device `M[e]`.
@@ -558,7 +562,17 @@ impl<'a> Compiler<'a> {
             ExprKind::Paren(a) => return self.expr(a),
             ExprKind::Binary(op, a, b) => {
                 let (a, b) = (self.expr(a)?, self.expr(b)?);
-                Expr::Bin(*op, a, b)
+                let exprs = &self.code.exprs;
+                match (op, &exprs[a as usize].0, &exprs[b as usize].0) {
+                    (BinOp::Add, &Expr::Slot(v), &Expr::Const(c))
+                    | (BinOp::Add, &Expr::Const(c), &Expr::Slot(v)) => Expr::SlotPlus(v, c),
+                    // x - c = x + (-c), except for the one c whose negation
+                    // overflows.
+                    (BinOp::Sub, &Expr::Slot(v), &Expr::Const(c)) if c != i64::MIN => {
+                        Expr::SlotPlus(v, -c)
+                    }
+                    _ => Expr::Bin(*op, a, b),
+                }
             }
             ExprKind::Error => {
                 return Err(self.error(

@@ -198,6 +198,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
         match self.code.exprs[e as usize].0 {
             Expr::Const(v) => Ok(v),
             Expr::Slot(slot) => Ok(s.slots[(s.base + slot) as usize]),
+            Expr::SlotPlus(slot, c) => s.slots[(s.base + slot) as usize].checked_add(c).ok_or(e),
             Expr::Neg(a) => self.value(s, a)?.checked_neg().ok_or(e),
             Expr::Bin(op, a, b) => {
                 let (a, b) = (self.value(s, a)?, self.value(s, b)?);
