@@ -270,6 +270,11 @@ pub struct CellSpans {
     pub position_values: Vec<Span>,
     /// The value of each obstacle's `name`.
     pub obstacles: Vec<Span>,
+    /// Where each body of each device is placed: its `at` value, else its
+    /// `[[device.body]]` table.
+    pub device_bodies: Vec<Vec<Span>>,
+    /// The same for each obstacle's bodies.
+    pub obstacle_bodies: Vec<Vec<Span>>,
     /// The value of each part's `name`.
     pub parts: Vec<Span>,
     /// Each `[[robot.joint]]` table.
@@ -280,6 +285,8 @@ pub struct CellSpans {
     pub overrides: Vec<Span>,
     /// The `[robot]` table.
     pub robot: Span,
+    /// The value of `robot.base_height` (the `[robot]` table if it is missing).
+    pub base_height: Span,
     /// The value of `robot.parking`.
     pub parking: Span,
 }

@@ -631,7 +631,7 @@ fn devices(
             .place_time
             .as_ref()
             .map(|t| v.number(t, "place_time", &what, Range::NonNegative));
-        let bodies = bodies(v, &d.body, &what, false, table);
+        let (bodies, body_spans) = bodies(v, &d.body, &what, false, table);
 
         let name_span = name.as_ref().map_or(table, |(_, s)| *s);
         if let Some((n, span)) = &name {
@@ -642,6 +642,7 @@ fn devices(
             _ => order = None,
         }
         spans.devices.push(name_span);
+        spans.device_bodies.push(body_spans);
         spans
             .device_positions
             .push(d.position.as_ref().map_or(table, sp));
@@ -741,19 +742,20 @@ fn line_order(
     }
 }
 
-/// The bodies of a device (any number) or an obstacle (at least one).
+/// The bodies of a device (any number) or an obstacle (at least one), and
+/// where each is placed in the file: its `at` value, else its table.
 fn bodies(
     v: &mut V,
     list: &Option<S<Vec<S<RawBody>>>>,
     owner: &str,
     needs_one: bool,
     table: Span,
-) -> Vec<Body> {
+) -> (Vec<Body>, Vec<Span>) {
     let Some(list) = list else {
         if needs_one {
             v.missing(table, &["body"], owner);
         }
-        return Vec::new();
+        return (Vec::new(), Vec::new());
     };
     if needs_one && list.get_ref().is_empty() {
         let d = v.diag(
@@ -764,12 +766,14 @@ fn bodies(
         v.push(d);
     }
     if !v.within(list, MAX_BODIES, &format!("bodies in {owner}")) {
-        return Vec::new();
+        return (Vec::new(), Vec::new());
     }
     let mut bodies = Vec::new();
+    let mut spans = Vec::new();
     for (i, b) in list.get_ref().iter().enumerate() {
         let table = sp(b);
         let b = b.get_ref();
+        spans.push(b.at.as_ref().map_or(table, sp));
         let what = format!("body {} of {owner}", i + 1);
         let shape = match (&b.size, &b.points) {
             (None, None) => {
@@ -837,7 +841,7 @@ fn bodies(
             },
         });
     }
-    bodies
+    (bodies, spans)
 }
 
 /// The vertices of a convex body: 4 to [`MAX_VERTICES`] finite points, not all
@@ -972,12 +976,13 @@ fn obstacles(
         let o = o.get_ref();
         let name = v.name(&o.name, table, &format!("obstacle {}", i + 1));
         let what = ordinal_what("obstacle", i, name.as_ref());
-        let bodies = bodies(v, &o.body, &what, true, table);
+        let (bodies, body_spans) = bodies(v, &o.body, &what, true, table);
         let name_span = name.as_ref().map_or(table, |(_, s)| *s);
         if let Some((n, span)) = &name {
             define(v, names, n, *span, "obstacle");
         }
         spans.obstacles.push(name_span);
+        spans.obstacle_bodies.push(body_spans);
         obstacles.push(Obstacle {
             name: name.map(|(n, _)| n).unwrap_or_default(),
             bodies,
@@ -1043,6 +1048,7 @@ fn robot(
     spans.robot = table;
     let r = r.get_ref();
     let what = "the robot";
+    spans.base_height = r.base_height.as_ref().map_or(table, sp);
     robot.base_height = v
         .req_number(
             &r.base_height,
