@@ -6,7 +6,7 @@
 
 use super::check::print_diagnostics;
 use super::{Format, Outcome};
-use crate::cell::{self, Cell, Criterion, Robot};
+use crate::cell::{Cell, Criterion, Robot};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
 use crate::plan::planned::{Motion, PlannedMove, Planner};
 use crate::plan::trajectory::{ENERGY_GRID, ENERGY_TIME_WEIGHT, Sample, TIME_GRID};
@@ -148,10 +148,11 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
         output: None,
         outcome,
     };
-    let (cell, file) = match cell::load(&mut files, &args.cell.display().to_string()) {
-        Ok(ok) => ok,
-        Err(d) => return done(files, d, Outcome::BadInput),
-    };
+    let (cell, file) =
+        match crate::driver::input::load_cell(&mut files, &args.cell.display().to_string()) {
+            Ok(ok) => ok,
+            Err(d) => return done(files, d, Outcome::BadInput),
+        };
     let names: Vec<&str> = cell.position_names().collect();
     let mut diagnostics = cell.warnings.clone();
     let mut index = |name: &str, flag: &str| match names.iter().position(|n| *n == name) {

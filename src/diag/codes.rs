@@ -376,7 +376,9 @@ codes! {
     // ---- E4xxx: geometry ----------------------------------------------------------
     //
     // The path planner (`torpl plan`, and `torpl run` for every MOVE) reports
-    // these at the position in the cell file; see the book's planning chapter.
+    // E4001-E4007 at the position in the cell file; see the book's planning
+    // chapter. E4008-E4010 are the scene's own problems, found when the cell
+    // is loaded (src/plan/scene_check.rs).
 
     /// No configuration of the arm's joint grid puts the effector within the
     /// terminal tolerance of the position: it is too far from the base, too
@@ -418,6 +420,28 @@ codes! {
     /// positions this close), and the move would take no time. Make the
     /// joint steps smaller, or move the positions apart.
     E4007 "positions-indistinguishable" Error "the joint grid cannot tell the positions apart";
+
+    /// Two bodies of the work scene occupy the same space: a body of a device
+    /// penetrates a body of another device or of an obstacle, deeper than
+    /// 1 µm (bodies that only touch are allowed). Reported when the cell is
+    /// loaded, by every command, at the later device's body (its `at`, else
+    /// its `[[device.body]]` table), with a label on the other body. A
+    /// device's own bodies may overlap each other, and so may two obstacles'.
+    /// Move one of the bodies, or the device.
+    E4008 "bodies-overlap" Error "two bodies of the scene overlap";
+
+    /// A body of a device or an obstacle stands in the robot's base column:
+    /// the cylinder of the link radius about the z axis from the floor up to
+    /// the base joint at `base_height`, deeper than 1 µm. Reported when the
+    /// cell is loaded, by every command, at the body, with a label on
+    /// `base_height`.
+    E4009 "body-in-robot-base" Error "a body stands in the robot's base column";
+
+    /// A body of a device or an obstacle reaches below the floor, the plane
+    /// z = 0 of the base frame E0, by more than 1 µm. Reported when the cell
+    /// is loaded, by every command, at the body; the message gives how far
+    /// below. A body standing on the floor has its lowest point at z = 0.
+    E4010 "body-below-floor" Error "a body reaches below the floor";
 
     // ---- E5xxx: dynamics ----------------------------------------------------------
     //

@@ -1,5 +1,6 @@
 //! Reading the files a command names: programs and their cells, with the
-//! diagnostics for files that cannot be read.
+//! diagnostics for files that cannot be read. A cell is loaded only if its
+//! file is valid and its work scene can be built ([`load_cell`]).
 
 use crate::cell::{self, Cell};
 use crate::diag::{Code, Diagnostic, FileId, Files, Span};
@@ -86,6 +87,23 @@ pub fn cell_path(program_path: &Path, parse: &Parse, cell_flag: Option<&Path>) -
     Some(dir.join(rel))
 }
 
+/// Reads and validates the cell file at `path` ([`cell::load`]), then checks
+/// that its work scene can be built ([`crate::plan::scene_check`]: no bodies
+/// overlapping, none in the robot's base column or below the floor). Every
+/// command loads its cell through here. On failure, every problem found, in
+/// file order, with the cell's warnings among them.
+pub fn load_cell(files: &mut Files, path: &str) -> Result<(Cell, FileId), Vec<Diagnostic>> {
+    let (cell, file) = cell::load(files, path)?;
+    let scene = crate::plan::scene_check::check(&cell, file);
+    if scene.is_empty() {
+        return Ok((cell, file));
+    }
+    let mut all = cell.warnings;
+    all.extend(scene);
+    all.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
+    Err(all)
+}
+
 /// Loads each cell once.
 #[derive(Default)]
 pub struct Cells {
@@ -102,7 +120,7 @@ impl Cells {
         diags: &mut Vec<Diagnostic>,
     ) -> Option<&Cell> {
         let entry = self.loaded.entry(path.to_path_buf()).or_insert_with(|| {
-            match cell::load(files, &path.display().to_string()) {
+            match load_cell(files, &path.display().to_string()) {
                 Ok(ok) => {
                     // Warnings are shown once, with the first program that loads the cell.
                     diags.extend(ok.0.warnings.iter().cloned());

@@ -12,6 +12,9 @@
 //!   override table stays.
 //! - [`kinematics`], [`scene`], [`path`]: the discrete kinematic model of the
 //!   arm, the workscene and the A* collision-free path planner (eq. 34-53).
+//! - [`scene_check`]: whether the workscene can be built at all (no bodies
+//!   overlapping, none in the robot's base column or below the floor),
+//!   checked when a cell is loaded.
 //! - [`smooth`], [`dynamics`], [`trajectory`]: path* shortcut and splined
 //!   (eq. 54), the arm's dynamics (eq. 55) and the time- or energy-optimal
 //!   motion along the path in the phase plane (eq. 56-59).
@@ -27,6 +30,7 @@ pub mod kinematics;
 pub mod path;
 pub mod planned;
 pub mod scene;
+pub mod scene_check;
 pub mod smooth;
 pub mod trajectory;
 

@@ -52,9 +52,11 @@ pub struct SceneBody {
     pub owner: Owner,
     /// The device's or obstacle's name.
     pub name: String,
-    shape: Box<dyn ParryShape>,
-    pose: Pose,
-    aabb: Aabb,
+    /// The body's place in its owner's list (0-based).
+    pub index: usize,
+    pub(super) shape: Box<dyn ParryShape>,
+    pub(super) pose: Pose,
+    pub(super) aabb: Aabb,
     /// A box's frame and half extents, for the cheap segment test.
     frame: Option<BoxFrame>,
 }
@@ -116,13 +118,13 @@ impl BoxFrame {
 
 /// An axis-aligned box, for the cheap first test.
 #[derive(Clone, Copy, Debug)]
-struct Aabb {
-    min: [f64; 3],
-    max: [f64; 3],
+pub(super) struct Aabb {
+    pub(super) min: [f64; 3],
+    pub(super) max: [f64; 3],
 }
 
 impl Aabb {
-    fn overlaps(&self, o: &Aabb) -> bool {
+    pub(super) fn overlaps(&self, o: &Aabb) -> bool {
         (0..3).all(|k| self.min[k] <= o.max[k] && o.min[k] <= self.max[k])
     }
 
@@ -158,8 +160,8 @@ impl Workscene {
     pub fn new(cell: &Cell) -> Workscene {
         let mut bodies = Vec::new();
         let mut add = |owner, name: &str, list: &[Body]| {
-            for b in list {
-                bodies.push(scene_body(owner, name, b));
+            for (k, b) in list.iter().enumerate() {
+                bodies.push(scene_body(owner, name, k, b));
             }
         };
         for (i, d) in cell.devices.iter().enumerate() {
@@ -185,7 +187,7 @@ impl Workscene {
     }
 }
 
-fn scene_body(owner: Owner, name: &str, b: &Body) -> SceneBody {
+fn scene_body(owner: Owner, name: &str, index: usize, b: &Body) -> SceneBody {
     let [roll, pitch, yaw] = b.pose.rpy;
     // Roll about x, then pitch about y, then yaw about z, about the fixed
     // axes: R = Rz(yaw) Ry(pitch) Rx(roll).
@@ -238,6 +240,7 @@ fn scene_body(owner: Owner, name: &str, b: &Body) -> SceneBody {
     SceneBody {
         owner,
         name: name.to_string(),
+        index,
         aabb: Aabb {
             min: a.mins.to_array(),
             max: a.maxs.to_array(),

@@ -1,13 +1,16 @@
 //! Cell-file diagnostics, data-driven: every `tests/cells/*.cell.toml` is loaded
-//! and its rendered diagnostics (human, then JSON) are compared with the snapshot
+//! as every command loads it (the file, then its work scene: `torpl::driver::
+//! input::load_cell`) and its rendered diagnostics (human, then JSON) are compared with the snapshot
 //! of the same stem in `tests/cells/snapshots/`; a clean file's snapshot is `ok`.
 //! Adding a case is adding a file (then `INSTA_UPDATE=always cargo test --test
 //! cell_files`, and read the new snapshot). Also: the example cells in
-//! `programs/` load clean.
+//! `programs/` load clean, and no cell of `programs/` or `tests/` outside the
+//! `eNNNN` fixtures has a scene problem (E4008-E4010).
 
 use std::path::Path;
 use torpl::cell::{self, DeviceKind};
 use torpl::diag::{Code, Files, Span, render};
+use torpl::driver::input::load_cell;
 
 const FIXTURES: &str = "tests/cells";
 
@@ -27,7 +30,7 @@ fn fixtures() -> Vec<String> {
 /// What a fixture's snapshot holds.
 fn rendered(path: &str) -> String {
     let mut files = Files::new();
-    match cell::load(&mut files, path) {
+    match load_cell(&mut files, path) {
         Ok(_) => "ok\n".to_string(),
         Err(diagnostics) => {
             assert!(
@@ -115,7 +118,7 @@ fn an_unreadable_file_is_e0001_with_a_zero_span() {
 fn example(path: &str) -> cell::Cell {
     let mut files = Files::new();
     let full = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
-    match cell::load(&mut files, &full.to_string_lossy()) {
+    match load_cell(&mut files, &full.to_string_lossy()) {
         Ok((cell, _)) => cell,
         Err(d) => panic!("{path}:\n{}", render::human(&files, &d, false)),
     }
@@ -201,4 +204,81 @@ fn gap_above(p: [f64; 3], b: &cell::Body) -> Option<f64> {
     };
     let over = (0..2).all(|i| lo[i] <= local[i] && local[i] <= hi[i]);
     over.then(|| local[2] - hi[2])
+}
+
+/// Every `*.cell.toml` under `dir`, recursively, relative to the package root.
+fn cells_under(dir: &str, out: &mut Vec<String>) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let entries =
+        std::fs::read_dir(root.join(dir)).unwrap_or_else(|e| panic!("cannot list {dir}: {e}"));
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let path = format!("{dir}/{name}");
+        if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            cells_under(&path, out);
+        } else if name.ends_with(".cell.toml") {
+            out.push(path);
+        }
+    }
+}
+
+/// The scene check finds nothing in the cells that are meant to be valid:
+/// every cell of `programs/` and `tests/` but the `eNNNN` fixtures (the
+/// hostile ones included, which may have other problems, but not these). A
+/// file that `cell::load` accepts is accepted by `load_cell` too.
+#[test]
+fn no_cell_meant_to_be_valid_has_a_scene_problem() {
+    let mut paths = Vec::new();
+    cells_under("programs", &mut paths);
+    cells_under("tests", &mut paths);
+    paths.retain(|p| {
+        let name = p.rsplit('/').next().unwrap_or("");
+        !(p.starts_with(FIXTURES) && name.starts_with('e'))
+    });
+    paths.sort();
+    assert!(
+        paths.iter().any(|p| p.ends_with("mill-lathe.cell.toml"))
+            && paths.iter().any(|p| p.starts_with("tests/hostile/"))
+            && paths.iter().any(|p| p.ends_with("ok-minimal.cell.toml")),
+        "cells missing: {paths:?}"
+    );
+    let scene = [Code::E4008, Code::E4009, Code::E4010];
+    for path in &paths {
+        let full = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+        let full = full.to_string_lossy();
+        let mut files = Files::new();
+        let file_ok = cell::load(&mut files, &full).is_ok();
+        let mut files = Files::new();
+        match load_cell(&mut files, &full) {
+            Ok(_) => {}
+            Err(d) => {
+                assert!(
+                    !d.iter().any(|d| scene.contains(&d.code)),
+                    "{path}:\n{}",
+                    render::human(&files, &d, false)
+                );
+                assert!(!file_ok, "{path} loads as a file but not as a scene");
+            }
+        }
+    }
+}
+
+/// The cell-file chapter's example of the scene check is what loading the
+/// lathe-in-the-pillar fixture prints.
+#[test]
+fn the_book_shows_the_scene_check_of_a_fixture() {
+    let path = format!("{FIXTURES}/e4008-lathe-in-the-pillar.cell.toml");
+    let mut files = Files::new();
+    let Err(diagnostics) = load_cell(&mut files, &path) else {
+        panic!("{path} loads");
+    };
+    let human = render::human(&files, &diagnostics, false);
+    let book = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("book/src/cell-file.md"),
+    )
+    .expect("the cell-file chapter");
+    assert!(
+        book.contains(&format!("```text\n{}", human.trim_end())),
+        "book/src/cell-file.md should show, in a text block:\n{human}"
+    );
 }
