@@ -282,3 +282,46 @@ fn the_book_shows_the_scene_check_of_a_fixture() {
         "book/src/cell-file.md should show, in a text block:\n{human}"
     );
 }
+
+/// A scene problem stops every command that loads the cell, before anything
+/// is planned or run: `torpl check`, `run`, `plan` and `synth` each report
+/// the fixture's code and exit with 2 (a lathe in the pillar used to run to
+/// a normal cycle time with exit 0).
+#[test]
+fn every_command_refuses_a_cell_whose_scene_cannot_be_built() {
+    let program = "programs/mill-lathe/line_service.torpl";
+    let scene: Vec<String> = fixtures()
+        .into_iter()
+        .filter(|n| ["e4008", "e4009", "e4010"].iter().any(|c| n.starts_with(c)))
+        .collect();
+    assert_eq!(scene.len(), 4, "{scene:?}");
+    for name in &scene {
+        let cell = format!("{FIXTURES}/{name}");
+        let code = name[..5].to_uppercase();
+        let commands: [&[&str]; 4] = [
+            &["check", "--cell", &cell, program],
+            &["run", "--cell", &cell, program],
+            &["plan", &cell, "--from", "I", "--to", "A"],
+            &["synth", &cell],
+        ];
+        for args in commands {
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_torpl"))
+                .args(args)
+                .current_dir(env!("CARGO_MANIFEST_DIR"))
+                .env("NO_COLOR", "1")
+                .env(
+                    "TORPL_CACHE_DIR",
+                    std::env::temp_dir().join("torpl-scene-cache"),
+                )
+                .output()
+                .expect("the torpl binary runs");
+            let text = String::from_utf8_lossy(&out.stdout).into_owned()
+                + &String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "torpl {args:?}:\n{text}");
+            assert!(
+                text.contains(&format!("[{code}]")),
+                "torpl {args:?} does not report {code}:\n{text}"
+            );
+        }
+    }
+}
