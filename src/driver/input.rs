@@ -94,9 +94,21 @@ pub fn cell_path(program_path: &Path, parse: &Parse, cell_flag: Option<&Path>) -
 /// file order, with the cell's warnings among them.
 pub fn load_cell(files: &mut Files, path: &str) -> Result<(Cell, FileId), Vec<Diagnostic>> {
     let (cell, file) = cell::load(files, path)?;
+    buildable(cell, file).map(|cell| (cell, file))
+}
+
+/// [`load_cell`] of a text already in memory (an editor's buffer of a cell
+/// file), whose text is file `file`: [`cell::parse`], then the scene check.
+pub fn parse_cell(file: FileId, text: &str) -> Result<Cell, Vec<Diagnostic>> {
+    buildable(cell::parse(file, text)?, file)
+}
+
+/// The cell if its scene can be built, else its warnings and the scene's
+/// problems, in file order.
+fn buildable(cell: Cell, file: FileId) -> Result<Cell, Vec<Diagnostic>> {
     let scene = crate::plan::scene_check::check(&cell, file);
     if scene.is_empty() {
-        return Ok((cell, file));
+        return Ok(cell);
     }
     let mut all = cell.warnings;
     all.extend(scene);

@@ -325,3 +325,18 @@ fn every_command_refuses_a_cell_whose_scene_cannot_be_built() {
         }
     }
 }
+
+/// An editor's buffer of a cell file is checked as the file would be:
+/// `parse_cell` finds the same scene problem as `load_cell`.
+#[test]
+fn a_cell_text_in_memory_gets_the_scene_check_too() {
+    let path = format!("{FIXTURES}/e4010-body-below-the-floor.cell.toml");
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(&path))
+        .expect("the fixture");
+    let mut files = Files::new();
+    let file = files.add(path.as_str(), text.as_str());
+    let Err(d) = torpl::driver::input::parse_cell(file, &text) else {
+        panic!("{path} parses");
+    };
+    assert_eq!(d.iter().map(|d| d.code).collect::<Vec<_>>(), [Code::E4010]);
+}
