@@ -107,12 +107,20 @@ pub fn check(cell: &Cell, file: FileId) -> Vec<Diagnostic> {
         }
     }
     // Sweep and prune along x: the bodies in order of their boxes' lower x;
-    // a body is tested against those that start before its box ends.
+    // a body is tested against those that start before its box ends. Once
+    // as many problems as are shown have been found, the search stops, so
+    // that a file of thousands of bodies piled on one spot costs no more
+    // than [`MAX_DIAGNOSTICS`] exact tests past its first problems.
     let bodies = &scene.bodies;
     let mut order: Vec<usize> = (0..bodies.len()).collect();
     order.sort_by(|&a, &b| bodies[a].aabb.min[0].total_cmp(&bodies[b].aabb.min[0]));
-    for (k, &i) in order.iter().enumerate() {
+    let mut stopped = false;
+    'sweep: for (k, &i) in order.iter().enumerate() {
         for &j in &order[k + 1..] {
+            if out.len() >= MAX_DIAGNOSTICS {
+                stopped = true;
+                break 'sweep;
+            }
             let (a, b) = (&bodies[i], &bodies[j]);
             if b.aabb.min[0] > a.aabb.max[0] {
                 break;
@@ -151,11 +159,16 @@ pub fn check(cell: &Cell, file: FileId) -> Vec<Diagnostic> {
         }
     }
     out.sort_by_key(|d| (d.loc.span.start, d.loc.span.end));
-    if more > 0
-        && let Some(last) = out.last_mut()
-    {
-        last.notes
-            .push(format!("{more} more problems of the scene are not shown"));
+    if let Some(last) = out.last_mut() {
+        if more > 0 {
+            last.notes
+                .push(format!("{more} more problems of the scene are not shown"));
+        }
+        if stopped {
+            last.notes.push(format!(
+                "the search for overlapping bodies stopped after {MAX_DIAGNOSTICS} problems: there may be more"
+            ));
+        }
     }
     out
 }
@@ -351,5 +364,24 @@ mass = 4
         );
         assert_eq!(found("", &cube("crate", [0.16, 0.0, 0.1])), []);
         assert_eq!(found("", &cube("crate", [0.0, 0.0, 0.51])), []);
+    }
+
+    #[test]
+    fn the_search_stops_at_the_diagnostics_shown() {
+        // 150 bodies of O on one spot, each in the same wall: 150 overlaps.
+        let o = cube("device", [-0.8, 0.0, 0.1]).repeat(150);
+        let d = check(
+            &cell("", &(o + &cube("wall", [-0.8, 0.05, 0.1]))),
+            FileId(0),
+        );
+        assert_eq!(d.len(), MAX_DIAGNOSTICS);
+        assert!(d.iter().all(|d| d.code == Code::E4008));
+        let notes = &d[MAX_DIAGNOSTICS - 1].notes;
+        assert!(
+            notes
+                .iter()
+                .any(|n| n.contains("stopped after 100 problems")),
+            "{notes:?}"
+        );
     }
 }
