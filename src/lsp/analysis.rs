@@ -11,10 +11,10 @@
 
 use super::line_index::{Encoding, LineIndex};
 use super::uri;
-use crate::cell::{self, Cell};
+use crate::cell::Cell;
 use crate::diag::{Code, Diagnostic, FileId, Files, Loc, Span};
 use crate::driver::check::{check_program_static, verify_program};
-use crate::driver::input::{Cells, load_text};
+use crate::driver::input::{Cells, load_text, parse_cell};
 use crate::syntax::Parse;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -86,7 +86,7 @@ fn check(doc_uri: &str, version: i32, text: &str, encoding: Encoding) -> Analysi
         .is_some_and(|e| e == "toml");
     if is_cell {
         let file = files.add(shown, text);
-        let diagnostics = cell::parse(file, &files.get(file).text)
+        let diagnostics = parse_cell(file, &files.get(file).text)
             .err()
             .unwrap_or_default();
         return Analysis {

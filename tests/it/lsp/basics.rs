@@ -168,6 +168,25 @@ fn a_cells_problems_are_published_for_the_cell_file() {
 }
 
 #[test]
+fn an_open_cell_file_shows_its_scene_problems() {
+    let mut client = Client::start();
+    // The example cell with the lathe moved into the pillar: the file is
+    // valid, its scene cannot be built.
+    let cell = uri("tests/cells/e4008-lathe-in-the-pillar.cell.toml");
+    let own = client.open(
+        &cell,
+        &read("tests/cells/e4008-lathe-in-the-pillar.cell.toml"),
+    );
+    let codes: Vec<&Value> = own.iter().map(|d| &d["code"]).collect();
+    assert_eq!(codes, ["E4008"], "{own:#?}");
+    // The example cell itself has none.
+    let example = uri("programs/mill-lathe/mill-lathe.cell.toml");
+    let own = client.open(&example, &read("programs/mill-lathe/mill-lathe.cell.toml"));
+    assert_eq!(own, Vec::<Value>::new());
+    assert_eq!(client.shutdown(), Ended::Exit);
+}
+
+#[test]
 fn formatting_returns_the_formatted_program() {
     let mut client = Client::start();
     let uri = uri("programs/mill-lathe/unformatted.torpl");
