@@ -1,5 +1,7 @@
 //! The cell loader on any bytes: TOML with recovery, the raw layer,
-//! validation, and the rendered diagnostics (the first of each code). Nothing may panic.
+//! validation, the scene check (every body's shape built and tested against
+//! the others, the base column and the floor), and the rendered diagnostics
+//! (the first of each code). Nothing may panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -11,7 +13,7 @@ fuzz_target!(|bytes: &[u8]| {
     };
     let mut files = Files::new();
     files.add("fuzz.cell.toml", text);
-    let diags = match torpl::cell::parse(FileId(0), text) {
+    let diags = match torpl::driver::input::parse_cell(FileId(0), text) {
         Ok(cell) => cell.warnings,
         Err(diags) => diags,
     };
