@@ -272,126 +272,140 @@ impl Expr {
 /// Sets every span in the tree to the empty span at 0: for comparing trees by
 /// structure alone (the formatter's round-trip tests).
 pub fn erase_spans(program: &mut Program) {
-    let zero = Span::default();
-    fn name(n: &mut Name) {
-        n.span = Span::default();
+    program_spans_mut(program, &mut |sp| *sp = Span::default());
+}
+
+/// Calls `f` on every span of the program's tree.
+pub fn program_spans_mut(program: &mut Program, f: &mut impl FnMut(&mut Span)) {
+    if let Some(n) = &mut program.name {
+        f(&mut n.span);
     }
-    fn place(p: &mut Place) {
+    if let Some((_, sp)) = &mut program.cell {
+        f(sp);
+    }
+    for m in &mut program.macros {
+        f(&mut m.span);
+        f(&mut m.name.span);
+        m.params.iter_mut().for_each(|n| f(&mut n.span));
+        m.body.iter_mut().for_each(|s| stmt_spans_mut(s, f));
+    }
+    program.body.iter_mut().for_each(|s| stmt_spans_mut(s, f));
+}
+
+/// Calls `f` on every span of a statement's tree, nested statements included
+/// (the incremental reparse moves the statements after an edit with it).
+pub fn stmt_spans_mut(s: &mut Stmt, f: &mut impl FnMut(&mut Span)) {
+    fn place(p: &mut Place, f: &mut impl FnMut(&mut Span)) {
         match p {
-            Place::Named(n) => name(n),
+            Place::Named(n) => f(&mut n.span),
             Place::Indexed { index, span } => {
-                *span = Span::default();
-                expr(index);
+                f(span);
+                expr(index, f);
             }
         }
     }
-    fn expr(e: &mut Expr) {
-        e.span = Span::default();
+    fn expr(e: &mut Expr, f: &mut impl FnMut(&mut Span)) {
+        f(&mut e.span);
         match &mut e.kind {
-            ExprKind::Neg(a) | ExprKind::Paren(a) => expr(a),
+            ExprKind::Neg(a) | ExprKind::Paren(a) => expr(a, f),
             ExprKind::Binary(_, a, b) => {
-                expr(a);
-                expr(b);
+                expr(a, f);
+                expr(b, f);
             }
             ExprKind::Int(_) | ExprKind::Var(_) | ExprKind::Error => {}
         }
     }
-    fn cond(c: &mut Cond) {
-        c.span = Span::default();
+    fn cond(c: &mut Cond, f: &mut impl FnMut(&mut Span)) {
+        f(&mut c.span);
         match &mut c.kind {
             CondKind::Or(a, b) | CondKind::And(a, b) => {
-                cond(a);
-                cond(b);
+                cond(a, f);
+                cond(b, f);
             }
-            CondKind::Not(a) | CondKind::Paren(a) => cond(a),
-            CondKind::Is { device, .. } => place(device),
+            CondKind::Not(a) | CondKind::Paren(a) => cond(a, f),
+            CondKind::Is { device, .. } => place(device, f),
             CondKind::Holding | CondKind::Empty | CondKind::Error => {}
         }
     }
-    fn stmts(s: &mut [Stmt]) {
-        s.iter_mut().for_each(stmt);
+    fn stmts(body: &mut [Stmt], f: &mut impl FnMut(&mut Span)) {
+        body.iter_mut().for_each(|s| stmt_spans_mut(s, f));
     }
-    fn stmt(s: &mut Stmt) {
-        s.span = Span::default();
-        match &mut s.kind {
-            StmtKind::Move {
-                holding,
-                from,
-                to,
-                via,
-                ..
-            } => {
-                holding.iter_mut().for_each(name);
-                from.iter_mut().for_each(|p| place(p));
-                place(to);
-                via.iter_mut().for_each(place);
+    f(&mut s.span);
+    match &mut s.kind {
+        StmtKind::Move {
+            holding,
+            from,
+            to,
+            via,
+            ..
+        } => {
+            if let Some(n) = holding {
+                f(&mut n.span);
             }
-            StmtKind::Pickup { part, at: p } | StmtKind::Place { part, on: p } => {
-                name(part);
-                place(p);
+            if let Some(p) = from {
+                place(p, f);
             }
-            StmtKind::Wait { cond: c, timeout } => {
-                cond(c);
-                if let Some((_, sp)) = timeout {
-                    *sp = Span::default();
-                }
-            }
-            StmtKind::Start { device } => place(device),
-            StmtKind::PickAndPlace { part, from, to } => {
-                name(part);
-                place(from);
-                place(to);
-            }
-            StmtKind::If { arms, otherwise } => {
-                for (c, b) in arms {
-                    cond(c);
-                    stmts(b);
-                }
-                otherwise.iter_mut().for_each(|b| stmts(b));
-            }
-            StmtKind::Loop { body } => stmts(body),
-            StmtKind::For {
-                var,
-                from,
-                to,
-                body,
-            } => {
-                name(var);
-                expr(from);
-                expr(to);
-                stmts(body);
-            }
-            StmtKind::Select {
-                var,
-                from,
-                to,
-                cond: c,
-                body,
-                otherwise,
-            } => {
-                name(var);
-                expr(from);
-                expr(to);
-                cond(c);
-                stmts(body);
-                otherwise.iter_mut().for_each(|b| stmts(b));
-            }
-            StmtKind::Call { name: n, args } => {
-                name(n);
-                args.iter_mut().for_each(expr);
-            }
-            StmtKind::Halt | StmtKind::Error => {}
+            place(to, f);
+            via.iter_mut().for_each(|p| place(p, f));
         }
+        StmtKind::Pickup { part, at: p } | StmtKind::Place { part, on: p } => {
+            f(&mut part.span);
+            place(p, f);
+        }
+        StmtKind::Wait { cond: c, timeout } => {
+            cond(c, f);
+            if let Some((_, sp)) = timeout {
+                f(sp);
+            }
+        }
+        StmtKind::Start { device } => place(device, f),
+        StmtKind::PickAndPlace { part, from, to } => {
+            f(&mut part.span);
+            place(from, f);
+            place(to, f);
+        }
+        StmtKind::If { arms, otherwise } => {
+            for (c, b) in arms {
+                cond(c, f);
+                stmts(b, f);
+            }
+            if let Some(b) = otherwise {
+                stmts(b, f);
+            }
+        }
+        StmtKind::Loop { body } => stmts(body, f),
+        StmtKind::For {
+            var,
+            from,
+            to,
+            body,
+        } => {
+            f(&mut var.span);
+            expr(from, f);
+            expr(to, f);
+            stmts(body, f);
+        }
+        StmtKind::Select {
+            var,
+            from,
+            to,
+            cond: c,
+            body,
+            otherwise,
+        } => {
+            f(&mut var.span);
+            expr(from, f);
+            expr(to, f);
+            cond(c, f);
+            stmts(body, f);
+            if let Some(b) = otherwise {
+                stmts(b, f);
+            }
+        }
+        StmtKind::Call { name, args } => {
+            f(&mut name.span);
+            args.iter_mut().for_each(|e| expr(e, f));
+        }
+        StmtKind::Halt | StmtKind::Error => {}
     }
-    program.name.iter_mut().for_each(name);
-    if let Some((_, sp)) = &mut program.cell {
-        *sp = zero;
-    }
-    for m in &mut program.macros {
-        m.span = zero;
-        name(&mut m.name);
-        m.params.iter_mut().for_each(name);
-        stmts(&mut m.body);
-    }
-    stmts(&mut program.body);
 }

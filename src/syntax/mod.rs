@@ -10,6 +10,7 @@ pub mod balance;
 pub mod fmt;
 pub mod lexer;
 pub mod parser;
+pub mod reparse;
 
 use crate::diag::{Code, Diagnostic, FileId, Span};
 pub use ast::Program;

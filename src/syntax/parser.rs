@@ -690,6 +690,34 @@ pub fn parse_tokens(
     assemble(file, items.unwrap_or_default(), diags)
 }
 
+/// The top-level statements of a run of whole lines that the incremental
+/// reparse ([`super::reparse`]) took out of a file, and whether they end with
+/// `END PROGRAM`; `None` unless the run parses without error into statements
+/// alone (with `END PROGRAM` only last), since only then is it certain to be
+/// what parsing the whole file would make of those lines. Only the fast
+/// pass runs: a run with an error is left to the whole file's parse, which
+/// reports it.
+pub(super) fn parse_statements(
+    tokens: &[(Token<'_>, Span)],
+    end: usize,
+) -> Option<(Vec<Stmt>, bool)> {
+    let eoi = Span::new(end, end);
+    let fast = item_parser::<EmptyErr>().parse(tokens.split_token_span(eoi));
+    if fast.has_errors() {
+        return None;
+    }
+    let mut stmts = Vec::new();
+    let mut end_program = false;
+    for item in fast.into_output()? {
+        match item {
+            Item::Stmt(s) if !end_program => stmts.push(s),
+            Item::EndProgram(_) if !end_program => end_program = true,
+            _ => return None,
+        }
+    }
+    Some((stmts, end_program))
+}
+
 /// Whether the token before the one at `at` is a lower-case `m` right
 /// against it (`m[i]`, for `M[i]`: names are case-sensitive).
 fn lower_m_before(tokens: &[(Token<'_>, Span)], at: Span) -> bool {

@@ -19,6 +19,7 @@ mod plan;
 mod plan_cache;
 mod plan_scenes;
 mod programs;
+mod reparse;
 mod run_json;
 mod run_report;
 mod run_trace;
