@@ -66,6 +66,21 @@ pub fn load_text(files: &mut Files, shown: String, text: &str) -> Loaded {
     Loaded { file, parse }
 }
 
+/// [`load_text`] for a new text of a file whose old text parsed as
+/// `old_parse`: only the lines the edit touched are parsed again
+/// ([`syntax::reparse`]), for the language server's keystrokes.
+pub fn reload_text(
+    files: &mut Files,
+    shown: String,
+    text: &str,
+    old_text: &str,
+    old_parse: &Parse,
+) -> Loaded {
+    let file = files.add(shown, text);
+    let parse = syntax::reparse::reparse(file, old_text, old_parse, &files.get(file).text);
+    Loaded { file, parse }
+}
+
 /// Reads at most one byte more than the size limit, so that a huge file costs no
 /// more memory than that.
 fn read_limited(path: &Path) -> std::io::Result<Vec<u8>> {

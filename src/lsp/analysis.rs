@@ -14,7 +14,7 @@ use super::uri;
 use crate::cell::Cell;
 use crate::diag::{Code, Diagnostic, FileId, Files, Loc, Span};
 use crate::driver::check::{check_program_static, verify_program};
-use crate::driver::input::{Cells, load_text, parse_cell};
+use crate::driver::input::{Cells, load_text, parse_cell, reload_text};
 use crate::syntax::Parse;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -66,14 +66,27 @@ impl Analysis {
 }
 
 /// The static check of a document's text; `doc_uri` says where it is (for
-/// its `CELL` line).
-pub fn analyze(doc_uri: &str, version: i32, text: &str, encoding: Encoding) -> Analysis {
-    let mut analysis = check(doc_uri, version, text, encoding);
+/// its `CELL` line). The parse of `previous`, an analysis of an earlier text
+/// of the same document, is reused where the edit allows.
+pub fn analyze(
+    doc_uri: &str,
+    version: i32,
+    text: &str,
+    encoding: Encoding,
+    previous: Option<&Analysis>,
+) -> Analysis {
+    let mut analysis = check(doc_uri, version, text, encoding, previous);
     analysis.lsp = super::diagnostics::to_lsp(doc_uri, &analysis, &analysis.diagnostics, encoding);
     analysis
 }
 
-fn check(doc_uri: &str, version: i32, text: &str, encoding: Encoding) -> Analysis {
+fn check(
+    doc_uri: &str,
+    version: i32,
+    text: &str,
+    encoding: Encoding,
+    previous: Option<&Analysis>,
+) -> Analysis {
     let path = uri::to_path(doc_uri);
     let shown = path
         .as_ref()
@@ -100,7 +113,11 @@ fn check(doc_uri: &str, version: i32, text: &str, encoding: Encoding) -> Analysi
             program: None,
         };
     }
-    let mut loaded = load_text(&mut files, shown, text);
+    let old = previous.and_then(|a| Some((a.text(), &a.program.as_ref()?.parse)));
+    let mut loaded = match old {
+        Some((old_text, old_parse)) => reload_text(&mut files, shown, text, old_text, old_parse),
+        None => load_text(&mut files, shown, text),
+    };
     let file = loaded.file;
     let cell_span = loaded.parse.program.cell.as_ref().map(|(_, span)| *span);
     // An unsaved buffer has no directory for its `CELL` line to be relative

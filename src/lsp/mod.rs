@@ -662,6 +662,7 @@ impl Server {
             uri: uri.to_string(),
             version: doc.version,
             text: doc.text.clone(),
+            previous: doc.analysis.clone(),
         };
         if self.workers.check.send(job).is_err() {
             eprintln!("torpl lsp: the checker thread is gone");
@@ -706,7 +707,9 @@ impl Server {
             }
             return;
         };
-        doc.analysis = Some(analysis.clone());
+        // The analysis replaced is freed once the diagnostics are out: a
+        // large program's tree takes a while to free.
+        let replaced = doc.analysis.replace(analysis.clone());
         if analysis.verify {
             doc.verify_due = Some(doc.changed + DEBOUNCE);
         }
@@ -730,6 +733,7 @@ impl Server {
             }
         }
         self.publish_analysis(&uri, analysis.version, shown);
+        drop(replaced);
         for req in waiting {
             self.on_request(req);
         }
