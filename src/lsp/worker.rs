@@ -4,10 +4,11 @@
 //! of them sends anything to the client itself, so the main loop alone
 //! decides what is stale.
 //!
-//! - The checker takes the newest text of each document: jobs that arrive
-//!   while it works, or within [`QUIET`] of each other, are merged, the newest
-//!   version of each document winning. A burst of changes costs one or two
-//!   checks.
+//! - The checker takes the newest text of each document, the newest version
+//!   of each winning over the jobs waiting. A lone change is checked at once.
+//!   When jobs arrived while it worked, changes are coming in a burst: it then
+//!   merges them until none has come for [`QUIET`] (at most [`MAX_WAIT`]). A
+//!   burst of changes costs one or two checks.
 //! - The verifier takes a job only once the main loop's debounce has passed,
 //!   skips jobs whose cancellation flag is set, and hands the flag to the
 //!   search, which looks at it every 4096 states.
@@ -24,10 +25,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// How long the checker waits for a newer version of a text before it checks.
-pub const QUIET: Duration = Duration::from_millis(2);
+/// In a burst of changes, how long the checker waits for a newer version of
+/// a text before it checks.
+pub const QUIET: Duration = Duration::from_millis(5);
 /// The longest the checker waits while jobs keep coming.
-const MAX_WAIT: Duration = Duration::from_millis(20);
+pub const MAX_WAIT: Duration = Duration::from_millis(25);
 /// The request pool's threads.
 const REQUEST_THREADS: usize = 2;
 
@@ -57,6 +59,9 @@ pub struct CheckJob {
     pub uri: String,
     pub version: i32,
     pub text: Arc<str>,
+    /// The document's last analysis, whose parse the check reuses for the
+    /// lines the edit did not touch ([`crate::syntax::reparse`]).
+    pub previous: Option<Arc<Analysis>>,
 }
 
 /// A verification to run.
@@ -143,6 +148,8 @@ fn guarded<T>(what: &str, f: impl FnOnce() -> T) -> Option<T> {
 }
 
 fn checker(jobs: &Receiver<CheckJob>, encoding: Encoding, events: &Sender<Event>) {
+    // Whether jobs were waiting when the last checks ended: a burst.
+    let mut burst = false;
     while let Ok(first) = jobs.recv() {
         let mut newest: HashMap<String, CheckJob> = HashMap::new();
         let started = Instant::now();
@@ -154,13 +161,23 @@ fn checker(jobs: &Receiver<CheckJob>, encoding: Encoding, events: &Sender<Event>
                     newest.insert(job.uri.clone(), job);
                 }
             }
-            let left = MAX_WAIT.saturating_sub(started.elapsed());
-            // A timeout or a closed channel: check what there is.
-            next = jobs.recv_timeout(QUIET.min(left)).ok();
+            next = if burst {
+                let left = MAX_WAIT.saturating_sub(started.elapsed());
+                // A timeout or a closed channel: check what there is.
+                jobs.recv_timeout(QUIET.min(left)).ok()
+            } else {
+                jobs.try_recv().ok()
+            };
         }
         for (uri, job) in newest {
             let analysis = guarded(&format!("checking {uri}"), || {
-                analysis::analyze(&uri, job.version, &job.text, encoding)
+                analysis::analyze(
+                    &uri,
+                    job.version,
+                    &job.text,
+                    encoding,
+                    job.previous.as_deref(),
+                )
             });
             let event = Event::Analyzed {
                 uri,
@@ -171,6 +188,7 @@ fn checker(jobs: &Receiver<CheckJob>, encoding: Encoding, events: &Sender<Event>
                 return;
             }
         }
+        burst = !jobs.is_empty();
     }
 }
 
