@@ -55,8 +55,11 @@ pub struct TrajectoryJson<'a> {
     pub criterion: Criterion,
     /// Seconds, from rest to rest.
     pub duration: f64,
-    /// ∫ Σ_i (u_i / u_max,i)² dt (s), without the time weight.
+    /// ∫ Σ_i (u_i / u_max,i)² dt (s), without the time weight: the effort
+    /// the energy criterion minimises.
     pub energy: f64,
+    /// ∫ Σ_i |u_i q̇_i| dt (J): the mechanical work the motors deliver.
+    pub work_j: f64,
     /// The configurations the spline q(s) passes through (rad): path*
     /// shortcut.
     pub waypoints: &'a [Vec<f64>],
@@ -254,9 +257,10 @@ fn page(cell: &Cell, planner: &Planner, j: &PlanJson, motion: Option<&Motion>) -
         stats.push((
             "trajectory".to_string(),
             format!(
-                "{:.3} s, effort {:.3} s, through {} waypoints{}",
+                "{:.3} s, effort {:.3} s, work {:.1} J, through {} waypoints{}",
                 t.duration,
                 t.energy,
+                t.work_j,
                 t.waypoints.len(),
                 if t.verified {
                     ""
@@ -293,6 +297,7 @@ fn trajectory_json(m: &Motion, timings: bool) -> TrajectoryJson<'_> {
         criterion: t.criterion,
         duration: t.duration,
         energy: t.energy,
+        work_j: t.work,
         waypoints: &m.waypoints,
         verified: m.verified,
         segments: match t.criterion {
@@ -384,9 +389,10 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
     if let Some(t) = &j.trajectory {
         let _ = writeln!(
             s,
-            "  trajectory     {:.3} s, effort {:.3} ({} optimal, through {} waypoints{}){}",
+            "  trajectory     {:.3} s, effort {:.3}, work {:.1} J ({} optimal, through {} waypoints{}){}",
             t.duration,
             t.energy,
+            t.work_j,
             match t.criterion {
                 Criterion::Time => "time",
                 Criterion::Energy => "energy",

@@ -99,12 +99,14 @@ impl MoveTimeSource for CellMoveTimes {
                 duration,
                 path_length,
                 energy: None,
+                work: None,
                 source: MoveSource::Override,
             },
             None => MoveTime {
                 duration: trapezoid_time(path_length, self.max_speed, self.max_acceleration),
                 path_length,
                 energy: None,
+                work: None,
                 source: MoveSource::Estimate,
             },
         })
@@ -139,6 +141,7 @@ impl MoveTimeSource for MoveTable {
             duration: self.times[(q.from * self.positions + q.to) * 2 + usize::from(q.holding)],
             path_length: 0.0,
             energy: None,
+            work: None,
             source: MoveSource::Table,
         })
     }

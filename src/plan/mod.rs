@@ -86,6 +86,9 @@ pub struct MoveTime {
     /// move ([`trajectory::Trajectory::energy`]); `None` where no trajectory
     /// was planned.
     pub energy: Option<f64>,
+    /// The trajectory's mechanical work ([`trajectory::Trajectory::work`],
+    /// J); `None` where no trajectory was planned.
+    pub work: Option<f64>,
     pub source: MoveSource,
 }
 

@@ -468,12 +468,7 @@ impl Planner {
                     waypoints: m.waypoints,
                     verified: m.verified,
                     collision_tests: m.collision_tests,
-                    trajectory: Trajectory {
-                        criterion,
-                        duration: m.duration,
-                        energy: m.energy,
-                        samples: m.samples,
-                    },
+                    trajectory: Trajectory::new(criterion, m.duration, m.energy, m.samples),
                     plan_time: started.elapsed(),
                 });
             }
@@ -528,11 +523,11 @@ impl Planner {
                 waypoints: vec![q.clone()],
                 verified: true,
                 collision_tests: 0,
-                trajectory: Trajectory {
+                trajectory: Trajectory::new(
                     criterion,
-                    duration: 0.0,
-                    energy: 0.0,
-                    samples: vec![trajectory::Sample {
+                    0.0,
+                    0.0,
+                    vec![trajectory::Sample {
                         t: 0.0,
                         s: 0.0,
                         sdot: 0.0,
@@ -541,7 +536,7 @@ impl Planner {
                         qdd: zero,
                         torque,
                     }],
-                },
+                ),
                 plan_time: started.elapsed(),
             });
         };
@@ -1009,6 +1004,8 @@ pub struct Made {
     pub path_length: f64,
     pub duration: f64,
     pub energy: f64,
+    /// Joules ([`Trajectory::work`]).
+    pub work: f64,
 }
 
 /// The move-time source of `torpl run`: the cell's overrides, else the
@@ -1163,6 +1160,7 @@ impl MoveTimeSource for PlannedMoves {
                 duration: 0.0,
                 path_length: 0.0,
                 energy: Some(0.0),
+                work: Some(0.0),
                 source: MoveSource::Planned,
             });
         }
@@ -1176,17 +1174,20 @@ impl MoveTimeSource for PlannedMoves {
         let motion = self.moved(&key, &planned, q.criterion)?;
         let length = planned.path.effector_length;
         *lock(&self.current) = Some((q.to, planned.path.c_final()));
-        let (duration, energy) = (motion.trajectory.duration, motion.trajectory.energy);
+        let t = &motion.trajectory;
+        let (duration, energy, work) = (t.duration, t.energy, t.work);
         let mut made = lock(&self.made);
         let e = made.entry((q.from, q.to, q.holding)).or_default();
         e.count += 1;
         e.path_length += length;
         e.duration += duration;
         e.energy += energy;
+        e.work += work;
         Ok(MoveTime {
             duration,
             path_length: length,
             energy: Some(energy),
+            work: Some(work),
             source: MoveSource::Planned,
         })
     }
@@ -1206,6 +1207,7 @@ impl MoveTimeSource for PlannedMoves {
             duration: m.duration / n,
             path_length: m.path_length / n,
             energy: Some(m.energy / n),
+            work: Some(m.work / n),
             source: MoveSource::Planned,
         })
     }

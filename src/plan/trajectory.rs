@@ -179,7 +179,37 @@ pub struct Trajectory {
     pub duration: f64,
     /// ∫ Σ_i (u_i / u_max,i)² dt (s): the effort, without the time weight.
     pub energy: f64,
+    /// ∫ Σ_i |u_i q̇_i| dt (J): the mechanical work the motors deliver,
+    /// braking counted too. Unlike the effort, it does not change with the
+    /// torque limits for the same motion.
+    pub work: f64,
     pub samples: Vec<Sample>,
+}
+
+impl Trajectory {
+    /// The trajectory through `samples`, its work computed from them.
+    pub fn new(criterion: Criterion, duration: f64, energy: f64, samples: Vec<Sample>) -> Self {
+        Trajectory {
+            criterion,
+            duration,
+            energy,
+            work: work(&samples),
+            samples,
+        }
+    }
+}
+
+/// The mechanical work of a motion, ∫ Σ_i |u_i q̇_i| dt (J): what the joints'
+/// motors deliver, braking counted as work too (none of it is recovered).
+/// The trapezoid rule over the samples.
+fn work(samples: &[Sample]) -> f64 {
+    let power =
+        |s: &Sample| -> f64 { s.torque.iter().zip(&s.qd).map(|(u, v)| (u * v).abs()).sum() };
+    samples
+        .windows(2)
+        .map(|w| 0.5 * (power(&w[0]) + power(&w[1])) * (w[1].t - w[0].t))
+        // (A fold from +0: an empty sum of floats is -0.)
+        .fold(0.0, |total, step| total + step)
 }
 
 struct Plane<'a> {
@@ -463,12 +493,7 @@ impl<'a> Plane<'a> {
                 t += dt;
             }
         }
-        Trajectory {
-            criterion,
-            duration: t,
-            energy,
-            samples,
-        }
+        Trajectory::new(criterion, t, energy, samples)
     }
 }
 
@@ -571,6 +596,34 @@ mod tests {
         let want = 2.0 * (theta * inertia / a.torque_max[0]).sqrt();
         let got = time_optimal(&a, &sp, TIME_GRID).expect("feasible").duration;
         assert!((got - want).abs() / want < 0.005, "{got} vs {want}");
+    }
+
+    /// The same swing's work: the base's torque is ±u_max over the whole
+    /// angle (accelerating, then braking), and the shoulder and elbow hold
+    /// still, so the motors deliver u_max θ. A motor twice as strong makes
+    /// the swing faster and costs twice the joules, while the effort (here
+    /// the duration, since |u| = u_max throughout) goes down.
+    #[test]
+    fn a_single_joint_swing_does_the_work_of_its_torque_over_the_angle() {
+        let mut a = arm();
+        a.friction = vec![0.0; 3];
+        a.velocity_max = vec![None; 3];
+        let (q2, q3, theta) = (0.3, -0.6, 1.5);
+        let sp = Spline::through(&[vec![0.0, q2, q3], vec![theta, q2, q3]]).expect("a path");
+        let work = |a: &Arm| time_optimal(a, &sp, TIME_GRID).expect("feasible").work;
+        let want = a.torque_max[0] * theta;
+        let got = work(&a);
+        assert!((got - want).abs() / want < 0.01, "{got} J vs {want} J");
+        let effort = time_optimal(&a, &sp, TIME_GRID).expect("feasible").energy;
+        a.torque_max[0] *= 2.0;
+        let stronger = work(&a);
+        let less = time_optimal(&a, &sp, TIME_GRID).expect("feasible").energy;
+        assert!(less < effort, "effort {less} against {effort}");
+        assert!(
+            (stronger - 2.0 * want).abs() / want < 0.02,
+            "{stronger} J vs {} J",
+            2.0 * want
+        );
     }
 
     fn example_path() -> Spline {

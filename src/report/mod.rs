@@ -60,6 +60,9 @@ pub struct MoveRow {
     /// Mean effort per move, ∫ Σ_i (u_i / u_max,i)² dt (s), for planned
     /// moves; `null` otherwise.
     pub energy: Option<f64>,
+    /// Mean mechanical work per move, ∫ Σ_i |u_i q̇_i| dt (J), for planned
+    /// moves; `null` otherwise.
+    pub work_j: Option<f64>,
     /// Where the move time came from: `override`, `planned`, `estimate` (or `table`).
     pub source: MoveSource,
 }
@@ -93,6 +96,10 @@ pub struct RunReport {
     pub robot: RobotTimes,
     pub flow_time: Option<FlowTime>,
     pub moves: Vec<MoveRow>,
+    /// The mechanical work of every move of the run over the details
+    /// delivered (J); `null` unless every move was planned and a detail
+    /// was delivered.
+    pub energy_per_part_j: Option<f64>,
     pub events: u64,
     pub end: RunEnd,
     /// Every delivered part, in order of delivery; left out with `--no-parts`.
@@ -143,10 +150,10 @@ impl RunReport {
                     holding: m.holding,
                     criterion,
                 });
-                let (path_length, energy, source) = match answer {
-                    Some(t) => (t.path_length, t.energy, t.source),
+                let (path_length, energy, work_j, source) = match answer {
+                    Some(t) => (t.path_length, t.energy, t.work, t.source),
                     // The run made this move, so the source answered before.
-                    None => (0.0, None, MoveSource::Estimate),
+                    None => (0.0, None, None, MoveSource::Estimate),
                 };
                 MoveRow {
                     from: name(m.from),
@@ -156,10 +163,17 @@ impl RunReport {
                     duration: m.duration,
                     path_length,
                     energy,
+                    work_j,
                     source,
                 }
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let energy_per_part_j = moves
+            .iter()
+            .map(|m| Some(m.work_j? * m.count as f64))
+            .sum::<Option<f64>>()
+            .filter(|_| report.details_completed > 0 && !moves.is_empty())
+            .map(|work| work / report.details_completed as f64);
         RunReport {
             program,
             cell,
@@ -172,6 +186,7 @@ impl RunReport {
             robot: report.robot,
             flow_time: report.flow_time,
             moves,
+            energy_per_part_j,
             events: report.events,
             end,
             parts: None,
@@ -334,18 +349,19 @@ impl RunReport {
                 .max(4);
             let _ = writeln!(
                 o,
-                "\n  {:<w$}  {:<7}  {:>7}  {:>8}  {:>7}  {:>8}  source",
-                "move", "", "count", "mean s", "path m", "effort s"
+                "\n  {:<w$}  {:<7}  {:>7}  {:>8}  {:>7}  {:>8}  {:>8}  source",
+                "move", "", "count", "mean s", "path m", "effort s", "work J"
             );
             let mut planned = false;
             for m in &self.moves {
                 let label = format!("{} -> {}", m.from, m.to);
                 let how = if m.holding { "holding" } else { "empty" };
                 let effort = m.energy.map_or("-".to_string(), |e| format!("{e:.3}"));
+                let work = m.work_j.map_or("-".to_string(), |e| format!("{e:.1}"));
                 planned |= m.energy.is_some();
                 let _ = writeln!(
                     o,
-                    "  {label:<w$}  {how:<7}  {:>7}  {:>8.3}  {:>7.3}  {effort:>8}  {}",
+                    "  {label:<w$}  {how:<7}  {:>7}  {:>8.3}  {:>7.3}  {effort:>8}  {work:>8}  {}",
                     m.count,
                     m.duration,
                     m.path_length,
@@ -358,6 +374,18 @@ impl RunReport {
                     "  effort: the mean over a move of ∫ Σ_i (u_i / u_max,i)² dt, each joint's \
                      torque over its limit, squared (s; a move at full torque on one joint \
                      for 1 s has effort 1)"
+                );
+                let _ = writeln!(
+                    o,
+                    "  work: the mean over a move of ∫ Σ_i |u_i q̇_i| dt, the mechanical work \
+                     of the joints' motors, braking included (J)"
+                );
+            }
+            if let Some(e) = self.energy_per_part_j {
+                let _ = writeln!(
+                    o,
+                    "  the robot's work per detail: {e:.1} J (every move of the run over the {} delivered)",
+                    self.details_completed
                 );
             }
         }
