@@ -16,6 +16,7 @@
 //!
 //! The format is documented key by key in `book/src/cell-file.md`.
 
+pub mod dist;
 mod raw;
 pub mod ring;
 mod validate;
@@ -24,6 +25,7 @@ mod validate;
 mod tests;
 
 use crate::diag::{Code, Diagnostic, FileId, Files, Span};
+pub use dist::Dist;
 use serde::Serialize;
 
 /// Cell files larger than this are refused before they are parsed (E0809): a
@@ -43,6 +45,8 @@ pub const MAX_BODIES: usize = 1000;
 pub const MAX_VERTICES: usize = 10_000;
 /// At most this many joints (E0809).
 pub const MAX_JOINTS: usize = 16;
+/// At most this many observed durations in one `empirical` distribution (E0809).
+pub const MAX_EMPIRICAL: usize = 100_000;
 /// At most this many move-time overrides (E0809).
 pub const MAX_OVERRIDES: usize = 10_000;
 /// A joint's range holds at most this many steps: `(max - min) / step` (E0803).
@@ -104,6 +108,16 @@ pub struct Device {
     pub place_time: f64,
     /// Always [`StartMode::Place`] for the feeder and the output.
     pub start: StartMode,
+    /// The distribution of τ_i when it varies; `tooling_time` is then its
+    /// nominal value ([`Dist::nominal`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tooling_dist: Option<Dist>,
+    /// The distribution of τ_u at this device when it varies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pickup_dist: Option<Dist>,
+    /// The distribution of τ_p at this device when it varies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub place_dist: Option<Dist>,
     pub bodies: Vec<Body>,
 }
 
@@ -173,6 +187,12 @@ pub struct Robot {
     pub pickup_time: f64,
     /// Default tau_p (s).
     pub place_time: f64,
+    /// The distribution of the default tau_u when it varies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pickup_dist: Option<Dist>,
+    /// The distribution of the default tau_p when it varies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub place_dist: Option<Dist>,
     /// The device or position where the robot starts.
     pub parking: String,
     /// n >= 2 joints: joint 1 turns the arm plane about z, the others turn links
@@ -252,8 +272,11 @@ pub struct MoveOverride {
     /// `Some(true)`: only moves HOLDING a part; `Some(false)`: only EMPTY moves;
     /// `None`: both.
     pub holding: Option<bool>,
-    /// s
+    /// s; the nominal value when the time varies.
     pub time: f64,
+    /// The distribution of the move's time when it varies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_dist: Option<Dist>,
 }
 
 /// Where things are defined in the cell file, for diagnostics of later layers.
@@ -313,6 +336,14 @@ pub struct Cell {
 }
 
 impl Cell {
+    /// True when some duration of the cell is a distribution.
+    pub fn varies(&self) -> bool {
+        self.devices
+            .iter()
+            .any(|d| d.tooling_dist.is_some() || d.pickup_dist.is_some() || d.place_dist.is_some())
+            || self.motion.overrides.iter().any(|o| o.time_dist.is_some())
+    }
+
     /// N: the number of machines (devices other than the feeder and the output).
     pub fn machines(&self) -> usize {
         self.devices.len().saturating_sub(2)

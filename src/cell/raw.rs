@@ -61,9 +61,9 @@ pub(super) struct RawDevice {
     pub name: Option<S<String>>,
     pub kind: Option<S<String>>,
     pub position: Option<S<[f64; 3]>>,
-    pub tooling_time: Option<S<f64>>,
-    pub pickup_time: Option<S<f64>>,
-    pub place_time: Option<S<f64>>,
+    pub tooling_time: Option<S<RawDuration>>,
+    pub pickup_time: Option<S<RawDuration>>,
+    pub place_time: Option<S<RawDuration>>,
     pub start: Option<S<String>>,
     pub body: Option<S<Vec<S<RawBody>>>>,
 }
@@ -98,8 +98,8 @@ pub(super) struct RawObstacle {
 pub(super) struct RawRobot {
     pub base_height: Option<S<f64>>,
     pub link_radius: Option<S<f64>>,
-    pub pickup_time: Option<S<f64>>,
-    pub place_time: Option<S<f64>>,
+    pub pickup_time: Option<S<RawDuration>>,
+    pub place_time: Option<S<RawDuration>>,
     pub parking: Option<S<String>>,
     pub joint: Option<S<Vec<S<RawJoint>>>>,
     pub link: Option<S<Vec<S<RawLink>>>>,
@@ -146,7 +146,59 @@ pub(super) struct RawOverride {
     pub from: Option<S<String>>,
     pub to: Option<S<String>>,
     pub holding: Option<S<bool>>,
-    pub time: Option<S<f64>>,
+    pub time: Option<S<RawDuration>>,
+}
+
+/// A duration as written: a number of seconds, or a distribution table
+/// (`{ dist = "normal", mean = 620, sd = 12 }`).
+#[derive(Debug)]
+pub(super) enum RawDuration {
+    Seconds(f64),
+    /// Boxed: a table is far larger than a number.
+    Dist(Box<RawDist>),
+}
+
+/// A distribution table, before its parameters are checked
+/// ([`super::dist::Dist`]).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a distribution table")]
+pub(super) struct RawDist {
+    pub dist: Option<S<String>>,
+    pub mean: Option<S<f64>>,
+    pub sd: Option<S<f64>>,
+    pub min: Option<S<f64>>,
+    pub mode: Option<S<f64>>,
+    pub max: Option<S<f64>>,
+    pub values: Option<S<Vec<S<f64>>>>,
+}
+
+impl<'de> Deserialize<'de> for RawDuration {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<RawDuration, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = RawDuration;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number of seconds or a distribution table")
+            }
+            fn visit_f64<E: serde::de::Error>(self, x: f64) -> Result<RawDuration, E> {
+                Ok(RawDuration::Seconds(x))
+            }
+            fn visit_i64<E: serde::de::Error>(self, x: i64) -> Result<RawDuration, E> {
+                Ok(RawDuration::Seconds(x as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, x: u64) -> Result<RawDuration, E> {
+                Ok(RawDuration::Seconds(x as f64))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<RawDuration, A::Error> {
+                RawDist::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(|d| RawDuration::Dist(Box::new(d)))
+            }
+        }
+        d.deserialize_any(Visit)
+    }
 }
 
 /// The raw cell, the span of the whole document, and the misspelt keys found.
@@ -225,6 +277,11 @@ pub(super) fn table_schema(path: &[&str]) -> Option<(&'static str, &'static [&'s
         ["robot", "link"] => ("a [[robot.link]] table", fields_of::<RawLink>()),
         ["motion"] => ("the [motion] table", fields_of::<RawMotion>()),
         ["motion", "override"] => ("a [[motion.override]] table", fields_of::<RawOverride>()),
+        [
+            "device" | "robot",
+            "tooling_time" | "pickup_time" | "place_time",
+        ]
+        | ["motion", "override", "time"] => ("a distribution table", fields_of::<RawDist>()),
         _ => return None,
     })
 }
@@ -243,11 +300,13 @@ pub(super) const TABLE_PATHS: &[&[&str]] = &[
     &["robot", "link"],
     &["motion"],
     &["motion", "override"],
+    &["device", "tooling_time"],
+    &["motion", "override", "time"],
 ];
 
 /// Reports and removes the keys of `table` (at `path` in the format) that the
 /// format does not define, then does the same in its sub-tables. Only paths of
-/// the format are followed, so the recursion is at most three deep.
+/// the format are followed, so the recursion is at most four deep.
 fn strip_unknown_keys<'i>(
     file: FileId,
     table: &mut DeTable<'i>,

@@ -364,3 +364,71 @@ fn diagnostics_are_capped() {
             .all(|w| w[0].loc.span.start < w[1].loc.span.start)
     );
 }
+
+#[test]
+fn a_duration_may_be_a_distribution_with_its_nominal_value() {
+    let text = MINIMAL
+        .replace(
+            "tooling_time = 100",
+            r#"tooling_time = { dist = "normal", mean = 100, sd = 5 }"#,
+        )
+        .replace(
+            "pickup_time = 2",
+            r#"pickup_time = { dist = "uniform", min = 1, max = 3 }"#,
+        );
+    let cell = ok(&text);
+    let a = &cell.devices[1];
+    assert_eq!(a.tooling_time, 100.0);
+    assert_eq!(
+        a.tooling_dist,
+        Some(Dist::Normal {
+            mean: 100.0,
+            sd: 5.0,
+            min: 0.0,
+            max: None
+        })
+    );
+    // The device without its own pickup time takes the robot's, distribution and all.
+    assert_eq!(a.pickup_time, 2.0);
+    assert_eq!(a.pickup_dist, Some(Dist::Uniform { min: 1.0, max: 3.0 }));
+    assert_eq!(a.place_dist, None);
+    assert!(cell.varies());
+    assert!(!ok(MINIMAL).varies());
+}
+
+#[test]
+fn each_wrong_distribution_parameter_has_its_code() {
+    let with =
+        |t: &str| codes(&MINIMAL.replace("tooling_time = 100", &format!("tooling_time = {t}")));
+    assert_eq!(with(r#"{ dist = "gamma", mean = 1 }"#), [Code::E0812]);
+    assert_eq!(
+        with(r#"{ dist = "normal", mean = 100, sd = -1 }"#),
+        [Code::E0813]
+    );
+    assert_eq!(
+        with(r#"{ dist = "normal", mean = nan, sd = 1 }"#),
+        [Code::E0813]
+    );
+    assert_eq!(
+        with(r#"{ dist = "uniform", min = 5, max = 4 }"#),
+        [Code::E0814]
+    );
+    assert_eq!(
+        with(r#"{ dist = "empirical", values = [] }"#),
+        [Code::E0815]
+    );
+    assert_eq!(with(r#"{ dist = "normal", mean = 100 }"#), [Code::E0804]);
+    assert_eq!(
+        with(r#"{ dist = "exponential", mean = 1, sd = 1 }"#),
+        [Code::E0813]
+    );
+    assert_eq!(
+        with(r#"{ dist = "normal", mean = 100, sdd = 1 }"#),
+        [Code::E0802]
+    );
+    // A machine's tooling must be greater than 0, its distribution's mean too.
+    assert_eq!(
+        with(r#"{ dist = "uniform", min = 0, max = 0 }"#),
+        [Code::E0813]
+    );
+}

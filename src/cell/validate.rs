@@ -9,15 +9,19 @@
 //! names that refer to others) are made only when each value is valid, so
 //! that one mistake gives one diagnostic.
 
-use super::raw::{self, Misspelt, Parsed, RawBody, S, list, sp};
+use super::dist::Dist;
+use super::raw::{self, Misspelt, Parsed, RawBody, RawDuration, S, list, sp};
 use super::{
     Body, Cell, CellSpans, Criterion, Device, DeviceKind, Joint, Link, MAX_BODIES, MAX_DEVICES,
-    MAX_DIAGNOSTICS, MAX_JOINT_STEPS, MAX_JOINTS, MAX_METRES, MAX_OBSTACLES, MAX_OVERRIDES,
-    MAX_PARTS, MAX_POSITIONS, MAX_VERTICES, Motion, MoveOverride, Obstacle, Part, Pose, Position,
-    Robot, Shape, StartMode,
+    MAX_DIAGNOSTICS, MAX_EMPIRICAL, MAX_JOINT_STEPS, MAX_JOINTS, MAX_METRES, MAX_OBSTACLES,
+    MAX_OVERRIDES, MAX_PARTS, MAX_POSITIONS, MAX_VERTICES, Motion, MoveOverride, Obstacle, Part,
+    Pose, Position, Robot, Shape, StartMode,
 };
 use crate::diag::{Code, Diagnostic, FileId, Span, did_you_mean};
 use std::collections::HashMap;
+
+/// A duration's nominal value and its distribution, if it varies.
+type Timed = (f64, Option<Dist>);
 
 /// The range a number must lie in; every number must also be finite.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -144,7 +148,18 @@ impl V<'_> {
     }
 
     fn number(&mut self, v: &S<f64>, key: &str, what: &str, range: Range) -> Option<f64> {
-        let x = *v.get_ref();
+        self.number_at(*v.get_ref(), sp(v), key, what, range)
+    }
+
+    /// The number `x` written at `span`.
+    fn number_at(
+        &mut self,
+        x: f64,
+        span: Span,
+        key: &str,
+        what: &str,
+        range: Range,
+    ) -> Option<f64> {
         if range.holds(x) {
             return Some(x);
         }
@@ -155,11 +170,282 @@ impl V<'_> {
         };
         let d = self.diag(
             Code::E0803,
-            sp(v),
-            format!("`{key}` of {what} must be {must}, not {}", self.src(sp(v))),
+            span,
+            format!("`{key}` of {what} must be {must}, not {}", self.src(span)),
         );
         self.push(d);
         None
+    }
+
+    /// A duration: a number of seconds in `range`, or a distribution (its
+    /// parameters checked, its nominal value in `range`). The nominal value,
+    /// and the distribution if one is given; `None` if a problem was reported.
+    fn duration(
+        &mut self,
+        v: &S<RawDuration>,
+        key: &str,
+        what: &str,
+        range: Range,
+    ) -> Option<(f64, Option<Dist>)> {
+        match v.get_ref() {
+            RawDuration::Seconds(x) => self
+                .number_at(*x, sp(v), key, what, range)
+                .map(|x| (x, None)),
+            RawDuration::Dist(d) => {
+                let dist = self.dist(d, sp(v), key, what)?;
+                let nominal = dist.nominal();
+                if range.holds(nominal) {
+                    return Some((nominal, Some(dist)));
+                }
+                let d = self.diag(
+                    Code::E0813,
+                    sp(v),
+                    format!(
+                        "`{key}` of {what} must be {}, but its distribution's mean is {nominal}",
+                        range.words()
+                    ),
+                );
+                self.push(d);
+                None
+            }
+        }
+    }
+
+    /// A required duration.
+    fn req_duration(
+        &mut self,
+        v: &Option<S<RawDuration>>,
+        table: Span,
+        key: &str,
+        what: &str,
+        range: Range,
+    ) -> Option<(f64, Option<Dist>)> {
+        let v = self.required(v, table, key, what)?;
+        self.duration(v, key, what, range)
+    }
+
+    /// The distribution of `key` of `what`, from its table at `table`.
+    fn dist(&mut self, d: &raw::RawDist, table: Span, key: &str, what: &str) -> Option<Dist> {
+        let of = format!("the distribution of `{key}` of {what}");
+        let Some(name) = &d.dist else {
+            // A misspelt `dist` was reported as such already.
+            if self
+                .misspelt
+                .iter()
+                .any(|m| m.table == table && m.key == "dist")
+            {
+                return None;
+            }
+            let diag = self
+                .diag(Code::E0804, table, format!("{of} has no `dist`"))
+                .note(format!("`dist` is one of {}", alternatives(&Dist::NAMES)));
+            self.push(diag);
+            return None;
+        };
+        let given = name.get_ref().as_str();
+        let Some(&kind) = Dist::NAMES.iter().find(|n| **n == given) else {
+            let mut diag = self
+                .diag(
+                    Code::E0812,
+                    sp(name),
+                    format!("{of} is \"{given}\", which is no distribution torpl knows"),
+                )
+                .note(format!("`dist` is one of {}", alternatives(&Dist::NAMES)));
+            if let Some(s) = did_you_mean(given, Dist::NAMES.iter().copied()) {
+                diag = diag.help(format!("did you mean \"{s}\"?"));
+            }
+            self.push(diag);
+            return None;
+        };
+        let (required, optional): (&[&str], &[&str]) = match kind {
+            "normal" => (&["mean", "sd"], &["min", "max"]),
+            "uniform" => (&["min", "max"], &[]),
+            "triangular" => (&["min", "mode", "max"], &[]),
+            "lognormal" => (&["mean", "sd"], &[]),
+            "exponential" => (&["mean"], &[]),
+            _ => (&["values"], &[]),
+        };
+        let params: [(&str, Option<Span>); 6] = [
+            ("mean", d.mean.as_ref().map(sp)),
+            ("sd", d.sd.as_ref().map(sp)),
+            ("min", d.min.as_ref().map(sp)),
+            ("mode", d.mode.as_ref().map(sp)),
+            ("max", d.max.as_ref().map(sp)),
+            ("values", d.values.as_ref().map(sp)),
+        ];
+        let mut ok = true;
+        for (param, span) in params {
+            let wanted = required.contains(&param) || optional.contains(&param);
+            match span {
+                Some(span) if !wanted => {
+                    let mut all: Vec<&str> = required.to_vec();
+                    all.extend_from_slice(optional);
+                    let diag = self
+                        .diag(
+                            Code::E0813,
+                            span,
+                            format!("a {kind} distribution has no `{param}`"),
+                        )
+                        .note(format!("a {kind} distribution takes {}", list(&all)));
+                    self.push(diag);
+                    ok = false;
+                }
+                None if required.contains(&param) => {
+                    self.missing(table, &[param], &of);
+                    ok = false;
+                }
+                _ => {}
+            }
+        }
+        // Each number finite and in its range.
+        let mut num = |v: &Option<S<f64>>, param: &str, positive: bool| -> Option<f64> {
+            let v = v.as_ref()?;
+            let x = *v.get_ref();
+            let fine = x.is_finite() && if positive { x > 0.0 } else { x >= 0.0 };
+            if !fine {
+                let must = if !x.is_finite() {
+                    "a finite number"
+                } else if positive {
+                    "greater than 0"
+                } else {
+                    "0 or more"
+                };
+                let diag = self.diag(
+                    Code::E0813,
+                    sp(v),
+                    format!("`{param}` of {of} must be {must}, not {}", self.src(sp(v))),
+                );
+                self.push(diag);
+                ok = false;
+                return None;
+            }
+            Some(x)
+        };
+        let positive_mean = matches!(kind, "lognormal" | "exponential");
+        let mean = num(&d.mean, "mean", positive_mean);
+        let sd = num(&d.sd, "sd", false);
+        let min = num(&d.min, "min", false);
+        let mode = num(&d.mode, "mode", false);
+        let max = num(&d.max, "max", false);
+        let values = match &d.values {
+            None => None,
+            Some(list) if list.get_ref().is_empty() => {
+                let diag = self
+                    .diag(Code::E0815, sp(list), format!("{of} lists no durations"))
+                    .help("list the observed durations, e.g. `values = [598, 604, 611]`");
+                self.push(diag);
+                ok = false;
+                None
+            }
+            Some(list) if !self.within(list, MAX_EMPIRICAL, "observed durations") => {
+                ok = false;
+                None
+            }
+            Some(list) => {
+                let mut values = Vec::with_capacity(list.get_ref().len());
+                for x in list.get_ref() {
+                    let y = *x.get_ref();
+                    if y.is_finite() && y >= 0.0 {
+                        values.push(y);
+                    } else {
+                        let must = if y.is_finite() {
+                            "0 or more"
+                        } else {
+                            "a finite number"
+                        };
+                        let diag = self.diag(
+                            Code::E0813,
+                            sp(x),
+                            format!(
+                                "each duration of {of} must be {must}, not {}",
+                                self.src(sp(x))
+                            ),
+                        );
+                        self.push(diag);
+                        ok = false;
+                    }
+                }
+                Some(values)
+            }
+        };
+        if !ok {
+            return None;
+        }
+        // Order: only among values that are each valid (one mistake, one diagnostic).
+        let span_of = |v: &Option<S<f64>>| v.as_ref().map_or(table, sp);
+        let order = |v: &mut Self, lo: (&str, f64, Span), hi: (&str, f64, Span)| -> bool {
+            if lo.1 <= hi.1 {
+                return true;
+            }
+            let diag = v
+                .diag(
+                    Code::E0814,
+                    hi.2,
+                    format!(
+                        "`{}` of {of} is {}, below its `{}` of {}",
+                        hi.0, hi.1, lo.0, lo.1
+                    ),
+                )
+                .label(lo.2, format!("`{}` is {}", lo.0, lo.1));
+            v.push(diag);
+            false
+        };
+        // `required` holds each of these for its kind, and `ok` says each was given and valid.
+        match (kind, mean, sd, min, mode, max, values) {
+            ("normal", Some(mean), Some(sd), min, _, max, _) => {
+                let lo = min.unwrap_or(0.0);
+                let lo_span = span_of(&d.min);
+                let mut fine = order(self, ("min", lo, lo_span), ("mean", mean, span_of(&d.mean)));
+                if let Some(hi) = max {
+                    fine &= order(
+                        self,
+                        ("mean", mean, span_of(&d.mean)),
+                        ("max", hi, span_of(&d.max)),
+                    );
+                    if fine && hi > lo && hi - lo < sd / 10.0 {
+                        let diag = self
+                            .diag(
+                                Code::E0814,
+                                span_of(&d.max),
+                                format!(
+                                    "{of} keeps only [{lo}, {hi}], less than a tenth of its sd of {sd}"
+                                ),
+                            )
+                            .help("so narrow a window is nearly uniform: write `dist = \"uniform\"`");
+                        self.push(diag);
+                        fine = false;
+                    }
+                }
+                fine.then_some(Dist::Normal {
+                    mean,
+                    sd,
+                    min: lo,
+                    max,
+                })
+            }
+            ("uniform", _, _, Some(min), _, Some(max), _) => order(
+                self,
+                ("min", min, span_of(&d.min)),
+                ("max", max, span_of(&d.max)),
+            )
+            .then_some(Dist::Uniform { min, max }),
+            ("triangular", _, _, Some(min), Some(mode), Some(max), _) => {
+                let fine = order(
+                    self,
+                    ("min", min, span_of(&d.min)),
+                    ("mode", mode, span_of(&d.mode)),
+                ) && order(
+                    self,
+                    ("mode", mode, span_of(&d.mode)),
+                    ("max", max, span_of(&d.max)),
+                );
+                fine.then_some(Dist::Triangular { min, mode, max })
+            }
+            ("lognormal", Some(mean), Some(sd), ..) => Some(Dist::Lognormal { mean, sd }),
+            ("exponential", Some(mean), ..) => Some(Dist::Exponential { mean }),
+            ("empirical", .., Some(values)) => Some(Dist::Empirical { values }),
+            _ => None,
+        }
     }
 
     /// A required number.
@@ -446,8 +732,10 @@ pub(super) fn validate(
     let devices = devices
         .into_iter()
         .map(|(mut d, pickup, place)| {
-            d.pickup_time = pickup.unwrap_or(robot.pickup_time);
-            d.place_time = place.unwrap_or(robot.place_time);
+            (d.pickup_time, d.pickup_dist) =
+                pickup.unwrap_or((robot.pickup_time, robot.pickup_dist.clone()));
+            (d.place_time, d.place_dist) =
+                place.unwrap_or((robot.place_time, robot.place_dist.clone()));
             d
         })
         .collect();
@@ -562,7 +850,7 @@ fn devices(
     root: Span,
     spans: &mut CellSpans,
     names: &mut HashMap<String, Defined>,
-) -> Vec<(Device, Option<f64>, Option<f64>)> {
+) -> Vec<(Device, Option<Timed>, Option<Timed>)> {
     let Some(list) = &raw.device else {
         v.missing(root, &["device"], "the cell");
         return Vec::new();
@@ -593,7 +881,7 @@ fn devices(
             .and_then(|p| v.vec3(p, "position", &what, Range::Coordinate));
         let tooling_time = match (kind, &d.tooling_time) {
             (Some(DeviceKind::Machine), t) => {
-                v.req_number(t, table, "tooling_time", &what, Range::Positive)
+                v.req_duration(t, table, "tooling_time", &what, Range::Positive)
             }
             (Some(k), Some(t)) => {
                 let diag = v
@@ -606,7 +894,7 @@ fn devices(
                 v.push(diag);
                 None
             }
-            (_, _) => Some(0.0),
+            (_, _) => Some((0.0, None)),
         };
         let start = match (kind, &d.start) {
             (_, None) => Some(StartMode::Place),
@@ -626,11 +914,11 @@ fn devices(
         let pickup = d
             .pickup_time
             .as_ref()
-            .map(|t| v.number(t, "pickup_time", &what, Range::NonNegative));
+            .map(|t| v.duration(t, "pickup_time", &what, Range::NonNegative));
         let place = d
             .place_time
             .as_ref()
-            .map(|t| v.number(t, "place_time", &what, Range::NonNegative));
+            .map(|t| v.duration(t, "place_time", &what, Range::NonNegative));
         let (bodies, body_spans) = bodies(v, &d.body, &what, false, table);
 
         let name_span = name.as_ref().map_or(table, |(_, s)| *s);
@@ -651,9 +939,12 @@ fn devices(
                 name: name.map(|(n, _)| n).unwrap_or_default(),
                 kind: kind.unwrap_or(DeviceKind::Machine),
                 position: position.unwrap_or([0.0; 3]),
-                tooling_time: tooling_time.unwrap_or(0.0),
+                tooling_time: tooling_time.as_ref().map_or(0.0, |t| t.0),
                 pickup_time: 0.0,
                 place_time: 0.0,
+                tooling_dist: tooling_time.and_then(|t| t.1),
+                pickup_dist: None,
+                place_dist: None,
                 start: start.unwrap_or_default(),
                 bodies,
             },
@@ -672,7 +963,7 @@ fn line_order(
     v: &mut V,
     order: &[(DeviceKind, Span)],
     list: Span,
-    devices: &[(Device, Option<f64>, Option<f64>)],
+    devices: &[(Device, Option<Timed>, Option<Timed>)],
 ) {
     let name = |i: usize| devices[i].0.name.as_str();
     for (kind, end) in [
@@ -1037,6 +1328,8 @@ fn robot(
         link_radius: 0.0,
         pickup_time: 0.0,
         place_time: 0.0,
+        pickup_dist: None,
+        place_dist: None,
         parking: String::new(),
         joints: Vec::new(),
         links: Vec::new(),
@@ -1061,18 +1354,18 @@ fn robot(
     robot.link_radius = v
         .req_number(&r.link_radius, table, "link_radius", what, Range::Length)
         .unwrap_or(0.0);
-    robot.pickup_time = v
-        .req_number(
+    (robot.pickup_time, robot.pickup_dist) = v
+        .req_duration(
             &r.pickup_time,
             table,
             "pickup_time",
             what,
             Range::NonNegative,
         )
-        .unwrap_or(0.0);
-    robot.place_time = v
-        .req_number(&r.place_time, table, "place_time", what, Range::NonNegative)
-        .unwrap_or(0.0);
+        .unwrap_or((0.0, None));
+    (robot.place_time, robot.place_dist) = v
+        .req_duration(&r.place_time, table, "place_time", what, Range::NonNegative)
+        .unwrap_or((0.0, None));
     if let Some(p) = v.required(&r.parking, table, "parking", what) {
         spans.parking = sp(p);
         robot.parking =
@@ -1284,7 +1577,7 @@ fn motion(
         let to = v
             .required(&o.to, table, "to", &what)
             .map(|n| known_position(v, n, &format!("{what} moves to"), known, all_known));
-        let time = v.req_number(&o.time, table, "time", &what, Range::NonNegative);
+        let time = v.req_duration(&o.time, table, "time", &what, Range::NonNegative);
         let holding = o.holding.as_ref().map(|h| *h.get_ref());
         if let (Some(Some(from)), Some(Some(to))) = (&from, &to) {
             let earlier = seen.entry((from.clone(), to.clone())).or_default();
@@ -1317,7 +1610,8 @@ fn motion(
             from: from.flatten().unwrap_or_default(),
             to: to.flatten().unwrap_or_default(),
             holding,
-            time: time.unwrap_or(0.0),
+            time: time.as_ref().map_or(0.0, |t| t.0),
+            time_dist: time.and_then(|t| t.1),
         });
     }
     motion

@@ -190,6 +190,30 @@ codes! {
     /// `CELL "file"` line in the program. The command exits with code 2.
     E0811 "no-cell" Error "no cell file for the program";
 
+    /// A duration's `dist` names no distribution torpl knows. The message
+    /// lists them: `normal`, `uniform`, `triangular`, `lognormal`,
+    /// `exponential` and `empirical`, and suggests the nearest.
+    E0812 "cell-unknown-distribution" Error "unknown distribution";
+
+    /// A distribution's parameter is out of its range or does not belong to
+    /// it: a negative `sd`, a `mean` or bound that is `nan` or infinite, a
+    /// negative bound or observed duration, the `mean` of a `lognormal` or
+    /// an `exponential` that is not greater than 0, a `mode` given to a
+    /// `normal`, or a nominal value outside the key's range (a machine's
+    /// tooling time must be greater than 0).
+    E0813 "cell-bad-distribution-parameter" Error "invalid distribution parameter";
+
+    /// A distribution's bounds are out of order: `min` above `max`, a
+    /// triangular `mode` outside [`min`, `max`], a normal `mean` outside its
+    /// truncation bounds, or a truncation window narrower than a tenth of the
+    /// normal's `sd` (almost every draw would be refused; such a window is a
+    /// `uniform` distribution).
+    E0814 "cell-distribution-bounds" Error "distribution bounds out of order";
+
+    /// An `empirical` distribution whose `values` list is empty: it has
+    /// nothing to sample.
+    E0815 "cell-empty-empirical" Error "empirical distribution without values";
+
     // ---- E1xxx: names and types -------------------------------------------------
 
     /// A device name that the cell does not define.

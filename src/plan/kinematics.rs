@@ -424,6 +424,8 @@ pub(crate) mod tests {
             link_radius: 0.04,
             pickup_time: 1.0,
             place_time: 1.0,
+            pickup_dist: None,
+            place_dist: None,
             parking: "parking".into(),
             joints: vec![
                 joint(-180.0, 180.0),
