@@ -27,7 +27,7 @@ use crate::devs::Atomic;
 use crate::diag::{Code as DiagCode, Diagnostic, FileId, Loc, Span};
 use crate::line::{
     DeviceEvent, DeviceKind, DeviceOp, DeviceState, LineView, Move, RobotInput, RobotModel,
-    RobotOutput, RobotTimes, device_start,
+    RobotOutput, RobotTimes, Stream, Variation, device_start,
 };
 use crate::plan::{MoveQuery, MoveTimeSource};
 use crate::syntax::ast::BinOp;
@@ -124,6 +124,8 @@ pub struct RobotState {
     /// counts, and how many have run at it.
     instant: (f64, u32),
     pub error: Option<RuntimeError>,
+    /// The robot's random stream, when its pickup, place or move times vary.
+    rng: Option<Box<Stream>>,
 }
 
 /// The interpreter: a compiled program and the line's times.
@@ -135,6 +137,11 @@ pub struct Interpreter<M> {
     pub(crate) tooling: Vec<f64>,
     pub(crate) pickup: Vec<f64>,
     pub(crate) place: Vec<f64>,
+    /// What varies in the line; the robot draws its own pickup, place and
+    /// overridden move times from it.
+    pub(crate) variation: Option<Variation>,
+    /// Per device: its tooling may take 0 s.
+    pub(crate) zero_tooling: Vec<bool>,
     pub(crate) moves: M,
     /// For MOVEs without MINIMIZE.
     pub(crate) criterion: Criterion,
@@ -392,7 +399,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
                         criterion: criterion.unwrap_or(self.criterion),
                     };
                     let duration = match self.moves.move_time(query) {
-                        Ok(t) => t.duration,
+                        Ok(t) => self.vary_move(s, &query).unwrap_or(t.duration),
                         Err(d) => {
                             // The planner points into the cell; show the MOVE too.
                             let at = Loc {
@@ -445,12 +452,13 @@ impl<M: MoveTimeSource> Interpreter<M> {
                     // A START that changes nothing (it accompanies a PLACE
                     // that started the device already) is no event.
                     if device_start(s.view.kind(d), s.view.state(d)) != s.view.state(d) {
+                        let op = self.op(s, DeviceEvent::Start, d as u32);
                         return self.begin(
                             s,
                             Pending {
                                 out: RobotOutput {
                                     moved: None,
-                                    op: Some(self.op(DeviceEvent::Start, d as u32)),
+                                    op: Some(op),
                                 },
                                 part: 0,
                                 span,
@@ -613,7 +621,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
         self.check_at(s, at, what, span)?;
         self.check_hand(s, hand, what, span)?;
         s.pc += 1;
-        let op = self.op(event, at);
+        let op = self.op(s, event, at);
         self.begin(
             s,
             Pending {
@@ -627,12 +635,28 @@ impl<M: MoveTimeSource> Interpreter<M> {
         )
     }
 
-    fn op(&self, event: DeviceEvent, device: u32) -> DeviceOp {
+    /// A draw of the overridden move time of `q` when it varies.
+    fn vary_move(&self, s: &mut RobotState, q: &MoveQuery) -> Option<f64> {
+        let v = self.variation.as_ref()?;
+        let sampler = v.moves.get(&(q.from, q.to, q.holding))?;
+        Some(sampler.sample(s.rng.as_mut()?))
+    }
+
+    fn op(&self, s: &mut RobotState, event: DeviceEvent, device: u32) -> DeviceOp {
         let j = device as usize;
-        let duration = match event {
-            DeviceEvent::Pickup => self.pickup[j],
-            DeviceEvent::Place => self.place[j],
-            DeviceEvent::Start => 0.0,
+        let (fixed, varies) = match (event, &self.variation) {
+            (DeviceEvent::Pickup, v) => (
+                self.pickup[j],
+                v.as_ref().and_then(|v| v.pickup[j].as_ref()),
+            ),
+            (DeviceEvent::Place, v) => {
+                (self.place[j], v.as_ref().and_then(|v| v.place[j].as_ref()))
+            }
+            (DeviceEvent::Start, _) => (0.0, None),
+        };
+        let duration = match (varies, s.rng.as_mut()) {
+            (Some(sampler), Some(rng)) => sampler.sample(rng),
+            _ => fixed,
         };
         DeviceOp {
             event,
@@ -645,7 +669,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
     /// pass its checks there; it then joins the move's time advance.
     fn merged_op(
         &self,
-        s: &RobotState,
+        s: &mut RobotState,
         to: u32,
         holding: Option<u32>,
     ) -> (Option<DeviceOp>, u32, Option<Span>) {
@@ -657,12 +681,12 @@ impl<M: MoveTimeSource> Interpreter<M> {
             Some(&Instr::Pickup { part, at, span })
                 if holding.is_none() && self.peek_pos(s, at) == Some(to) =>
             {
-                (Some(self.op(DeviceEvent::Pickup, to)), part, Some(span))
+                (Some(self.op(s, DeviceEvent::Pickup, to)), part, Some(span))
             }
             Some(&Instr::Place { part, on, span })
                 if holding == Some(part) && self.peek_pos(s, on) == Some(to) =>
             {
-                (Some(self.op(DeviceEvent::Place, to)), part, Some(span))
+                (Some(self.op(s, DeviceEvent::Place, to)), part, Some(span))
             }
             _ => none,
         }
@@ -724,7 +748,9 @@ impl<M: MoveTimeSource> Interpreter<M> {
         }
         // A device that finishes at this very instant (zero tooling time) must
         // be seen finished before the program decides.
-        if s.view.state(j) == DeviceState::Working && self.tooling[j] == 0.0 {
+        if s.view.state(j) == DeviceState::Working
+            && (self.tooling[j] == 0.0 || self.zero_tooling.get(j).copied().unwrap_or(false))
+        {
             s.phase = Phase::Run;
             s.sigma = 0.0;
         } else {
@@ -759,6 +785,11 @@ impl<M: MoveTimeSource> Interpreter<M> {
             waiting_since: 0.0,
             instant: (0.0, 0),
             error: None,
+            rng: self
+                .variation
+                .as_ref()
+                .filter(|v| v.robot_varies())
+                .map(|v| Box::new(v.stream(crate::line::sample::ROBOT_STREAM))),
         }
     }
 }

@@ -13,11 +13,12 @@
 pub mod compile;
 pub mod machine;
 
-use crate::cell::{Cell, Criterion, StartMode};
+use crate::cell::{Cell, Criterion, Dist, StartMode};
 use crate::check::LineNames;
 use crate::devs::Observer;
 use crate::diag::{Code, Diagnostic, FileId, Span};
-use crate::line::{self, LineComponent, LineSpec, Report, Stop};
+use crate::line::sample::BadDist;
+use crate::line::{self, LineComponent, LineSpec, Report, Sampler, Stop, Variation};
 use crate::plan::MoveTimeSource;
 use crate::syntax::Program;
 pub use machine::{Interpreter, Phase, RobotState, RuntimeError, Snapshot};
@@ -40,6 +41,45 @@ pub fn line_spec(cell: &Cell) -> LineSpec {
     spec
 }
 
+/// The line of `cell` with its variable times drawn from the streams of
+/// replication `replication` under `seed`; a cell whose times are all fixed
+/// gives [`line_spec`]'s line, whatever the seed.
+pub fn variable_line_spec(cell: &Cell, seed: u64, replication: u64) -> Result<LineSpec, BadDist> {
+    let mut spec = line_spec(cell);
+    if !cell.varies() {
+        return Ok(spec);
+    }
+    let samplers = |f: &dyn Fn(&crate::cell::Device) -> Option<&Dist>| {
+        cell.devices
+            .iter()
+            .map(|d| f(d).map(Sampler::new).transpose())
+            .collect::<Result<Vec<_>, _>>()
+    };
+    let positions: Vec<&str> = cell.position_names().collect();
+    let index = |n: &str| positions.iter().position(|p| *p == n);
+    let mut moves = rustc_hash::FxHashMap::default();
+    for o in &cell.motion.overrides {
+        let (Some(d), Some(from), Some(to)) = (&o.time_dist, index(&o.from), index(&o.to)) else {
+            continue;
+        };
+        let sampler = Sampler::new(d)?;
+        for holding in [false, true] {
+            if o.holding.is_none_or(|h| h == holding) {
+                moves.insert((from, to, holding), sampler.clone());
+            }
+        }
+    }
+    spec.variation = Some(Variation {
+        seed,
+        replication,
+        tooling: samplers(&|d| d.tooling_dist.as_ref())?,
+        pickup: samplers(&|d| d.pickup_dist.as_ref())?,
+        place: samplers(&|d| d.place_dist.as_ref())?,
+        moves,
+    });
+    Ok(spec)
+}
+
 /// The interpreter of `program` (which passed [`crate::check::check`] against
 /// `cell`) on `cell`'s line, with move times from `moves` and `criterion` for
 /// the MOVEs without MINIMIZE. The robot starts at the cell's parking
@@ -51,21 +91,26 @@ pub fn interpreter<M: MoveTimeSource>(
     moves: M,
     criterion: Criterion,
 ) -> Result<Interpreter<M>, Box<Diagnostic>> {
+    interpreter_on(file, program, cell, &line_spec(cell), moves, criterion)
+}
+
+/// As [`interpreter`], on the line `spec` of `cell` (one of
+/// [`variable_line_spec`]'s, whose robot times vary).
+pub fn interpreter_on<M: MoveTimeSource>(
+    file: FileId,
+    program: &Program,
+    cell: &Cell,
+    spec: &LineSpec,
+    moves: M,
+    criterion: Criterion,
+) -> Result<Interpreter<M>, Box<Diagnostic>> {
     let names = LineNames::from(cell);
     let start = cell
         .position_names()
         .position(|n| n == cell.robot.parking)
         .unwrap_or(0);
     moves.restart();
-    Interpreter::new(
-        file,
-        program,
-        &names,
-        &line_spec(cell),
-        moves,
-        criterion,
-        start,
-    )
+    Interpreter::new(file, program, &names, spec, moves, criterion, start)
 }
 
 impl<M: MoveTimeSource> Interpreter<M> {
@@ -95,6 +140,17 @@ impl<M: MoveTimeSource> Interpreter<M> {
             tooling: spec.tooling.clone(),
             pickup: spec.pickup.clone(),
             place: spec.place.clone(),
+            variation: spec.variation.clone(),
+            zero_tooling: spec
+                .variation
+                .as_ref()
+                .map(|v| {
+                    v.tooling
+                        .iter()
+                        .map(|t| t.as_ref().is_some_and(|t| t.may_be_zero()))
+                        .collect()
+                })
+                .unwrap_or_default(),
             moves,
             criterion,
             start: start.min(position_names.len().saturating_sub(1)) as u32,

@@ -5,6 +5,7 @@
 //! verifier calls: [`device_place`], [`device_pickup`], [`device_start`],
 //! [`device_ext`] (eq. 18-20), [`device_int`] (eq. 17), [`device_ta`] (eq. 21).
 
+use super::sample::{Sampler, Stream};
 use crate::devs::Atomic;
 use std::fmt;
 
@@ -197,11 +198,28 @@ pub fn device_ta(s: DeviceState, tooling: f64) -> f64 {
 }
 
 /// The DEVS model of device M_i (eq. 15).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct DeviceModel {
     pub kind: DeviceKind,
-    /// τ_i, seconds.
+    /// τ_i, seconds (its nominal value when it varies).
     pub tooling: f64,
+    /// When τ_i varies: its sampler and the device's stream to start from.
+    /// Each tooling draws its own τ_i as the device enters C (WORKING); the
+    /// state machine of eq. 15-21 is the same, only t_a(C) differs per part.
+    /// Boxed: the line's components share one enum.
+    pub varies: Option<Box<(Sampler, Stream)>>,
+}
+
+impl DeviceModel {
+    /// t_a of state `next`, entered now: a fresh draw of τ_i for C when the
+    /// tooling time varies.
+    #[inline]
+    fn ta_entering(&self, next: DeviceState, rng: &mut Option<Box<Stream>>) -> f64 {
+        match (next, &self.varies, rng) {
+            (DeviceState::Working, Some(v), Some(rng)) => v.0.sample(rng),
+            _ => device_ta(next, self.tooling),
+        }
+    }
 }
 
 /// Where a device's model is: up in a device state, or failed.
@@ -217,10 +235,13 @@ pub enum DevicePhase {
 /// The device model's state: its phase and σ, the time left to its next
 /// internal transition. σ is kept so that an event that changes nothing (a
 /// START on a working machine) leaves the tooling's end where it was.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct DeviceModelState {
     pub phase: DevicePhase,
     pub sigma: f64,
+    /// The device's random stream, when its tooling time varies (boxed: the
+    /// line's component states share one enum).
+    pub rng: Option<Box<Stream>>,
 }
 
 /// What a device emits: it finished tooling (C → B), or it failed.
@@ -239,6 +260,7 @@ impl Atomic for DeviceModel {
         DeviceModelState {
             phase: DevicePhase::Up(initial_state(self.kind)),
             sigma: f64::INFINITY,
+            rng: self.varies.as_ref().map(|v| Box::new(v.1.clone())),
         }
     }
 
@@ -248,7 +270,7 @@ impl Atomic for DeviceModel {
             DevicePhase::Up(d) => {
                 let next = device_int(d);
                 s.phase = DevicePhase::Up(next);
-                s.sigma = device_ta(next, self.tooling);
+                s.sigma = self.ta_entering(next, &mut s.rng);
             }
             DevicePhase::Failing(f) | DevicePhase::Failed(f) => {
                 s.phase = DevicePhase::Failed(f);
@@ -264,7 +286,7 @@ impl Atomic for DeviceModel {
                 Ok(next) if next == d => s.sigma -= elapsed,
                 Ok(next) => {
                     s.phase = DevicePhase::Up(next);
-                    s.sigma = device_ta(next, self.tooling);
+                    s.sigma = self.ta_entering(next, &mut s.rng);
                 }
                 Err(f) => {
                     s.phase = DevicePhase::Failing(f);

@@ -682,6 +682,10 @@ pub struct Report {
     pub transitions: u64,
     pub end: End,
     pub failure: Option<FailureReport>,
+    /// Deliveries in the cycle-time window (after the warm-up's mark); not
+    /// in the JSON report, whose fields TORPL.md section 5 fixes.
+    #[serde(skip)]
+    pub steady_deliveries: u64,
     /// The delivery intervals of the cycle-time window repeat with this
     /// period; `None` when none of at most [`MAX_PERIOD`] parts was seen
     /// twice over.
@@ -760,9 +764,16 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
         Stop::Parts(p) => (
             Some(p),
             f64::INFINITY,
-            CycleRule::AfterDelivery((p / 2).max(1)),
+            CycleRule::AfterDelivery(spec.warmup_parts.unwrap_or((p / 2).max(1))),
         ),
-        Stop::Horizon(h) => (None, h.max(0.0), CycleRule::FromTime(h.max(0.0) / 2.0)),
+        Stop::Horizon(h) => (
+            None,
+            h.max(0.0),
+            match spec.warmup_parts {
+                Some(w) => CycleRule::AfterDelivery(w),
+                None => CycleRule::FromTime(h.max(0.0) / 2.0),
+            },
+        ),
     };
     let mut b = CoupledBuilder::new();
     for (j, &kind) in kinds.iter().enumerate() {
@@ -771,6 +782,10 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
             LineComponent::Device(DeviceModel {
                 kind,
                 tooling: spec.tooling[j],
+                varies: spec.variation.as_ref().and_then(|v| {
+                    let sampler = v.tooling.get(j)?.clone()?;
+                    Some(Box::new((sampler, v.stream(j as u64))))
+                }),
             }),
         );
     }
@@ -1006,6 +1021,7 @@ fn report(
         end,
         failure,
         cycle_period,
+        steady_deliveries: ts.cycle_mark.map_or(0, |(m, _)| d.saturating_sub(m)),
     }
 }
 

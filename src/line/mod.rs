@@ -11,6 +11,8 @@
 //!   source of move times τ_m.
 //! - [`robot`]: the interface any robot model implements to serve the line
 //!   (the generator here; later a robot driven by a TORPL program).
+//! - [`sample`]: variable durations: samplers of the cell's distributions,
+//!   and the random streams of a replication.
 //! - [`generator`]: the paper's robot model (eq. 25-33) with the acceptor's
 //!   set (eq. 22-24).
 //! - [`frame`]: the coupled model of devices, robot, transducer and acceptor,
@@ -25,6 +27,7 @@ pub mod device;
 pub mod frame;
 pub mod generator;
 pub mod robot;
+pub mod sample;
 pub mod spec;
 
 pub use device::{
@@ -39,4 +42,5 @@ pub use frame::{
 };
 pub use generator::{Generator, GeneratorPhase, GeneratorState, acceptor_set, nearest};
 pub use robot::{DeviceOp, Move, RobotInput, RobotModel, RobotOutput, RobotTimes};
+pub use sample::{Sampler, Stream, Variation};
 pub use spec::{LineSpec, MoveMatrix, MoveTimes, SpecError};

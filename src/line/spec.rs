@@ -3,6 +3,7 @@
 //! cell file, which maps onto it.
 
 use super::device::{DeviceKind, StartMode};
+use super::sample::Variation;
 use std::fmt;
 
 /// A line M_0..M_F with the times of eq. 21 and 29-30, in seconds. Device 0 is
@@ -18,6 +19,14 @@ pub struct LineSpec {
     /// Each device's start mode; empty means [`StartMode::Place`] for all.
     /// The feeder's and the output's are not used.
     pub start: Vec<StartMode>,
+    /// What varies, and the streams to draw from; `None`: every time is as
+    /// above (the paper's deterministic line). The times above are then the
+    /// nominal ones.
+    pub variation: Option<Variation>,
+    /// The experimental frame's warm-up: the cycle-time window starts after
+    /// this many deliveries; `None`: after the run's first half (see
+    /// [`super::Report::cycle_time`]).
+    pub warmup_parts: Option<u64>,
 }
 
 /// Why a line description or a move-time source cannot be simulated.
@@ -108,6 +117,8 @@ impl LineSpec {
             pickup,
             place,
             start: Vec::new(),
+            variation: None,
+            warmup_parts: None,
         }
     }
 

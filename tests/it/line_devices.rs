@@ -115,6 +115,7 @@ fn the_device_model_tools_for_tau_and_reports_completion() {
     let m = DeviceModel {
         kind: DeviceKind::Machine(StartMode::Place),
         tooling: 5.0,
+        varies: None,
     };
     let s0 = m.initial_state();
     assert_eq!(m.ta(&s0), f64::INFINITY);
@@ -131,10 +132,47 @@ fn the_device_model_tools_for_tau_and_reports_completion() {
         s3,
         DeviceModelState {
             phase: DevicePhase::Up(Ready),
-            sigma: f64::INFINITY
+            sigma: f64::INFINITY,
+            rng: None,
         }
     );
     assert_eq!(m.lambda(&s3), None);
+}
+
+/// A variable tooling time: each part entering C draws its own τ from the
+/// device's stream, inside the distribution's support; the states are the
+/// deterministic ones.
+#[test]
+fn a_variable_device_draws_a_tooling_time_per_part() {
+    use torpl::cell::Dist;
+    use torpl::line::Sampler;
+    let sampler = Sampler::new(&Dist::Uniform {
+        min: 10.0,
+        max: 20.0,
+    })
+    .expect("a valid distribution");
+    let m = DeviceModel {
+        kind: DeviceKind::Machine(StartMode::Place),
+        tooling: 15.0,
+        varies: Some(Box::new((sampler, torpl::line::sample::stream(3, 0, 1)))),
+    };
+    let mut s = m.initial_state();
+    let mut taus = Vec::new();
+    for _ in 0..5 {
+        s = m.next_ext(&s, 0.0, &Place);
+        assert_eq!(s.phase, DevicePhase::Up(Working));
+        taus.push(m.ta(&s));
+        s = m.next_int(&s);
+        assert_eq!(s.phase, DevicePhase::Up(Ready));
+        assert_eq!(m.ta(&s), f64::INFINITY);
+        s = m.next_ext(&s, 0.0, &Pickup);
+    }
+    assert!(taus.iter().all(|t| (10.0..=20.0).contains(t)), "{taus:?}");
+    assert!(taus.windows(2).any(|w| w[0] != w[1]), "{taus:?}");
+    // The same stream draws the same times.
+    let mut again = m.initial_state();
+    again = m.next_ext(&again, 0.0, &Place);
+    assert_eq!(m.ta(&again), taus[0]);
 }
 
 #[test]
@@ -142,6 +180,7 @@ fn a_failure_is_reported_after_zero_seconds_then_the_device_stays_failed() {
     let m = DeviceModel {
         kind: DeviceKind::Machine(StartMode::Place),
         tooling: 5.0,
+        varies: None,
     };
     let working = m.next_ext(&m.initial_state(), 0.0, &Place);
     let failing = m.next_ext(&working, 1.0, &Place);
