@@ -63,6 +63,9 @@ fn torpl_run(parts: u64) -> u64 {
         window: None,
         no_parts: false,
         cache: None,
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     });
     r.report.map_or(0, |r| r.details_completed)
 }

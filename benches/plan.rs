@@ -167,6 +167,9 @@ fn bench(c: &mut Criterion) {
             window: None,
             no_parts: false,
             cache: cache.map(std::path::Path::to_path_buf),
+            replications: 1,
+            seed: None,
+            warmup_parts: None,
         });
         assert!(r.diagnostics.is_empty(), "the example runs");
         r.plans_made

@@ -23,6 +23,9 @@ fn run(parts: u64, report: Option<PathBuf>, cache: &Path) -> u64 {
         window: None,
         no_parts: false,
         cache: Some(cache.to_path_buf()),
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     });
     r.report.map_or(0, |r| r.details_completed)
 }

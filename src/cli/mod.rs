@@ -97,6 +97,16 @@ enum Command {
         /// (`TORPL_CACHE_DIR`, else `$XDG_CACHE_HOME/torpl`, else `~/.cache/torpl`).
         #[arg(long)]
         no_cache: bool,
+        /// Run R independent replications in parallel and report each statistic's mean
+        /// with its 95% confidence interval.
+        #[arg(long, value_name = "R", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100_000), conflicts_with_all = ["trace", "report"])]
+        replications: u64,
+        /// The seed of the variable times [default: 1992].
+        #[arg(long, value_name = "S")]
+        seed: Option<u64>,
+        /// The steady state starts after this many deliveries [default: half the details].
+        #[arg(long, value_name = "W")]
+        warmup_parts: Option<u64>,
     },
     /// Emit a complete, commented program for the cell's line: the paper's scan loop,
     /// the generator's nearest policy, or the optimal 1-unit cyclic schedule.
@@ -284,6 +294,9 @@ pub fn main() -> ExitCode {
             window,
             no_parts,
             no_cache,
+            replications,
+            seed,
+            warmup_parts,
         } => {
             let stop = match horizon {
                 Some(h) => line::Stop::Horizon(h),
@@ -299,6 +312,9 @@ pub fn main() -> ExitCode {
                 window,
                 no_parts,
                 cache: cache_dir(no_cache),
+                replications,
+                seed,
+                warmup_parts,
             };
             run::run(&args, format)
         }

@@ -18,6 +18,7 @@ use crate::report::html::MoveSection;
 use crate::report::html::motion::MoveFigures;
 use crate::report::html::topview::TopView;
 use crate::report::parts::PartLog;
+use crate::report::replications::Replicated;
 use crate::report::timeline::{Recorder, Window};
 use crate::report::trace::Trace;
 use crate::report::{RunEnd, RunReport};
@@ -41,7 +42,17 @@ pub struct RunArgs {
     pub no_parts: bool,
     /// The plan cache's directory; none: every move is planned afresh.
     pub cache: Option<PathBuf>,
+    /// `--replications R` (1: one run, reported as without the option).
+    pub replications: u64,
+    /// `--seed S`, else [`DEFAULT_SEED`].
+    pub seed: Option<u64>,
+    /// `--warmup-parts W`: the cycle-time window starts after delivery W.
+    pub warmup_parts: Option<u64>,
 }
+
+/// The seed of the variable times when `--seed` is not given: fixed, so two
+/// runs agree (the year of the paper).
+pub const DEFAULT_SEED: u64 = 1992;
 
 /// What `torpl run` did, without printing.
 pub struct RunResult {
@@ -51,6 +62,11 @@ pub struct RunResult {
     pub outcome: Outcome,
     /// Searches and motions planned (not answered by the plan cache).
     pub plans_made: u64,
+    /// With `--replications R` for R > 1: the statistics over them (and no
+    /// `report`).
+    pub replicated: Option<Replicated>,
+    /// The seed the variable times were drawn with, when the cell has some.
+    pub seed: Option<u64>,
 }
 
 pub fn run(args: &RunArgs, format: Format) -> Outcome {
@@ -61,6 +77,12 @@ pub fn run(args: &RunArgs, format: Format) -> Outcome {
             print_diagnostics(&r.files, &r.diagnostics, Format::Human);
             if let Some(report) = &r.report {
                 super::out(&report.human());
+                if let Some(seed) = r.seed {
+                    super::out(&format!("variable times drawn with seed {seed}\n"));
+                }
+            }
+            if let Some(rep) = &r.replicated {
+                super::out(&rep.human());
             }
         }
     }
@@ -75,11 +97,17 @@ pub fn json(r: &RunResult) -> String {
     struct Out<'a> {
         #[serde(flatten)]
         report: Option<&'a RunReport>,
+        #[serde(flatten)]
+        replicated: Option<&'a Replicated>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        seed: Option<u64>,
         diagnostics: serde_json::Value,
     }
     let mut all = render::json_value(&r.files, &r.diagnostics);
     let out = Out {
         report: r.report.as_ref(),
+        replicated: r.replicated.as_ref(),
+        seed: r.seed.filter(|_| r.replicated.is_none()),
         diagnostics: all["diagnostics"].take(),
     };
     // Plain data (numbers, strings, lists) always serialises.
@@ -96,6 +124,8 @@ pub fn execute(args: &RunArgs) -> RunResult {
         report: None,
         outcome,
         plans_made: 0,
+        replicated: None,
+        seed: None,
     };
     let loaded = match load_program(&mut files, &args.file) {
         Ok(l) => l,
@@ -137,24 +167,81 @@ pub fn execute(args: &RunArgs) -> RunResult {
     // run whose every move is overridden searches nothing.
     let cache = crate::driver::cache::open(args.cache.as_deref());
     let moves = PlannedMoves::with_cache(&cell, cell_file, cache.clone());
-    let interp =
-        match interp::interpreter(loaded.file, &loaded.parse.program, &cell, &moves, criterion) {
-            Ok(i) => i,
+    let varies = cell.varies();
+    let seed = args.seed.unwrap_or(DEFAULT_SEED);
+    let mut spec = match interp::variable_line_spec(&cell, seed, 0) {
+        Ok(s) => s,
+        Err(e) => {
+            diagnostics.push(unsimulable(loaded.file, &e));
+            return done(files, diagnostics, Outcome::BadInput);
+        }
+    };
+    spec.warmup_parts = args.warmup_parts;
+    if args.replications > 1 {
+        let program_name = program_name_of(&args.file, &loaded.parse.program);
+        let r = replicate(
+            &Experiment {
+                file: loaded.file,
+                program: &loaded.parse.program,
+                cell: &cell,
+                cell_file,
+                cache: cache.clone(),
+                criterion,
+                stop: args.stop,
+                seed,
+                warmup_parts: args.warmup_parts,
+            },
+            args.replications,
+        );
+        return match r {
+            Ok(reports) => {
+                let names: Vec<String> = cell.devices.iter().map(|d| d.name.clone()).collect();
+                let warmup = args.warmup_parts.or(match args.stop {
+                    Stop::Parts(p) => Some((p / 2).max(1)),
+                    Stop::Horizon(_) => None,
+                });
+                let rep = Replicated::of(
+                    program_name,
+                    cell.name.clone(),
+                    seed,
+                    warmup,
+                    &names,
+                    &reports,
+                );
+                diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
+                RunResult {
+                    files,
+                    diagnostics,
+                    report: None,
+                    outcome: Outcome::Ok,
+                    plans_made: 0,
+                    replicated: Some(rep),
+                    seed: Some(seed),
+                }
+            }
             Err(d) => {
                 diagnostics.push(*d);
-                return done(files, diagnostics, Outcome::ProgramErrors);
+                done(files, diagnostics, Outcome::ProgramErrors)
             }
         };
-    let spec = interp::line_spec(&cell);
+    }
+    let interp = match interp::interpreter_on(
+        loaded.file,
+        &loaded.parse.program,
+        &cell,
+        &spec,
+        &moves,
+        criterion,
+    ) {
+        Ok(i) => i,
+        Err(d) => {
+            diagnostics.push(*d);
+            return done(files, diagnostics, Outcome::ProgramErrors);
+        }
+    };
     let positions: Vec<String> = cell.position_names().map(str::to_string).collect();
     let parts: Vec<String> = cell.parts.iter().map(|p| p.name.clone()).collect();
-    let program_name = loaded
-        .parse
-        .program
-        .name
-        .as_ref()
-        .map(|n| n.text.to_string())
-        .unwrap_or_else(|| stem(&args.file));
+    let program_name = program_name_of(&args.file, &loaded.parse.program);
     let trace = match &args.trace {
         None => None,
         Some(trace_path) => match std::fs::File::create(trace_path) {
@@ -281,7 +368,72 @@ pub fn execute(args: &RunArgs) -> RunResult {
         report: Some(report),
         outcome,
         plans_made,
+        replicated: None,
+        seed: varies.then_some(seed),
     }
+}
+
+/// The program's name, else its file's stem.
+fn program_name_of(file: &Path, program: &crate::syntax::Program) -> String {
+    program
+        .name
+        .as_ref()
+        .map(|n| n.text.to_string())
+        .unwrap_or_else(|| stem(file))
+}
+
+/// What every replication shares.
+pub struct Experiment<'a> {
+    pub file: crate::diag::FileId,
+    pub program: &'a crate::syntax::Program,
+    pub cell: &'a crate::cell::Cell,
+    pub cell_file: crate::diag::FileId,
+    pub cache: Option<std::sync::Arc<crate::plan::cache::PlanCache>>,
+    pub criterion: Criterion,
+    pub stop: Stop,
+    pub seed: u64,
+    pub warmup_parts: Option<u64>,
+}
+
+/// Runs replications 0..r in parallel (rayon) and returns their reports in
+/// replication order. Replication i draws from the streams of (seed, i)
+/// alone, and each worker thread plans moves with its own planner, restarted
+/// for each replication: the reports do not depend on the thread count. The
+/// first replication (in order) that ends in a program error gives the error.
+pub fn replicate(e: &Experiment, r: u64) -> Result<Vec<crate::line::Report>, Box<Diagnostic>> {
+    use rayon::prelude::*;
+    let results: Vec<Result<crate::line::Report, Box<Diagnostic>>> = (0..r)
+        .into_par_iter()
+        .map_init(
+            || PlannedMoves::with_cache(e.cell, e.cell_file, e.cache.clone()),
+            |moves, i| {
+                let mut spec = interp::variable_line_spec(e.cell, e.seed, i)
+                    .map_err(|err| Box::new(unsimulable(e.file, &err)))?;
+                spec.warmup_parts = e.warmup_parts;
+                let interp =
+                    interp::interpreter_on(e.file, e.program, e.cell, &spec, &*moves, e.criterion)?;
+                let o = interp::run(interp, &spec, e.stop, ())
+                    .map_err(|err| Box::new(unsimulable(e.file, &err)))?;
+                match o.ending {
+                    Ending::Error(d) => Err(Box::new(
+                        d.note(format!("in replication {i} of seed {}", e.seed)),
+                    )),
+                    Ending::Frame | Ending::Halted(_) => Ok(o.report),
+                }
+            },
+        )
+        .collect();
+    results.into_iter().collect()
+}
+
+/// A validated cell always gives a simulable line: say so if it ever does not.
+fn unsimulable(file: crate::diag::FileId, e: &dyn std::fmt::Display) -> Diagnostic {
+    Diagnostic::new(
+        Code::E0803,
+        file,
+        Span::new(0, 0),
+        format!("the cell's line cannot be simulated: {e}"),
+    )
 }
 
 fn stem(path: &Path) -> String {

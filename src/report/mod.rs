@@ -5,6 +5,7 @@
 pub mod bottleneck;
 pub mod html;
 pub mod parts;
+pub mod replications;
 pub mod timeline;
 pub mod trace;
 

@@ -127,6 +127,9 @@ fn chromium_renders_every_figure_of_the_run_report() {
         window: None,
         no_parts: false,
         cache: None,
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);
     let url = format!("file://{}", page.display());

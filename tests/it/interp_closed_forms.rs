@@ -141,6 +141,9 @@ fn example(path: &str, stop: Stop) -> RunReport {
         window: None,
         no_parts: false,
         cache: None,
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     });
     assert!(r.diagnostics.is_empty(), "{path}: {:?}", r.diagnostics);
     assert_eq!(r.outcome, Outcome::Ok);

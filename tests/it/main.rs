@@ -27,4 +27,5 @@ mod syntax_props;
 mod synth;
 mod tidy;
 mod trajectory;
+mod variability;
 mod verify;

@@ -35,6 +35,9 @@ fn run_with(cell: &Path, cache: Option<&Path>) -> RunResult {
         window: None,
         no_parts: false,
         cache: cache.map(Path::to_path_buf),
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     })
 }
 

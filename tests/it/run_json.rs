@@ -29,6 +29,9 @@ fn args(parts: u64) -> RunArgs {
         window: None,
         no_parts: false,
         cache: None,
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     }
 }
 

@@ -21,6 +21,9 @@ fn page(stop: Stop, window: Option<(f64, f64)>, name: &str) -> (String, torpl::r
         window,
         no_parts: false,
         cache: None,
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);
     let html = std::fs::read_to_string(&path).expect("the page was written");

@@ -20,6 +20,9 @@ fn the_trace_has_every_delivery_and_device_change_in_time_order() {
         window: None,
         no_parts: false,
         cache: None,
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     });
     assert_eq!(r.outcome, Outcome::Ok);
     let text = std::fs::read_to_string(&path).expect("the trace was written");
@@ -76,6 +79,9 @@ fn the_json_report_has_every_key_of_the_contract() {
         window: None,
         no_parts: false,
         cache: None,
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     });
     let v: serde_json::Value =
         serde_json::from_str(&torpl::cli::run::json(&r)).expect("one JSON object");

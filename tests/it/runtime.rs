@@ -44,6 +44,9 @@ fn every_runtime_error_program_stops_with_its_code_and_matches_its_snapshot() {
             window: None,
             no_parts: false,
             cache: None,
+            replications: 1,
+            seed: None,
+            warmup_parts: None,
         });
         let codes: Vec<&str> = r.diagnostics.iter().map(|d| d.code.as_str()).collect();
         assert_eq!(codes, [code], "{}: the one diagnostic", path.display());
@@ -81,6 +84,9 @@ fn a_program_without_a_cell_is_bad_input() {
         window: None,
         no_parts: false,
         cache: None,
+        replications: 1,
+        seed: None,
+        warmup_parts: None,
     });
     assert_eq!(r.outcome, Outcome::BadInput);
     assert_eq!(r.diagnostics[0].code.as_str(), "E0811");

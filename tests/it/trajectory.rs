@@ -189,6 +189,9 @@ fn torpl_run_times_planned_moves_by_either_criterion() {
             window: None,
             no_parts: false,
             cache: None,
+            replications: 1,
+            seed: None,
+            warmup_parts: None,
         });
         assert_eq!(r.outcome, Outcome::Ok, "{:?}", r.diagnostics);
         r.report.expect("a report")

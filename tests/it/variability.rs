@@ -1,0 +1,147 @@
+//! Variable times and replications (issue 15): a one-machine, machine-bound
+//! line whose tooling time is normal, run as `torpl run --replications`:
+//! its confidence interval covers the closed form, the bytes are the same
+//! whatever the thread count, the same seed gives the same bytes and another
+//! seed other figures.
+
+use torpl::cli::Outcome;
+use torpl::cli::run::{RunArgs, execute, json};
+use torpl::line::Stop;
+
+const PROGRAM: &str = "tests/variability/one_machine.torpl";
+
+fn args(replications: u64, seed: Option<u64>, details: u64) -> RunArgs {
+    RunArgs {
+        file: PROGRAM.into(),
+        cell: None,
+        stop: Stop::Parts(details),
+        criterion: None,
+        trace: None,
+        report: None,
+        window: None,
+        no_parts: true,
+        cache: None,
+        replications,
+        seed,
+        warmup_parts: None,
+    }
+}
+
+/// The JSON report of the run, on a rayon pool of `threads` threads.
+fn run_json(a: &RunArgs, threads: usize) -> String {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool");
+    let r = pool.install(|| execute(a));
+    assert_eq!(r.outcome, Outcome::Ok, "{:?}", r.diagnostics);
+    json(&r)
+}
+
+/// The robot's fixed work per cycle on this line: from the output back to
+/// the feeder (1 s), pickup (1 s), to the machine (1 s), place (1 s), and,
+/// once the machine is done, pickup (1 s), to the output (1 s), place (1 s).
+const ROBOT_WORK: f64 = 7.0;
+
+#[test]
+fn the_interval_of_50_replications_covers_mean_tooling_plus_the_robots_work() {
+    let out: serde_json::Value =
+        serde_json::from_str(&run_json(&args(50, None, 200), 2)).expect("JSON");
+    assert_eq!(out["replications"], 50);
+    assert_eq!(out["seed"], 1992);
+    let ct = &out["cycle_time"];
+    let (lo, hi) = (
+        ct["ci95"][0].as_f64().expect("lo"),
+        ct["ci95"][1].as_f64().expect("hi"),
+    );
+    // Normal(60, 4) truncated at 0 has mean 60 (the cut lies 15 sd away).
+    let want = 60.0 + ROBOT_WORK;
+    assert!(lo <= want && want <= hi, "[{lo}, {hi}] misses {want}");
+    // Each replication averages 100 intervals of sd 4: the mean's interval
+    // over 50 of them is about ±2.01 · 0.4 / √50 = ±0.11 s wide.
+    assert!(hi - lo < 0.5 && hi - lo > 0.05, "[{lo}, {hi}]");
+    let sd = ct["sd"].as_f64().expect("sd");
+    assert!((0.2..0.8).contains(&sd), "sd {sd}");
+}
+
+#[test]
+fn the_bytes_do_not_depend_on_the_thread_count() {
+    let a = args(8, Some(5), 60);
+    let one = run_json(&a, 1);
+    assert_eq!(one, run_json(&a, 2));
+    assert_eq!(one, run_json(&a, 3));
+}
+
+#[test]
+fn the_same_seed_gives_the_same_bytes_another_seed_other_figures() {
+    let a = run_json(&args(4, Some(11), 60), 2);
+    assert_eq!(a, run_json(&args(4, Some(11), 60), 2));
+    let b = run_json(&args(4, Some(12), 60), 2);
+    assert_ne!(a, b);
+    // One run of a variable cell: its seed is printed and sets the figures.
+    let one = run_json(&args(1, Some(11), 60), 1);
+    let again = run_json(&args(1, Some(11), 60), 1);
+    let other = run_json(&args(1, Some(12), 60), 1);
+    assert_eq!(one, again);
+    assert_ne!(one, other);
+    let v: serde_json::Value = serde_json::from_str(&one).expect("JSON");
+    assert_eq!(v["seed"], 11);
+    let c = v["cycle_time"].as_f64().expect("a cycle time");
+    assert!((c - 67.0).abs() < 2.0, "{c}");
+}
+
+#[test]
+fn a_short_run_warns_that_its_interval_means_little() {
+    let r = execute(&args(3, None, 20));
+    let rep = r.replicated.expect("replications");
+    assert_eq!(rep.min_steady_deliveries, 10);
+    assert!(rep.human().contains("fewer than 30"), "{}", rep.human());
+    let long = execute(&args(2, None, 200))
+        .replicated
+        .expect("replications");
+    assert!(!long.human().contains("warning"), "{}", long.human());
+}
+
+const VARIABLE_CELL: &str = "programs/mill-lathe/mill-lathe-variable.cell.toml";
+
+/// Differential: every mill-lathe program that `torpl check` proves safe on
+/// the variable cell runs 200 replications (200 streams of draws) without a
+/// runtime error, as the proof for every timing promises.
+#[test]
+fn every_proved_program_runs_clean_under_200_streams_of_the_variable_cell() {
+    let mut programs: Vec<_> = std::fs::read_dir("programs/mill-lathe")
+        .expect("the example programs")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "torpl"))
+        .collect();
+    programs.sort();
+    let mut proved = 0;
+    for program in &programs {
+        let (_, diagnostics, outcome) = torpl::driver::check::check_files(
+            std::slice::from_ref(program),
+            Some(std::path::Path::new(VARIABLE_CELL)),
+        );
+        if outcome != Outcome::Ok || !diagnostics.is_empty() {
+            continue;
+        }
+        proved += 1;
+        let r = execute(&RunArgs {
+            file: program.clone(),
+            cell: Some(VARIABLE_CELL.into()),
+            stop: Stop::Parts(12),
+            no_parts: true,
+            ..args(200, None, 12)
+        });
+        assert_eq!(
+            r.outcome,
+            Outcome::Ok,
+            "{}: {:?}",
+            program.display(),
+            r.diagnostics
+        );
+        let rep = r.replicated.expect("replications");
+        assert_eq!(rep.replications, 200);
+        assert!(rep.cycle_time.is_some(), "{}", program.display());
+    }
+    assert!(proved >= 3, "only {proved} programs proved safe");
+}
