@@ -118,7 +118,27 @@ pub struct Device {
     /// The distribution of τ_p at this device when it varies.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub place_dist: Option<Dist>,
+    /// A machine's breakdowns, if it has any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<Breakdown>,
     pub bodies: Vec<Body>,
+}
+
+/// A machine's breakdowns (issue 15): operation-dependent, its time to
+/// failure counts only while it is WORKING, and a failure lengthens the
+/// tooling under way by the repair time.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Breakdown {
+    /// The mean WORKING time between failures (s).
+    pub mtbf: f64,
+    /// The WORKING time to the next failure: exponential with mean `mtbf`
+    /// when `mtbf` is a number, else the distribution given.
+    pub time_to_failure: Dist,
+    /// The mean repair time (s).
+    pub mttr: f64,
+    /// The repair time's distribution; `None`: always `mttr`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub repair: Option<Dist>,
 }
 
 /// An extra named position, such as `parking`.
@@ -338,10 +358,12 @@ pub struct Cell {
 impl Cell {
     /// True when some duration of the cell is a distribution.
     pub fn varies(&self) -> bool {
-        self.devices
-            .iter()
-            .any(|d| d.tooling_dist.is_some() || d.pickup_dist.is_some() || d.place_dist.is_some())
-            || self.motion.overrides.iter().any(|o| o.time_dist.is_some())
+        self.devices.iter().any(|d| {
+            d.tooling_dist.is_some()
+                || d.pickup_dist.is_some()
+                || d.place_dist.is_some()
+                || d.failure.is_some()
+        }) || self.motion.overrides.iter().any(|o| o.time_dist.is_some())
     }
 
     /// N: the number of machines (devices other than the feeder and the output).

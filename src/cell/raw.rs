@@ -65,7 +65,17 @@ pub(super) struct RawDevice {
     pub pickup_time: Option<S<RawDuration>>,
     pub place_time: Option<S<RawDuration>>,
     pub start: Option<S<String>>,
+    pub failure: Option<S<RawFailure>>,
     pub body: Option<S<Vec<S<RawBody>>>>,
+}
+
+/// A machine's breakdowns: its mean working time between failures and its
+/// repair time, each a number or a distribution.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a failure table")]
+pub(super) struct RawFailure {
+    pub mtbf: Option<S<RawDuration>>,
+    pub mttr: Option<S<RawDuration>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -281,7 +291,11 @@ pub(super) fn table_schema(path: &[&str]) -> Option<(&'static str, &'static [&'s
             "device" | "robot",
             "tooling_time" | "pickup_time" | "place_time",
         ]
-        | ["motion", "override", "time"] => ("a distribution table", fields_of::<RawDist>()),
+        | ["motion", "override", "time"]
+        | ["device", "failure", "mtbf" | "mttr"] => {
+            ("a distribution table", fields_of::<RawDist>())
+        }
+        ["device", "failure"] => ("a device's failure table", fields_of::<RawFailure>()),
         _ => return None,
     })
 }
@@ -301,12 +315,14 @@ pub(super) const TABLE_PATHS: &[&[&str]] = &[
     &["motion"],
     &["motion", "override"],
     &["device", "tooling_time"],
+    &["device", "failure"],
+    &["device", "failure", "mtbf"],
     &["motion", "override", "time"],
 ];
 
 /// Reports and removes the keys of `table` (at `path` in the format) that the
 /// format does not define, then does the same in its sub-tables. Only paths of
-/// the format are followed, so the recursion is at most four deep.
+/// the format are followed, so the recursion is at most five deep.
 fn strip_unknown_keys<'i>(
     file: FileId,
     table: &mut DeTable<'i>,

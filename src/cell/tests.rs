@@ -432,3 +432,36 @@ fn each_wrong_distribution_parameter_has_its_code() {
         [Code::E0813]
     );
 }
+
+#[test]
+fn a_machine_may_break_down_and_only_a_machine() {
+    let text = MINIMAL.replace(
+        "tooling_time = 100",
+        "tooling_time = 100\nfailure = { mtbf = 7200, mttr = { dist = \"exponential\", mean = 300 } }",
+    );
+    let cell = ok(&text);
+    let f = cell.devices[1].failure.clone().expect("a failure model");
+    assert_eq!(f.mtbf, 7200.0);
+    assert_eq!(f.time_to_failure, Dist::Exponential { mean: 7200.0 });
+    assert_eq!(f.mttr, 300.0);
+    assert_eq!(f.repair, Some(Dist::Exponential { mean: 300.0 }));
+    assert!(cell.varies());
+    let on_feeder = MINIMAL.replace(
+        "kind = \"feeder\"",
+        "kind = \"feeder\"\nfailure = { mtbf = 10, mttr = 1 }",
+    );
+    assert_eq!(codes(&on_feeder), [Code::E0803]);
+    let bad = |f: &str| {
+        codes(&MINIMAL.replace(
+            "tooling_time = 100",
+            &format!("tooling_time = 100\nfailure = {f}"),
+        ))
+    };
+    assert_eq!(bad("{ mtbf = 0, mttr = 1 }"), [Code::E0803]);
+    assert_eq!(bad("{ mtbf = 10 }"), [Code::E0804]);
+    assert_eq!(
+        bad("{ mtbf = 10, mttr = { dist = \"normal\", mean = 1, sd = -1 } }"),
+        [Code::E0813]
+    );
+    assert_eq!(bad("{ mtbf = 10, mttr = 1, mtbr = 2 }"), [Code::E0802]);
+}

@@ -12,10 +12,10 @@
 use super::dist::Dist;
 use super::raw::{self, Misspelt, Parsed, RawBody, RawDuration, S, list, sp};
 use super::{
-    Body, Cell, CellSpans, Criterion, Device, DeviceKind, Joint, Link, MAX_BODIES, MAX_DEVICES,
-    MAX_DIAGNOSTICS, MAX_EMPIRICAL, MAX_JOINT_STEPS, MAX_JOINTS, MAX_METRES, MAX_OBSTACLES,
-    MAX_OVERRIDES, MAX_PARTS, MAX_POSITIONS, MAX_VERTICES, Motion, MoveOverride, Obstacle, Part,
-    Pose, Position, Robot, Shape, StartMode,
+    Body, Breakdown, Cell, CellSpans, Criterion, Device, DeviceKind, Joint, Link, MAX_BODIES,
+    MAX_DEVICES, MAX_DIAGNOSTICS, MAX_EMPIRICAL, MAX_JOINT_STEPS, MAX_JOINTS, MAX_METRES,
+    MAX_OBSTACLES, MAX_OVERRIDES, MAX_PARTS, MAX_POSITIONS, MAX_VERTICES, Motion, MoveOverride,
+    Obstacle, Part, Pose, Position, Robot, Shape, StartMode,
 };
 use crate::diag::{Code, Diagnostic, FileId, Span, did_you_mean};
 use std::collections::HashMap;
@@ -911,6 +911,21 @@ fn devices(
                 None
             }
         };
+        let failure = match (kind, &d.failure) {
+            (_, None) | (None, Some(_)) => None,
+            (Some(DeviceKind::Machine), Some(f)) => breakdown(v, f, &what),
+            (Some(k), Some(f)) => {
+                let diag = v
+                    .diag(
+                        Code::E0803,
+                        sp(f),
+                        format!("{what} is the {}: it has no `failure`", k.as_str()),
+                    )
+                    .help("only machines break down; remove this line");
+                v.push(diag);
+                None
+            }
+        };
         let pickup = d
             .pickup_time
             .as_ref()
@@ -945,6 +960,7 @@ fn devices(
                 tooling_dist: tooling_time.and_then(|t| t.1),
                 pickup_dist: None,
                 place_dist: None,
+                failure,
                 start: start.unwrap_or_default(),
                 bodies,
             },
@@ -956,6 +972,23 @@ fn devices(
         line_order(v, &order, sp(list), &devices);
     }
     devices
+}
+
+/// A machine's `failure` table.
+fn breakdown(v: &mut V, f: &S<raw::RawFailure>, what: &str) -> Option<Breakdown> {
+    let table = sp(f);
+    let f = f.get_ref();
+    let of = format!("the failure of {what}");
+    let mtbf = v.req_duration(&f.mtbf, table, "mtbf", &of, Range::Positive);
+    let mttr = v.req_duration(&f.mttr, table, "mttr", &of, Range::NonNegative);
+    let ((mtbf, ttf), (mttr, repair)) = (mtbf?, mttr?);
+    Some(Breakdown {
+        mtbf,
+        // A mean time between failures alone: exponential, the memoryless law.
+        time_to_failure: ttf.unwrap_or(Dist::Exponential { mean: mtbf }),
+        mttr,
+        repair,
+    })
 }
 
 /// One feeder first, one output last, machines between.

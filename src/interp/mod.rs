@@ -17,7 +17,7 @@ use crate::cell::{Cell, Criterion, Dist, StartMode};
 use crate::check::LineNames;
 use crate::devs::Observer;
 use crate::diag::{Code, Diagnostic, FileId, Span};
-use crate::line::sample::BadDist;
+use crate::line::sample::{BadDist, Breakdowns};
 use crate::line::{self, LineComponent, LineSpec, Report, Sampler, Stop, Variation};
 use crate::plan::MoveTimeSource;
 use crate::syntax::Program;
@@ -75,6 +75,24 @@ pub fn variable_line_spec(cell: &Cell, seed: u64, replication: u64) -> Result<Li
         tooling: samplers(&|d| d.tooling_dist.as_ref())?,
         pickup: samplers(&|d| d.pickup_dist.as_ref())?,
         place: samplers(&|d| d.place_dist.as_ref())?,
+        failures: cell
+            .devices
+            .iter()
+            .map(|d| {
+                d.failure
+                    .as_ref()
+                    .map(|f| {
+                        Ok(Breakdowns {
+                            to_failure: Sampler::new(&f.time_to_failure)?,
+                            repair: match &f.repair {
+                                Some(r) => Sampler::new(r)?,
+                                None => Sampler::Constant(f.mttr),
+                            },
+                        })
+                    })
+                    .transpose()
+            })
+            .collect::<Result<Vec<_>, BadDist>>()?,
         moves,
     });
     Ok(spec)

@@ -5,7 +5,7 @@
 //! verifier calls: [`device_place`], [`device_pickup`], [`device_start`],
 //! [`device_ext`] (eq. 18-20), [`device_int`] (eq. 17), [`device_ta`] (eq. 21).
 
-use super::sample::{Sampler, Stream};
+use super::sample::{Breakdowns, Sampler, Stream};
 use crate::devs::Atomic;
 use std::fmt;
 
@@ -203,22 +203,81 @@ pub struct DeviceModel {
     pub kind: DeviceKind,
     /// τ_i, seconds (its nominal value when it varies).
     pub tooling: f64,
-    /// When τ_i varies: its sampler and the device's stream to start from.
+    /// When τ_i varies or the machine breaks down: how, and the device's
+    /// stream to start from. Boxed: the line's components share one enum.
+    pub varies: Option<Box<Varies>>,
+}
+
+/// What varies in one device.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Varies {
     /// Each tooling draws its own τ_i as the device enters C (WORKING); the
     /// state machine of eq. 15-21 is the same, only t_a(C) differs per part.
-    /// Boxed: the line's components share one enum.
-    pub varies: Option<Box<(Sampler, Stream)>>,
+    pub tooling: Option<Sampler>,
+    /// Failures while WORKING; each lengthens the tooling under way by its
+    /// repair time. The device stays C (WORKING) through the repair: the
+    /// program sees the states it always saw.
+    pub failures: Option<Breakdowns>,
+    pub stream: Stream,
+}
+
+/// A variable device's random state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeviceRandom {
+    pub rng: Stream,
+    /// WORKING time left to the next failure (s).
+    pub to_failure: f64,
+    /// Failures and repair seconds of the toolings completed.
+    pub failures: u64,
+    pub down: f64,
+    /// Those of the tooling under way, counted when it completes.
+    pub pending: (u64, f64),
 }
 
 impl DeviceModel {
-    /// t_a of state `next`, entered now: a fresh draw of τ_i for C when the
-    /// tooling time varies.
+    /// t_a of state `next`, entered now. For C: τ_i (a fresh draw when it
+    /// varies), plus the repair time of every failure that falls within
+    /// this tooling's τ_i of WORKING time.
     #[inline]
-    fn ta_entering(&self, next: DeviceState, rng: &mut Option<Box<Stream>>) -> f64 {
-        match (next, &self.varies, rng) {
-            (DeviceState::Working, Some(v), Some(rng)) => v.0.sample(rng),
-            _ => device_ta(next, self.tooling),
+    fn ta_entering(&self, next: DeviceState, random: &mut Option<Box<DeviceRandom>>) -> f64 {
+        let (DeviceState::Working, Some(v), Some(r)) = (next, &self.varies, random) else {
+            return device_ta(next, self.tooling);
+        };
+        let tau = match &v.tooling {
+            Some(s) => s.sample(&mut r.rng),
+            None => self.tooling,
+        };
+        let Some(b) = &v.failures else {
+            return tau;
+        };
+        let (mut work, mut repairs, mut n) = (tau, 0.0, 0u64);
+        while r.to_failure < work {
+            work -= r.to_failure;
+            repairs += b.repair.sample(&mut r.rng);
+            n += 1;
+            r.to_failure = b.to_failure.sample(&mut r.rng);
         }
+        r.to_failure -= work;
+        r.pending = (n, repairs);
+        tau + repairs
+    }
+
+    /// The random state a variable device starts with: the stream, and the
+    /// WORKING time to its first failure.
+    fn initial_random(&self) -> Option<Box<DeviceRandom>> {
+        let v = self.varies.as_ref()?;
+        let mut rng = v.stream.clone();
+        let to_failure = match &v.failures {
+            Some(b) => b.to_failure.sample(&mut rng),
+            None => f64::INFINITY,
+        };
+        Some(Box::new(DeviceRandom {
+            rng,
+            to_failure,
+            failures: 0,
+            down: 0.0,
+            pending: (0, 0.0),
+        }))
     }
 }
 
@@ -239,9 +298,9 @@ pub enum DevicePhase {
 pub struct DeviceModelState {
     pub phase: DevicePhase,
     pub sigma: f64,
-    /// The device's random stream, when its tooling time varies (boxed: the
-    /// line's component states share one enum).
-    pub rng: Option<Box<Stream>>,
+    /// The device's random state, when its tooling time varies or it breaks
+    /// down (boxed: the line's component states share one enum).
+    pub rng: Option<Box<DeviceRandom>>,
 }
 
 /// What a device emits: it finished tooling (C → B), or it failed.
@@ -260,7 +319,7 @@ impl Atomic for DeviceModel {
         DeviceModelState {
             phase: DevicePhase::Up(initial_state(self.kind)),
             sigma: f64::INFINITY,
-            rng: self.varies.as_ref().map(|v| Box::new(v.1.clone())),
+            rng: self.initial_random(),
         }
     }
 
@@ -269,6 +328,11 @@ impl Atomic for DeviceModel {
         match s.phase {
             DevicePhase::Up(d) => {
                 let next = device_int(d);
+                if let Some(r) = &mut s.rng {
+                    r.failures += r.pending.0;
+                    r.down += r.pending.1;
+                    r.pending = (0, 0.0);
+                }
                 s.phase = DevicePhase::Up(next);
                 s.sigma = self.ta_entering(next, &mut s.rng);
             }

@@ -17,7 +17,7 @@
 
 use super::device::{
     DeviceEvent, DeviceKind, DeviceModel, DeviceModelState, DeviceOutput, DeviceState, Failure,
-    LineView,
+    LineView, Varies,
 };
 use super::generator::Generator;
 use super::robot::{RobotInput, RobotModel, RobotOutput, RobotTimes};
@@ -618,6 +618,19 @@ pub struct DeviceReport {
     pub free: f64,
     pub ready: f64,
     pub working: f64,
+    /// A machine that breaks down: its failures in the toolings completed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breakdowns: Option<Breakdowns>,
+}
+
+/// A machine's failures over a run (issue 15).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Breakdowns {
+    pub failures: u64,
+    /// Seconds under repair (DOWN), inside its WORKING time.
+    pub down: f64,
+    /// 1 − down / sim_time: the share of the run the machine was not DOWN.
+    pub availability: f64,
 }
 
 /// A part's mean flow time and its parts (TORPL.md section 5).
@@ -783,8 +796,15 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
                 kind,
                 tooling: spec.tooling[j],
                 varies: spec.variation.as_ref().and_then(|v| {
-                    let sampler = v.tooling.get(j)?.clone()?;
-                    Some(Box::new((sampler, v.stream(j as u64))))
+                    let tooling = v.tooling.get(j).cloned().flatten();
+                    let failures = v.failures.get(j).cloned().flatten();
+                    (tooling.is_some() || failures.is_some()).then(|| {
+                        Box::new(Varies {
+                            tooling,
+                            failures,
+                            stream: v.stream(j as u64),
+                        })
+                    })
                 }),
             }),
         );
@@ -880,6 +900,16 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
         unprocessed: f.state == DeviceState::Loaded,
         message: f.to_string(),
     });
+    let breakdowns: Vec<Option<(u64, f64)>> = (0..n)
+        .map(|j| match (sim.model().component(j), sim.state(j)) {
+            (LineComponent::Device(m), LineState::Device(s))
+                if m.varies.as_ref().is_some_and(|v| v.failures.is_some()) =>
+            {
+                s.rng.as_ref().map(|r| (r.failures, r.down))
+            }
+            _ => None,
+        })
+        .collect();
     let events = sim.internal_transitions();
     let transitions = events + sim.external_transitions();
     let quiescent = sim.next_time() == f64::INFINITY;
@@ -891,7 +921,7 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
     else {
         unreachable!("components {r} and {t} are the robot and the transducer");
     };
-    let report = report(
+    let mut report = report(
         &ts,
         sim_time,
         robot_unreported,
@@ -900,6 +930,17 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
         end,
         failure,
     );
+    for (d, b) in report.devices.iter_mut().zip(breakdowns) {
+        d.breakdowns = b.map(|(failures, down)| Breakdowns {
+            failures,
+            down,
+            availability: if sim_time > 0.0 {
+                1.0 - down / sim_time
+            } else {
+                1.0
+            },
+        });
+    }
     Ok(Run {
         report,
         observer,
@@ -945,6 +986,7 @@ fn report(
                 free,
                 ready,
                 working,
+                breakdowns: None,
             }
         })
         .collect();

@@ -148,6 +148,13 @@ impl Sampler {
     }
 }
 
+/// A machine's breakdowns: its WORKING time to failure, and its repair time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Breakdowns {
+    pub to_failure: Sampler,
+    pub repair: Sampler,
+}
+
 /// What varies in a line, and the seed and replication its streams come
 /// from. Per device 0..=F: `None` where the time is fixed.
 #[derive(Clone, Debug, PartialEq)]
@@ -157,6 +164,8 @@ pub struct Variation {
     pub tooling: Vec<Option<Sampler>>,
     pub pickup: Vec<Option<Sampler>>,
     pub place: Vec<Option<Sampler>>,
+    /// Per device: its breakdowns, if it has any.
+    pub failures: Vec<Option<Breakdowns>>,
     /// Move times by (from, to, holding) over the robot's positions.
     pub moves: FxHashMap<(usize, usize, bool), Sampler>,
 }

@@ -45,6 +45,9 @@ pub struct DeviceRow {
     pub free: f64,
     pub ready: f64,
     pub working: f64,
+    /// A machine that breaks down: its failures, time DOWN and availability.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breakdowns: Option<crate::line::DeviceBreakdowns>,
 }
 
 /// One kind of move: from, to, EMPTY or HOLDING.
@@ -132,6 +135,7 @@ impl RunReport {
                 free: d.free,
                 ready: d.ready,
                 working: d.working,
+                breakdowns: d.breakdowns,
             })
             .collect();
         let moves = report
@@ -299,6 +303,18 @@ impl RunReport {
                 o,
                 "  * the feeder always holds a part ready to pick up: READY all the run"
             );
+        }
+        for d in &self.devices {
+            if let Some(b) = &d.breakdowns {
+                let _ = writeln!(
+                    o,
+                    "  {} broke down {} times, DOWN {:.3} s (inside WORKING): availability {}",
+                    d.name,
+                    b.failures,
+                    b.down,
+                    pct(b.availability)
+                );
+            }
         }
         let r = &self.robot;
         let share = |x: f64| {

@@ -78,6 +78,11 @@ impl Stat {
 pub struct DeviceStat {
     pub name: String,
     pub working: Option<Stat>,
+    /// A machine that breaks down: its availability and failure count.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub availability: Option<Stat>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failures: Option<Stat>,
 }
 
 /// The statistics of R replications.
@@ -137,6 +142,8 @@ impl Replicated {
                 .map(|j| DeviceStat {
                     name: devices[j].clone(),
                     working: stat(&|r| r.devices.get(j).map(|d| d.working)),
+                    availability: stat(&|r| r.devices.get(j)?.breakdowns.map(|b| b.availability)),
+                    failures: stat(&|r| r.devices.get(j)?.breakdowns.map(|b| b.failures as f64)),
                 })
                 .collect(),
             min_steady_deliveries: reports
@@ -193,6 +200,10 @@ impl Replicated {
         row("robot busy (share)", &self.robot_busy, "");
         for d in &self.devices {
             row(&format!("{} working (share)", d.name), &d.working, "");
+            if d.availability.is_some() {
+                row(&format!("{} availability", d.name), &d.availability, "");
+                row(&format!("{} failures", d.name), &d.failures, "");
+            }
         }
         if self.too_short() {
             let _ = writeln!(

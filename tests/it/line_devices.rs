@@ -154,7 +154,11 @@ fn a_variable_device_draws_a_tooling_time_per_part() {
     let m = DeviceModel {
         kind: DeviceKind::Machine(StartMode::Place),
         tooling: 15.0,
-        varies: Some(Box::new((sampler, torpl::line::sample::stream(3, 0, 1)))),
+        varies: Some(Box::new(torpl::line::device::Varies {
+            tooling: Some(sampler),
+            failures: None,
+            stream: torpl::line::sample::stream(3, 0, 1),
+        })),
     };
     let mut s = m.initial_state();
     let mut taus = Vec::new();

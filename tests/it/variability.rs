@@ -145,3 +145,46 @@ fn every_proved_program_runs_clean_under_200_streams_of_the_variable_cell() {
     }
     assert!(proved >= 3, "only {proved} programs proved safe");
 }
+
+/// Breakdowns on a machine-bound line: failures come while WORKING at rate
+/// 1/mtbf, so a tooling of τ meets τ/mtbf of them on average, each adding
+/// mttr. The cycle C0 = τ + w (w the robot's fixed work) becomes
+///   C = C0 + τ · mttr / mtbf = C0 · (1 + mttr/mtbf · τ/C0),
+/// the availability formula with τ/C0 the tooling's share of the cycle:
+/// here 67 · (1 + 60/600 · 60/67) = 73 s. The machine is DOWN 6 s of every
+/// 73 (availability 1 − 6/73 = 0.918) and fails 0.1 times per part.
+#[test]
+fn breakdowns_lengthen_the_cycle_by_the_availability_formula() {
+    let a = RunArgs {
+        cell: Some("tests/variability/one-machine-failures.cell.toml".into()),
+        ..args(50, None, 600)
+    };
+    let out: serde_json::Value = serde_json::from_str(&run_json(&a, 2)).expect("JSON");
+    let ct = &out["cycle_time"]["ci95"];
+    let (lo, hi) = (ct[0].as_f64().expect("lo"), ct[1].as_f64().expect("hi"));
+    let want = 67.0 * (1.0 + 60.0 / 600.0 * 60.0 / 67.0);
+    assert!(lo <= want && want <= hi, "[{lo}, {hi}] misses {want}");
+    assert!(hi - lo < 2.0, "[{lo}, {hi}]");
+    let m = &out["devices"][0];
+    assert_eq!(m["name"], "A");
+    let availability = m["availability"]["mean"].as_f64().expect("availability");
+    assert!(
+        (availability - (1.0 - 6.0 / 73.0)).abs() < 0.01,
+        "{availability}"
+    );
+    let failures = m["failures"]["mean"].as_f64().expect("failures");
+    assert!((failures - 60.0).abs() < 5.0, "{failures}");
+    // One run's report names the failures, and WORKING holds the DOWN time.
+    let one = execute(&RunArgs {
+        cell: Some("tests/variability/one-machine-failures.cell.toml".into()),
+        ..args(1, None, 600)
+    });
+    let report = one.report.expect("a report");
+    let b = report.devices[1].breakdowns.expect("breakdowns");
+    assert!(b.failures > 0 && b.down > 0.0);
+    assert!(b.down <= report.devices[1].working * report.sim_time);
+    assert!(report.human().contains("broke down"), "{}", report.human());
+    // A deterministic cell has no breakdowns in its report.
+    let plain = execute(&args(1, None, 10)).report.expect("a report");
+    assert!(plain.devices.iter().all(|d| d.breakdowns.is_none()));
+}

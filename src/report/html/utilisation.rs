@@ -115,6 +115,7 @@ mod tests {
             free,
             ready,
             working,
+            breakdowns: None,
         };
         let devices = [dev("feeder", 0.0, 1.0, 0.0), dev("mill", 0.25, 0.25, 0.5)];
         let robot = RobotTimes {
