@@ -213,26 +213,17 @@ pub fn carry_over(
     new_text: &str,
     file: FileId,
 ) -> Vec<Diagnostic> {
-    let prefix = old_text
-        .bytes()
-        .zip(new_text.bytes())
-        .take_while(|(a, b)| a == b)
-        .count();
-    let room = old_text.len().min(new_text.len()) - prefix;
-    let suffix = old_text
-        .bytes()
-        .rev()
-        .zip(new_text.bytes().rev())
-        .take(room)
-        .take_while(|(a, b)| a == b)
-        .count();
-    let old_tail = old_text.len() - suffix;
+    let crate::syntax::reparse::Edit {
+        start: prefix,
+        old_end: old_tail,
+        new_end,
+    } = crate::syntax::reparse::Edit::between(old_text, new_text);
     let moved = |span: Span| -> Option<Span> {
         let (s, e) = (span.start as usize, span.end as usize);
         if e <= prefix {
             Some(span)
         } else if s >= old_tail {
-            let to = |x: usize| x - old_tail + (new_text.len() - suffix);
+            let to = |x: usize| x - old_tail + new_end;
             Some(Span::new(to(s), to(e)))
         } else {
             None

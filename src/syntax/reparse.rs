@@ -26,6 +26,35 @@ use super::lexer::{Lexer, Token};
 use super::{Comment, INLINE_DEPTH, MAX_FILE_BYTES, Parse, balance, parse, parser};
 use crate::diag::{FileId, Span};
 
+/// What changed from one text to the next: `old[start..old_end]` became
+/// `new[start..new_end]`, the longest common prefix and suffix around it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Edit {
+    pub start: usize,
+    pub old_end: usize,
+    pub new_end: usize,
+}
+
+impl Edit {
+    pub fn between(old: &str, new: &str) -> Edit {
+        let (old, new) = (old.as_bytes(), new.as_bytes());
+        let start = old.iter().zip(new).take_while(|(a, b)| a == b).count();
+        let room = old.len().min(new.len()) - start;
+        let suffix = old
+            .iter()
+            .rev()
+            .zip(new.iter().rev())
+            .take(room)
+            .take_while(|(a, b)| a == b)
+            .count();
+        Edit {
+            start,
+            old_end: old.len() - suffix,
+            new_end: new.len() - suffix,
+        }
+    }
+}
+
 /// The parse of `new_text`, reusing `old`, the parse of `old_text`, where
 /// the edit allows it.
 pub fn reparse(file: FileId, old_text: &str, old: &Parse, new_text: &str) -> Parse {
@@ -43,21 +72,11 @@ fn incremental(file: FileId, old_text: &str, old: &Parse, new_text: &str) -> Opt
         return None;
     }
     let (old_bytes, new_bytes) = (old_text.as_bytes(), new_text.as_bytes());
-    // The edit: old_text[prefix..old_end] became new_text[prefix..new_end].
-    let prefix = old_bytes
-        .iter()
-        .zip(new_bytes)
-        .take_while(|(a, b)| a == b)
-        .count();
-    let most = old_bytes.len().min(new_bytes.len()) - prefix;
-    let suffix = old_bytes
-        .iter()
-        .rev()
-        .zip(new_bytes.iter().rev())
-        .take(most)
-        .take_while(|(a, b)| a == b)
-        .count();
-    let old_end = old_bytes.len() - suffix;
+    let Edit {
+        start: prefix,
+        old_end,
+        ..
+    } = Edit::between(old_text, new_text);
     let line_start = |at: u32| {
         old_bytes[..at as usize]
             .iter()
