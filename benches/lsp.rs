@@ -6,7 +6,8 @@
 //!   (after the 75 ms debounce);
 //! - on a 5,000-line program of the mill-lathe cell: a one-character edit to
 //!   its static diagnostics, a completion after `MOVE EMPTY TO `, the static
-//!   check alone, and its verification alone;
+//!   check alone, its whole parse against the incremental reparse of that
+//!   edit, and its verification alone;
 //! - a hover on one document while another (the paper's loop on a 10-machine
 //!   line, over a second) verifies;
 //! - the memory of a `torpl lsp` process holding 50 open documents (printed,
@@ -229,6 +230,25 @@ fn five_thousand_lines(c: &mut Criterion) {
                 torpl::driver::input::load_text(&mut files, path.display().to_string(), &text);
             torpl::driver::check::check_program_static(&mut files, &mut cells, &path, &loaded)
                 .diagnostics
+                .len()
+        })
+    });
+    // The parse alone: the whole file, and the incremental reparse of the
+    // one-character edit above (torpl::syntax::reparse).
+    let file = torpl::diag::FileId(0);
+    let parsed = torpl::syntax::parse(file, &text);
+    let edited = format!("{text}#");
+    assert!(torpl::syntax::reparse::is_incremental(
+        file, &text, &parsed, &edited
+    ));
+    group.bench_function("parse of the whole file", |b| {
+        b.iter(|| torpl::syntax::parse(file, &edited).program.body.len())
+    });
+    group.bench_function("incremental reparse of a one-character edit", |b| {
+        b.iter(|| {
+            torpl::syntax::reparse::reparse(file, &text, &parsed, &edited)
+                .program
+                .body
                 .len()
         })
     });
