@@ -50,9 +50,7 @@ pub struct RunArgs {
     pub warmup_parts: Option<u64>,
 }
 
-/// The seed of the variable times when `--seed` is not given: fixed, so two
-/// runs agree (the year of the paper).
-pub const DEFAULT_SEED: u64 = 1992;
+pub use crate::line::sample::DEFAULT_SEED;
 
 /// What `torpl run` did, without printing.
 pub struct RunResult {
@@ -330,7 +328,7 @@ pub fn execute(args: &RunArgs) -> RunResult {
                 )
             })
             .collect();
-        let top = TopView::of(&cell, &moves.planner.arm, &paths);
+        let top = TopView::of(&cell, &moves.planner().arm, &paths);
         let limits: Vec<f64> = cell.robot.joints.iter().map(|j| j.torque_max).collect();
         let sections: Vec<MoveSection> = report
             .moves
@@ -361,7 +359,7 @@ pub fn execute(args: &RunArgs) -> RunResult {
         }
     }
     diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
-    let plans_made = moves.planner.searches() + moves.planner.motions();
+    let plans_made = moves.planner().searches() + moves.planner().motions();
     RunResult {
         files,
         diagnostics,

@@ -1013,15 +1013,64 @@ pub struct Made {
 /// robot's configuration from move to move (eq. 49), so the interpreter must
 /// ask for the moves in the order it makes them; each (from, to, holding,
 /// c_init) is planned once, and each trajectory computed once per criterion,
-/// and cached.
+/// and cached in its [`Plans`], which several sources may share.
 pub struct PlannedMoves {
-    pub planner: Planner,
+    plans: Arc<Plans>,
     overrides: CellMoveTimes,
-    cache: Mutex<FxHashMap<Key, Planned>>,
-    motions: Mutex<FxHashMap<(Key, Criterion), Moved>>,
     /// Where the robot is and in which configuration, after the last planned move.
     current: Mutex<Option<(usize, Grid)>>,
     made: Mutex<FxHashMap<Kind, Made>>,
+}
+
+/// The plans of one workscene: its [`Planner`], every path planned and every
+/// trajectory computed, by move and start configuration. A plan depends only
+/// on what the planner's [`SceneKey`] holds ([`Plans::scene_hash`]), so runs
+/// of cells with equal keys (an experiment's variants that differ in their
+/// tooling times) share one `Plans`. Each entry is computed once, even when
+/// several threads ask for it at the same time.
+pub struct Plans {
+    pub planner: Planner,
+    paths: Mutex<FxHashMap<Key, Slot<Planned>>>,
+    motions: Mutex<FxHashMap<(Key, Criterion), Slot<Moved>>>,
+}
+
+/// An entry of [`Plans`], computed by the first thread that asks for it.
+type Slot<T> = Arc<OnceLock<T>>;
+
+impl Plans {
+    /// The plans of `cell`'s workscene, with the plan cache `cache`.
+    pub fn new(cell: &Cell, file: FileId, cache: Option<Arc<PlanCache>>) -> Plans {
+        Plans {
+            planner: Planner::new(cell, file).with_cache(cache),
+            paths: Mutex::new(FxHashMap::default()),
+            motions: Mutex::new(FxHashMap::default()),
+        }
+    }
+
+    /// The hash of everything a plan of this workscene depends on: two cells
+    /// with the same hash have the same plans.
+    pub fn scene_hash(&self) -> &str {
+        &self.planner.scene_hash
+    }
+
+    fn path(&self, key: &Key) -> Planned {
+        let slot = lock(&self.paths).entry(*key).or_default().clone();
+        slot.get_or_init(|| self.planner.plan(key.0, key.1, key.2, &key.3).map(Arc::new))
+            .clone()
+    }
+
+    fn motion(&self, key: &Key, planned: &PlannedMove, criterion: Criterion) -> Moved {
+        let slot = lock(&self.motions)
+            .entry((*key, criterion))
+            .or_default()
+            .clone();
+        slot.get_or_init(|| {
+            self.planner
+                .motion(key.0, key.1, key.2, &planned.path, criterion)
+                .map(Arc::new)
+        })
+        .clone()
+    }
 }
 
 impl PlannedMoves {
@@ -1031,14 +1080,24 @@ impl PlannedMoves {
 
     /// With the plan cache `cache` (none: every plan is made).
     pub fn with_cache(cell: &Cell, file: FileId, cache: Option<Arc<PlanCache>>) -> PlannedMoves {
+        PlannedMoves::sharing(Arc::new(Plans::new(cell, file, cache)), cell)
+    }
+
+    /// The move-time source of `cell` on the plans `plans`, which must be
+    /// those of a cell with `cell`'s workscene (the same [`Plans::scene_hash`]);
+    /// the move-time overrides are `cell`'s own.
+    pub fn sharing(plans: Arc<Plans>, cell: &Cell) -> PlannedMoves {
         PlannedMoves {
-            planner: Planner::new(cell, file).with_cache(cache),
+            plans,
             overrides: CellMoveTimes::new(cell),
-            cache: Mutex::new(FxHashMap::default()),
-            motions: Mutex::new(FxHashMap::default()),
             current: Mutex::new(None),
             made: Mutex::new(FxHashMap::default()),
         }
+    }
+
+    /// The planner of the cell's workscene.
+    pub fn planner(&self) -> &Planner {
+        &self.plans.planner
     }
 
     fn overridden(&self, from: usize, to: usize, holding: bool) -> bool {
@@ -1046,24 +1105,11 @@ impl PlannedMoves {
     }
 
     fn cached(&self, key: &Key) -> Planned {
-        if let Some(r) = lock(&self.cache).get(key) {
-            return r.clone();
-        }
-        let r = self.planner.plan(key.0, key.1, key.2, &key.3).map(Arc::new);
-        lock(&self.cache).insert(*key, r.clone());
-        r
+        self.plans.path(key)
     }
 
     fn moved(&self, key: &Key, planned: &PlannedMove, criterion: Criterion) -> Moved {
-        if let Some(r) = lock(&self.motions).get(&(*key, criterion)) {
-            return r.clone();
-        }
-        let r = self
-            .planner
-            .motion(key.0, key.1, key.2, &planned.path, criterion)
-            .map(Arc::new);
-        lock(&self.motions).insert((*key, criterion), r.clone());
-        r
+        self.plans.motion(key, planned, criterion)
     }
 
     /// Plans, in parallel, every move of `kinds` from the start configuration
@@ -1077,12 +1123,12 @@ impl PlannedMoves {
         froms.dedup();
         // The start configurations first (each one plans a move from parking).
         froms.par_iter().for_each(|&f| {
-            let _ = self.planner.start_at(f);
+            let _ = self.plans.planner.start_at(f);
         });
         let jobs: Vec<Key> = kinds
             .iter()
             .filter(|k| !self.overridden(k.0, k.1, k.2))
-            .filter_map(|&(f, t, h)| Some((f, t, h, self.planner.start_at(f).ok()?)))
+            .filter_map(|&(f, t, h)| Some((f, t, h, self.plans.planner.start_at(f).ok()?)))
             .collect();
         self.plan_in_parallel(&jobs, criterion);
         jobs.len()
@@ -1105,7 +1151,7 @@ impl PlannedMoves {
 
     /// The maximum-velocity curve along `motion`'s spline ([`Planner::max_velocity_curve`]).
     pub fn max_velocity_curve(&self, motion: &Motion, holding: bool) -> Option<Vec<(f64, f64)>> {
-        self.planner.max_velocity_curve(motion, holding)
+        self.plans.planner.max_velocity_curve(motion, holding)
     }
 
     /// One planned motion per kind of move made so far, (from, to, holding),
@@ -1114,14 +1160,15 @@ impl PlannedMoves {
     /// of the least start configuration (the same one run after run).
     pub fn motions_made(&self, criterion: Criterion) -> Vec<(Kind, Arc<Motion>)> {
         let made = self.made();
-        let motions = lock(&self.motions);
+        let motions = lock(&self.plans.motions);
         made.into_iter()
             .filter_map(|(kind, _)| {
                 motions
                     .iter()
-                    .filter(|((k, _), m)| (k.0, k.1, k.2) == kind && m.is_ok())
+                    .filter_map(|(kc, m)| Some((kc, m.get()?.as_ref().ok()?)))
+                    .filter(|((k, _), _)| (k.0, k.1, k.2) == kind)
                     .min_by_key(|((k, c), _)| (*c != criterion, k.3))
-                    .and_then(|(_, m)| m.as_ref().ok().cloned())
+                    .map(|(_, m)| m.clone())
                     .map(|m| (kind, m))
             })
             .collect()
@@ -1143,7 +1190,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 
 impl MoveTimeSource for PlannedMoves {
     fn positions(&self) -> usize {
-        self.planner.positions()
+        self.plans.planner.positions()
     }
 
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
@@ -1167,7 +1214,7 @@ impl MoveTimeSource for PlannedMoves {
         let here = *lock(&self.current);
         let c_init = match here {
             Some((p, c)) if p == q.from => c,
-            _ => self.planner.start_at(q.from)?,
+            _ => self.plans.planner.start_at(q.from)?,
         };
         let key = (q.from, q.to, q.holding, c_init);
         let planned = self.cached(&key)?;

@@ -345,12 +345,12 @@ fn run_uses_planned_moves_and_caches_them() {
     let back = moves.move_time(q("A", "I", false)).unwrap();
     // The move time is the duration of the time-optimal trajectory along the
     // planned path, from the configuration the previous move ended in.
-    let c_park = moves.planner.c_park().unwrap();
+    let c_park = moves.planner().c_park().unwrap();
     let mut c = c_park;
     for (t, (from, to, holding)) in [first, there, back].into_iter().zip(kinds) {
-        let path = moves.planner.plan(from, to, holding, &c).unwrap().path;
+        let path = moves.planner().plan(from, to, holding, &c).unwrap().path;
         let motion = moves
-            .planner
+            .planner()
             .motion(from, to, holding, &path, Criterion::Time)
             .unwrap();
         assert!(t.duration > 0.0);
@@ -361,19 +361,20 @@ fn run_uses_planned_moves_and_caches_them() {
     }
     // Asked again from the same start configurations, the moves come from
     // the planner's memory: no search.
-    let searches = moves.planner.searches();
+    let searches = moves.planner().searches();
     moves.restart();
     for (from, to, holding) in [("parking", "I", false), ("I", "A", true)] {
         moves.move_time(q(from, to, holding)).unwrap();
     }
-    assert_eq!(moves.planner.searches(), searches);
+    assert_eq!(moves.planner().searches(), searches);
     let summary = moves.summary(q("I", "A", true)).unwrap();
     assert!((summary.path_length - there.path_length).abs() < 1e-12);
     // Planned moves are longer than the straight line (the wall is in the way
     // of I -> A through +x, or the arm swings round).
-    let straight =
-        (moves.planner.point(index(&cell, "A")) - moves.planner.point(index(&cell, "I"))).norm();
-    assert!(there.path_length >= straight - moves.planner.tolerance);
+    let straight = (moves.planner().point(index(&cell, "A"))
+        - moves.planner().point(index(&cell, "I")))
+    .norm();
+    assert!(there.path_length >= straight - moves.planner().tolerance);
 }
 
 /// The cells of `tests/plan/optimal-costs.txt` by the name its lines use.
