@@ -122,23 +122,14 @@ pub fn execute(
     })
 }
 
-/// The move times `torpl synth` uses for `cell`: the ones `torpl run` uses
-/// (the overrides, else planned trajectories under the cell's criterion),
-/// one move of every kind the synthesiser asks for planned in parallel
-/// first, so that the cycle times it states are the ones `torpl run`
-/// measures.
+/// The move times `torpl synth` uses for `cell` ([`synth::prepare`]).
 pub fn planned_source(
     cell: &Cell,
     cell_file: FileId,
     cache: Option<Arc<PlanCache>>,
 ) -> PlannedMoves {
     let moves = PlannedMoves::with_cache(cell, cell_file, cache);
-    let k = cell.devices.len();
-    let mut kinds: Vec<(usize, usize, bool)> = (0..k)
-        .flat_map(|a| (0..k).filter(move |&b| b != a).map(move |b| (a, b, false)))
-        .collect();
-    kinds.extend((0..k.saturating_sub(1)).map(|i| (i, i + 1, true)));
-    moves.prepare_from_starts(&kinds, cell.motion.criterion);
+    synth::prepare(&moves, cell);
     moves
 }
 

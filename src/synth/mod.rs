@@ -53,6 +53,19 @@ impl Policy {
 
 /// How many parts a policy's program is run for to measure its cycle time
 /// (the mean interval between deliveries over the second half).
+/// Readies `moves` (the move times `torpl run` uses: the overrides, else
+/// planned trajectories under the cell's criterion) for synthesis: one move
+/// of every kind the synthesiser asks for is planned in parallel first, so
+/// that the cycle times it states are the ones `torpl run` measures.
+pub fn prepare(moves: &crate::plan::planned::PlannedMoves, cell: &Cell) {
+    let k = cell.devices.len();
+    let mut kinds: Vec<(usize, usize, bool)> = (0..k)
+        .flat_map(|a| (0..k).filter(move |&b| b != a).map(move |b| (a, b, false)))
+        .collect();
+    kinds.extend((0..k.saturating_sub(1)).map(|i| (i, i + 1, true)));
+    moves.prepare_from_starts(&kinds, cell.motion.criterion);
+}
+
 pub const MEASURE_PARTS: u64 = 400;
 
 /// A synthesised program and the figures its header states.
