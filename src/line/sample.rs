@@ -19,6 +19,10 @@ use rand_distr::{Distribution, Exp, LogNormal, Normal, Triangular};
 use rustc_hash::FxHashMap;
 use std::sync::Arc;
 
+/// The seed of the variable times when none is given (`torpl run --seed`,
+/// an experiment's `seed`): fixed, so two runs agree (the year of the paper).
+pub const DEFAULT_SEED: u64 = 1992;
+
 /// One component's random stream.
 pub type Stream = ChaCha8Rng;
 
