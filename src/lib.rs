@@ -6,7 +6,8 @@
 //! [`diag`] and [`syntax`] know nothing of cells or simulation; [`cell`] loads the
 //! line description; [`check`] resolves and verifies programs against a cell;
 //! [`synth`] writes programs for a cell's line; [`devs`] is a generic DEVS kernel that knows nothing of robots; [`line`] models
-//! the paper's devices on it; [`cli`] is the command line on top, and [`lsp`] the
+//! the paper's devices on it; [`explore`] runs experiments over variants of
+//! a cell above them; [`cli`] is the command line on top, and [`lsp`] the
 //! language server beside it (the only module that sees protocol types).
 
 pub mod cell;
@@ -15,6 +16,7 @@ pub mod cli;
 pub mod devs;
 pub mod diag;
 pub mod driver;
+pub mod explore;
 pub mod interp;
 pub mod line;
 pub mod lsp;

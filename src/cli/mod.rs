@@ -3,6 +3,7 @@
 //! errors, 2 bad usage or unreadable or invalid files.
 
 pub mod check;
+pub mod explore;
 mod fmt;
 mod lsp;
 pub mod plan;
@@ -156,6 +157,10 @@ enum Command {
         #[arg(long, value_name = "F.html")]
         report: Option<PathBuf>,
     },
+    /// Run every variant of an experiment (layouts, parameters, motion criteria,
+    /// programs) and rank them: the table, the best variant, the Pareto front
+    /// of cycle time against energy, and each factor's effect.
+    Explore(explore::ExploreArgs),
     /// Rewrite programs in the canonical layout, keeping every comment.
     Fmt {
         /// The programs to format, in place.
@@ -356,6 +361,7 @@ pub fn main() -> ExitCode {
             },
             format,
         ),
+        Command::Explore(args) => explore::run(args, crate::driver::cache::cache_dir()),
         Command::Fmt { files, check } => fmt::run(&files, check),
         Command::Lsp => lsp::run(),
     };

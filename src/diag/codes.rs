@@ -5,9 +5,9 @@
 //! Codes are stable: a code is never reused for another meaning.
 //!
 //! Families (TORPL.md section 4): E00xx lexing and files, E01xx syntax, E02xx
-//! limits, E08xx the cell file, E1xxx names and types, E2xxx effector and
-//! location, E3xxx device-state safety, E4xxx geometry, E5xxx dynamics, Wxxxx
-//! warnings.
+//! limits, E08xx the cell file, E09xx the experiment file, E1xxx names and
+//! types, E2xxx effector and location, E3xxx device-state safety, E4xxx
+//! geometry, E5xxx dynamics, Wxxxx warnings.
 
 use super::Severity;
 
@@ -213,6 +213,64 @@ codes! {
     /// An `empirical` distribution whose `values` list is empty: it has
     /// nothing to sample.
     E0815 "cell-empty-empirical" Error "empirical distribution without values";
+
+    // ---- E09xx: the experiment file (`torpl explore`) ----------------------------
+
+    /// The experiment file is not valid TOML, or a key or value has the wrong
+    /// shape: an unknown key (the message lists the keys of that table), a
+    /// string where a number belongs, a missing `cell`, or none or more than
+    /// one of `program`, `programs` and `synth`.
+    E0901 "explore-bad-file" Error "invalid experiment file";
+
+    /// A parameter's `key` names nothing in the base cell: a key path such as
+    /// `device.A.tooling_time` or `robot.joint[2].torque_max` enters tables
+    /// by key, lists of tables by an element's `name` or by a 1-based
+    /// index, and must end at a number the base cell gives (a defaulted key
+    /// is not in the file: write it there first; a distribution is varied
+    /// through one of its parameters, `device.A.tooling_time.mean`).
+    E0902 "explore-unknown-key" Error "the key names nothing in the cell";
+
+    /// A factor's levels are wrong: an empty `values` list, a range with a
+    /// `step` of 0 or of the wrong sign, `count` below 1, `log` spacing over
+    /// bounds that are not both greater than 0, a layout's `steps` below 1,
+    /// a value that is `nan` or infinite, or more than 100,000 levels for one
+    /// factor.
+    E0903 "explore-bad-levels" Error "invalid levels of a factor";
+
+    /// A level of a factor makes the base cell invalid (a negative tooling
+    /// time, a joint limit out of order): the note gives the cell's own
+    /// diagnostic. Every level is checked with the other factors at the base
+    /// cell's values before anything runs.
+    E0904 "explore-invalid-level" Error "a level makes the cell invalid";
+
+    /// A layout moves a body into the robot's base column (E4009) at one of
+    /// its levels: the robot stands there, so no variant with that level can
+    /// be built, and the layout's box or line must leave it out. Other
+    /// overlaps a layout makes (a machine into a pillar) are rows of the
+    /// table marked infeasible with E4008.
+    E0905 "explore-layout-in-base" Error "a layout puts a body in the robot's base";
+
+    /// The experiment has more variants than `--max-variants` (100,000 by
+    /// default): the product of every factor's number of levels, or the
+    /// Latin hypercube's `samples`, is too large to run. Reduce the levels,
+    /// or raise the limit if you mean it.
+    E0906 "explore-too-many-variants" Error "too many variants";
+
+    /// A layout's `target` names no device, position or obstacle of the
+    /// cell, or a criteria factor is given with more than one program: the
+    /// moves it chooses between are the one program's.
+    E0907 "explore-unknown-target" Error "unknown layout target";
+
+    /// `torpl explore merge`: a shard's variants are missing from the files,
+    /// or appear twice (the same shard given twice). The message names the
+    /// shard's index (0-based, of N) and a few of its variants.
+    E0908 "explore-missing-shard" Error "a shard is missing or duplicated";
+
+    /// `torpl explore merge`: a line is not a variant of `torpl explore
+    /// --format jsonl`, or the files are of different experiments (their
+    /// fingerprints, the hash of the experiment, cell and program texts,
+    /// differ), or of different shard counts.
+    E0909 "explore-bad-shard-file" Error "not a shard of this experiment";
 
     // ---- E1xxx: names and types -------------------------------------------------
 

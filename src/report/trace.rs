@@ -41,7 +41,7 @@ pub struct Trace<W: Write> {
 }
 
 /// `field` as a CSV field (quoted when it holds a comma, a quote or a line break).
-fn csv(field: &str) -> String {
+pub fn csv(field: &str) -> String {
     if field.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", field.replace('"', "\"\""))
     } else {

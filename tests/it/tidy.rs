@@ -12,7 +12,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
         "syntax",
         &[
             "cell", "check", "devs", "line", "interp", "plan", "verify", "synth", "report", "lsp",
-            "cli",
+            "cli", "explore",
         ],
     ),
     // The DEVS kernel is generic: no robots, no TORPL, no cell.
@@ -20,7 +20,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
         "devs",
         &[
             "syntax", "cell", "check", "line", "interp", "plan", "verify", "synth", "report",
-            "driver", "lsp", "cli",
+            "driver", "lsp", "cli", "explore",
         ],
     ),
     // The planners know nothing of TORPL programs.
@@ -28,40 +28,47 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
         "plan",
         &[
             "syntax", "check", "devs", "line", "interp", "verify", "synth", "report", "driver",
-            "lsp", "cli",
+            "lsp", "cli", "explore",
         ],
     ),
     (
         "diag",
         &[
             "syntax", "cell", "check", "devs", "line", "interp", "plan", "verify", "synth",
-            "report", "driver", "lsp", "cli",
+            "report", "driver", "lsp", "cli", "explore",
         ],
     ),
     (
         "cell",
         &[
             "syntax", "check", "devs", "line", "interp", "plan", "verify", "synth", "report",
-            "driver", "lsp", "cli",
+            "driver", "lsp", "cli", "explore",
         ],
     ),
     (
         "line",
         &[
             "syntax", "check", "interp", "plan", "verify", "synth", "report", "driver", "lsp",
-            "cli",
+            "cli", "explore",
         ],
     ),
     (
         "check",
-        &["interp", "plan", "synth", "report", "driver", "lsp", "cli"],
+        &[
+            "interp", "plan", "synth", "report", "driver", "lsp", "cli", "explore",
+        ],
     ),
-    ("interp", &["synth", "report", "driver", "lsp", "cli"]),
-    ("report", &["synth", "driver", "lsp", "cli"]),
-    ("synth", &["driver", "lsp", "cli"]),
-    ("verify", &["driver", "lsp", "cli"]),
+    (
+        "interp",
+        &["synth", "report", "driver", "lsp", "cli", "explore"],
+    ),
+    ("report", &["synth", "driver", "lsp", "cli", "explore"]),
+    ("synth", &["driver", "lsp", "cli", "explore"]),
+    ("verify", &["driver", "lsp", "cli", "explore"]),
     // The pipeline both front doors share sits below both of them.
-    ("driver", &["lsp", "cli"]),
+    ("driver", &["lsp", "cli", "explore"]),
+    // Experiments run variants through the pipeline, below the command line.
+    ("explore", &["lsp", "cli"]),
     // The language server and the command line are siblings.
     ("lsp", &["cli"]),
 ];
