@@ -23,6 +23,10 @@
 #   SHARDS      N, the number of shards (the array must be 0-(N-1))
 #   OUT         the directory the shard files go to (shared by every node)
 #   TORPL       the torpl binary (default: `torpl` on the node's PATH)
+#   TORPL_CACHE_DIR  optional: torpl's plan cache. On the shared file system,
+#               the shards reuse each other's plans (its files are written
+#               atomically, so concurrent shards may share it); unset, each
+#               node uses ~/.cache/torpl of the job's user.
 #
 # Adapting to a real cluster: the #SBATCH lines below are defaults, and any
 # option given to sbatch on its command line (or through contrib/slurm/submit's
