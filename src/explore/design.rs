@@ -118,9 +118,8 @@ impl Factor {
         name: &str,
         target: Target,
         axis: usize,
-        min: f64,
-        max: f64,
-        steps: usize,
+        (min, max, steps): (f64, f64, usize),
+        span: Span,
     ) -> Factor {
         let xs = spaced(min, max, steps, false);
         Factor {
@@ -130,7 +129,7 @@ impl Factor {
             range: Some((min, max)),
             log: false,
             unit: "m",
-            span: Span::new(0, 0),
+            span,
             apply: Apply::Axis { target, axis },
         }
     }
@@ -138,9 +137,8 @@ impl Factor {
     pub(crate) fn line(
         name: &str,
         target: Target,
-        from: [f64; 3],
-        to: [f64; 3],
-        steps: usize,
+        (from, to, steps): ([f64; 3], [f64; 3], usize),
+        span: Span,
     ) -> Factor {
         let len = (0..3)
             .map(|k| (to[k] - from[k]).powi(2))
@@ -162,7 +160,7 @@ impl Factor {
             range: Some((0.0, len)),
             log: false,
             unit: "m",
-            span: Span::new(0, 0),
+            span,
             apply: Apply::Line { target, from, to },
         }
     }

@@ -393,18 +393,17 @@ fn layout_factors(
     Ok(match &l.shape {
         LayoutShape::Box { min, max, steps } => (0..3)
             .map(|axis| {
-                Factor::axis(
-                    &l.target,
-                    target.clone(),
-                    axis,
-                    min[axis],
-                    max[axis],
-                    steps[axis],
-                )
+                let levels = (min[axis], max[axis], steps[axis]);
+                Factor::axis(&l.target, target.clone(), axis, levels, l.span)
             })
             .collect(),
         LayoutShape::Line { from, to, steps } => {
-            vec![Factor::line(&l.target, target, *from, *to, *steps)]
+            vec![Factor::line(
+                &l.target,
+                target,
+                (*from, *to, *steps),
+                l.span,
+            )]
         }
     })
 }

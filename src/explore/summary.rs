@@ -224,6 +224,7 @@ impl Summary {
                     line.push(m.bottleneck.clone().unwrap_or_default());
                 }
                 (None, Some(i)) => {
+                    line.extend(["-", "-", "-"].map(String::from));
                     line.push(format!("infeasible: {} {}", i.code, i.message));
                 }
                 (None, None) => line.push("-".into()),

@@ -9,6 +9,7 @@ mod browser;
 mod cell_files;
 mod determinism;
 mod devs_kernel;
+mod explore;
 mod hostile;
 mod interp_closed_forms;
 mod interp_generator;
