@@ -175,8 +175,8 @@ pub fn run(args: ExploreArgs, cache: Option<PathBuf>) -> Outcome {
             .map(|m| m.moves)
             .sum();
         super::out(&format!(
-            "\n{plans} plans made for {moves} moves simulated, over {scenes} workscenes, in {:.1} s\n",
-            started.elapsed().as_secs_f64()
+            "\n{plans} plans made for {moves} moves simulated, over {scenes} workscenes; explored in {} ms\n",
+            started.elapsed().as_millis()
         ));
     }
     if let Some(dir) = &args.write_best {

@@ -98,7 +98,8 @@ pub struct Summary {
     /// The Pareto front's variants, by cycle time.
     pub pareto: Vec<u64>,
     pub effects: Vec<Effect>,
-    /// Every row, ranked: feasible ones by the objective (ties by variant
+    /// Every row, ranked: feasible ones by the objective (ties by energy per
+    /// part, or for the energy objective by cycle time, then by variant
     /// number), then those without a steady state, then the infeasible ones.
     pub rows: Vec<Row>,
 }
@@ -129,9 +130,23 @@ impl Summary {
                 (Some(_), None) => 1,
                 _ => 2,
             };
+            // Ties by the other figure (energy per part; for the energy
+            // objective, cycle time), then by variant number.
+            let other = |r: &Row| {
+                let m = r.result.as_ref()?;
+                match objective {
+                    Objective::Energy => m.cycle_time,
+                    _ => m.energy_j,
+                }
+            };
+            let (oa, ob) = (
+                other(a).unwrap_or(f64::INFINITY),
+                other(b).unwrap_or(f64::INFINITY),
+            );
             class(a, sa)
                 .cmp(&class(b, sb))
                 .then(sa.unwrap_or(0.0).total_cmp(&sb.unwrap_or(0.0)))
+                .then(oa.total_cmp(&ob))
                 .then(a.variant.cmp(&b.variant))
         });
         let feasible = rows.iter().filter(|r| r.result.is_some()).count() as u64;

@@ -391,12 +391,12 @@ fn run_torpl(dir: &Path, command: &str) -> (i32, String) {
 }
 
 /// Wall times differ from run to run: the number after `"plan_ms":` and
-/// before ` ms` in `planned in ... ms` is shown as `N`.
+/// before ` ms` in `planned in ... ms` and `explored in ... ms` is shown as `N`.
 fn mask_timings(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
     loop {
-        let next = ["\"plan_ms\":", "planned in "]
+        let next = ["\"plan_ms\":", "planned in ", "explored in "]
             .iter()
             .filter_map(|m| rest.find(m).map(|i| (i, m.len())))
             .min();
@@ -439,6 +439,10 @@ fn every_command_in_the_book_prints_what_the_book_shows() {
             .expect("a writable temporary directory");
         for block in &chapter.blocks {
             if let Some(name) = block.value("file") {
+                // A name may hold a directory (`experiments/x.explore.toml`).
+                if let Some(parent) = dir.join(name).parent() {
+                    std::fs::create_dir_all(parent).expect("a writable temporary directory");
+                }
                 std::fs::write(dir.join(name), &block.text)
                     .expect("a writable temporary directory");
             }
