@@ -121,7 +121,76 @@ pub struct Device {
     /// A machine's breakdowns, if it has any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failure: Option<Breakdown>,
+    /// Its signal and gripper delays: its own, else the robot's defaults
+    /// (a latency is 0 on the feeder and the output).
+    #[serde(skip_serializing_if = "Delays::is_none")]
+    pub delays: Delays,
     pub bodies: Vec<Body>,
+}
+
+/// A delay of the signals or the gripper (s): its nominal value, and its
+/// distribution when it varies.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Delay {
+    pub seconds: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dist: Option<Dist>,
+}
+
+impl Delay {
+    /// True for a fixed delay of 0 s.
+    pub fn is_none(&self) -> bool {
+        self.seconds == 0.0 && self.dist.is_none()
+    }
+}
+
+/// The delays the paper's model leaves out (issue 15). None changes a
+/// device's states or their order, only when the robot observes them:
+/// `signal_latency` and `start_latency` lengthen the machine's WORKING (C)
+/// at its end and its start, `grip_time` and `confirm_time` lengthen
+/// PICKUP, `release_time` lengthens PLACE.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Delays {
+    /// From a machine finishing its tooling to the robot seeing it READY.
+    #[serde(skip_serializing_if = "Delay::is_none")]
+    pub signal_latency: Delay,
+    /// From the event that starts a machine (PLACE, or START under
+    /// `start = "signal"`) to its tooling.
+    #[serde(skip_serializing_if = "Delay::is_none")]
+    pub start_latency: Delay,
+    /// The gripper closing, added to every PICKUP.
+    #[serde(skip_serializing_if = "Delay::is_none")]
+    pub grip_time: Delay,
+    /// The gripper opening, added to every PLACE.
+    #[serde(skip_serializing_if = "Delay::is_none")]
+    pub release_time: Delay,
+    /// The gripper sensor's dwell after a PICKUP before the part counts as
+    /// held, added to every PICKUP.
+    #[serde(skip_serializing_if = "Delay::is_none")]
+    pub confirm_time: Delay,
+}
+
+impl Delays {
+    /// True when every delay is a fixed 0 s.
+    pub fn is_none(&self) -> bool {
+        self.all().iter().all(|d| d.is_none())
+    }
+
+    /// True when some delay is a distribution.
+    pub fn varies(&self) -> bool {
+        self.all().iter().any(|d| d.dist.is_some())
+    }
+
+    /// The five delays, in the order of the fields.
+    pub fn all(&self) -> [&Delay; 5] {
+        [
+            &self.signal_latency,
+            &self.start_latency,
+            &self.grip_time,
+            &self.release_time,
+            &self.confirm_time,
+        ]
+    }
 }
 
 /// A machine's breakdowns (issue 15): operation-dependent, its time to
@@ -213,6 +282,9 @@ pub struct Robot {
     /// The distribution of the default tau_p when it varies.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub place_dist: Option<Dist>,
+    /// The default signal and gripper delays of every device.
+    #[serde(skip_serializing_if = "Delays::is_none")]
+    pub delays: Delays,
     /// The device or position where the robot starts.
     pub parking: String,
     /// n >= 2 joints: joint 1 turns the arm plane about z, the others turn links
@@ -363,6 +435,7 @@ impl Cell {
                 || d.pickup_dist.is_some()
                 || d.place_dist.is_some()
                 || d.failure.is_some()
+                || d.delays.varies()
         }) || self.motion.overrides.iter().any(|o| o.time_dist.is_some())
     }
 

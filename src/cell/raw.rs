@@ -66,6 +66,12 @@ pub(super) struct RawDevice {
     pub place_time: Option<S<RawDuration>>,
     pub start: Option<S<String>>,
     pub failure: Option<S<RawFailure>>,
+    // The signal and gripper delays (the `[robot]` table's are defaults).
+    pub signal_latency: Option<S<RawDuration>>,
+    pub start_latency: Option<S<RawDuration>>,
+    pub grip_time: Option<S<RawDuration>>,
+    pub release_time: Option<S<RawDuration>>,
+    pub confirm_time: Option<S<RawDuration>>,
     pub body: Option<S<Vec<S<RawBody>>>>,
 }
 
@@ -111,6 +117,12 @@ pub(super) struct RawRobot {
     pub pickup_time: Option<S<RawDuration>>,
     pub place_time: Option<S<RawDuration>>,
     pub parking: Option<S<String>>,
+    // The defaults of every device's signal and gripper delays.
+    pub signal_latency: Option<S<RawDuration>>,
+    pub start_latency: Option<S<RawDuration>>,
+    pub grip_time: Option<S<RawDuration>>,
+    pub release_time: Option<S<RawDuration>>,
+    pub confirm_time: Option<S<RawDuration>>,
     pub joint: Option<S<Vec<S<RawJoint>>>>,
     pub link: Option<S<Vec<S<RawLink>>>>,
 }
@@ -289,7 +301,8 @@ pub(super) fn table_schema(path: &[&str]) -> Option<(&'static str, &'static [&'s
         ["motion", "override"] => ("a [[motion.override]] table", fields_of::<RawOverride>()),
         [
             "device" | "robot",
-            "tooling_time" | "pickup_time" | "place_time",
+            "tooling_time" | "pickup_time" | "place_time" | "signal_latency" | "start_latency"
+            | "grip_time" | "release_time" | "confirm_time",
         ]
         | ["motion", "override", "time"]
         | ["device", "failure", "mtbf" | "mttr"] => {

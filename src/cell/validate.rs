@@ -12,16 +12,84 @@
 use super::dist::Dist;
 use super::raw::{self, Misspelt, Parsed, RawBody, RawDuration, S, list, sp};
 use super::{
-    Body, Breakdown, Cell, CellSpans, Criterion, Device, DeviceKind, Joint, Link, MAX_BODIES,
-    MAX_DEVICES, MAX_DIAGNOSTICS, MAX_EMPIRICAL, MAX_JOINT_STEPS, MAX_JOINTS, MAX_METRES,
-    MAX_OBSTACLES, MAX_OVERRIDES, MAX_PARTS, MAX_POSITIONS, MAX_VERTICES, Motion, MoveOverride,
-    Obstacle, Part, Pose, Position, Robot, Shape, StartMode,
+    Body, Breakdown, Cell, CellSpans, Criterion, Delay, Delays, Device, DeviceKind, Joint, Link,
+    MAX_BODIES, MAX_DEVICES, MAX_DIAGNOSTICS, MAX_EMPIRICAL, MAX_JOINT_STEPS, MAX_JOINTS,
+    MAX_METRES, MAX_OBSTACLES, MAX_OVERRIDES, MAX_PARTS, MAX_POSITIONS, MAX_VERTICES, Motion,
+    MoveOverride, Obstacle, Part, Pose, Position, Robot, Shape, StartMode,
 };
 use crate::diag::{Code, Diagnostic, FileId, Span, did_you_mean};
 use std::collections::HashMap;
 
 /// A duration's nominal value and its distribution, if it varies.
 type Timed = (f64, Option<Dist>);
+
+/// The delay keys of a device or of `[robot]`, in the order of
+/// [`Delays::all`]; `None` where a key is not given (or is wrong).
+type GivenDelays = [Option<Delay>; 5];
+
+/// The delay keys, in the order of [`Delays::all`].
+const DELAY_KEYS: [&str; 5] = [
+    "signal_latency",
+    "start_latency",
+    "grip_time",
+    "release_time",
+    "confirm_time",
+];
+
+/// The delays of a table (a device's or the robot's), each a duration of 0 s
+/// or more. `kind`: the device's, when the table is a device's and its kind
+/// is known; the latencies (the first two keys) belong to machines only.
+fn given_delays(
+    v: &mut V,
+    keys: [&Option<S<RawDuration>>; 5],
+    what: &str,
+    kind: Option<DeviceKind>,
+) -> GivenDelays {
+    let mut out: GivenDelays = Default::default();
+    for (i, (key, raw)) in DELAY_KEYS.iter().zip(keys).enumerate() {
+        let Some(raw) = raw else { continue };
+        match kind {
+            Some(k @ (DeviceKind::Feeder | DeviceKind::Output)) if i < 2 => {
+                let d = v
+                    .diag(
+                        Code::E0803,
+                        sp(raw),
+                        format!("{what} is the {}: it has no `{key}`", k.as_str()),
+                    )
+                    .help(
+                        "only machines are started and signal READY; remove this line \
+                         (a latency under [robot] applies to the machines alone)",
+                    );
+                v.push(d);
+            }
+            _ => {
+                out[i] = v
+                    .duration(raw, key, what, Range::NonNegative)
+                    .map(|(seconds, dist)| Delay { seconds, dist });
+            }
+        }
+    }
+    out
+}
+
+/// A device's delays: its own, else the robot's `defaults`; the feeder and
+/// the output have no latencies.
+fn resolve_delays(own: GivenDelays, defaults: &Delays, kind: DeviceKind) -> Delays {
+    let [signal, start, grip, release, confirm] = own;
+    let machine = kind == DeviceKind::Machine;
+    let latency = |own: Option<Delay>, default: &Delay| match (own, machine) {
+        (Some(d), _) => d,
+        (None, true) => default.clone(),
+        (None, false) => Delay::default(),
+    };
+    Delays {
+        signal_latency: latency(signal, &defaults.signal_latency),
+        start_latency: latency(start, &defaults.start_latency),
+        grip_time: grip.unwrap_or_else(|| defaults.grip_time.clone()),
+        release_time: release.unwrap_or_else(|| defaults.release_time.clone()),
+        confirm_time: confirm.unwrap_or_else(|| defaults.confirm_time.clone()),
+    }
+}
 
 /// The range a number must lie in; every number must also be finite.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -728,14 +796,16 @@ pub(super) fn validate(
         v.push(d);
     }
 
-    // Resolve the per-device pickup and place times against the robot's.
+    // Resolve the per-device pickup and place times and delays against the
+    // robot's.
     let devices = devices
         .into_iter()
-        .map(|(mut d, pickup, place)| {
+        .map(|(mut d, pickup, place, delays)| {
             (d.pickup_time, d.pickup_dist) =
                 pickup.unwrap_or((robot.pickup_time, robot.pickup_dist.clone()));
             (d.place_time, d.place_dist) =
                 place.unwrap_or((robot.place_time, robot.place_dist.clone()));
+            d.delays = resolve_delays(delays, &robot.delays, d.kind);
             d
         })
         .collect();
@@ -850,7 +920,7 @@ fn devices(
     root: Span,
     spans: &mut CellSpans,
     names: &mut HashMap<String, Defined>,
-) -> Vec<(Device, Option<Timed>, Option<Timed>)> {
+) -> Vec<(Device, Option<Timed>, Option<Timed>, GivenDelays)> {
     let Some(list) = &raw.device else {
         v.missing(root, &["device"], "the cell");
         return Vec::new();
@@ -934,6 +1004,18 @@ fn devices(
             .place_time
             .as_ref()
             .map(|t| v.duration(t, "place_time", &what, Range::NonNegative));
+        let delays = given_delays(
+            v,
+            [
+                &d.signal_latency,
+                &d.start_latency,
+                &d.grip_time,
+                &d.release_time,
+                &d.confirm_time,
+            ],
+            &what,
+            kind,
+        );
         let (bodies, body_spans) = bodies(v, &d.body, &what, false, table);
 
         let name_span = name.as_ref().map_or(table, |(_, s)| *s);
@@ -962,10 +1044,12 @@ fn devices(
                 place_dist: None,
                 failure,
                 start: start.unwrap_or_default(),
+                delays: Delays::default(),
                 bodies,
             },
             pickup.flatten(),
             place.flatten(),
+            delays,
         ));
     }
     if let Some(order) = order {
@@ -996,7 +1080,7 @@ fn line_order(
     v: &mut V,
     order: &[(DeviceKind, Span)],
     list: Span,
-    devices: &[(Device, Option<Timed>, Option<Timed>)],
+    devices: &[(Device, Option<Timed>, Option<Timed>, GivenDelays)],
 ) {
     let name = |i: usize| devices[i].0.name.as_str();
     for (kind, end) in [
@@ -1363,6 +1447,7 @@ fn robot(
         place_time: 0.0,
         pickup_dist: None,
         place_dist: None,
+        delays: Delays::default(),
         parking: String::new(),
         joints: Vec::new(),
         links: Vec::new(),
@@ -1399,6 +1484,25 @@ fn robot(
     (robot.place_time, robot.place_dist) = v
         .req_duration(&r.place_time, table, "place_time", what, Range::NonNegative)
         .unwrap_or((0.0, None));
+    let [signal, start, grip, release, confirm] = given_delays(
+        v,
+        [
+            &r.signal_latency,
+            &r.start_latency,
+            &r.grip_time,
+            &r.release_time,
+            &r.confirm_time,
+        ],
+        what,
+        None,
+    );
+    robot.delays = Delays {
+        signal_latency: signal.unwrap_or_default(),
+        start_latency: start.unwrap_or_default(),
+        grip_time: grip.unwrap_or_default(),
+        release_time: release.unwrap_or_default(),
+        confirm_time: confirm.unwrap_or_default(),
+    };
     if let Some(p) = v.required(&r.parking, table, "parking", what) {
         spans.parking = sp(p);
         robot.parking =

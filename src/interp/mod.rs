@@ -23,13 +23,38 @@ use crate::plan::MoveTimeSource;
 use crate::syntax::Program;
 pub use machine::{Interpreter, Phase, RobotState, RuntimeError, Snapshot};
 
-/// The line of `cell` in plain numbers.
+/// The line of `cell` in plain numbers. The gripper's delays join the
+/// robot's operations: a PICKUP takes τ_u + `grip_time` + `confirm_time`, a
+/// PLACE τ_p + `release_time`; the machines' latencies lengthen their
+/// WORKING ([`LineSpec::start_latency`], [`LineSpec::signal_latency`]).
 pub fn line_spec(cell: &Cell) -> LineSpec {
     let mut spec = LineSpec::new(
         cell.devices.iter().map(|d| d.tooling_time).collect(),
-        cell.devices.iter().map(|d| d.pickup_time).collect(),
-        cell.devices.iter().map(|d| d.place_time).collect(),
+        cell.devices
+            .iter()
+            .map(|d| d.pickup_time + d.delays.grip_time.seconds + d.delays.confirm_time.seconds)
+            .collect(),
+        cell.devices
+            .iter()
+            .map(|d| d.place_time + d.delays.release_time.seconds)
+            .collect(),
     );
+    if cell
+        .devices
+        .iter()
+        .any(|d| !(d.delays.start_latency.is_none() && d.delays.signal_latency.is_none()))
+    {
+        spec.start_latency = cell
+            .devices
+            .iter()
+            .map(|d| d.delays.start_latency.seconds)
+            .collect();
+        spec.signal_latency = cell
+            .devices
+            .iter()
+            .map(|d| d.delays.signal_latency.seconds)
+            .collect();
+    }
     spec.start = cell
         .devices
         .iter()
@@ -73,8 +98,31 @@ pub fn variable_line_spec(cell: &Cell, seed: u64, replication: u64) -> Result<Li
         seed,
         replication,
         tooling: samplers(&|d| d.tooling_dist.as_ref())?,
-        pickup: samplers(&|d| d.pickup_dist.as_ref())?,
-        place: samplers(&|d| d.place_dist.as_ref())?,
+        pickup: cell
+            .devices
+            .iter()
+            .map(|d| {
+                let g = &d.delays;
+                Sampler::sum(&[
+                    (d.pickup_time, d.pickup_dist.as_ref()),
+                    (g.grip_time.seconds, g.grip_time.dist.as_ref()),
+                    (g.confirm_time.seconds, g.confirm_time.dist.as_ref()),
+                ])
+            })
+            .collect::<Result<_, _>>()?,
+        place: cell
+            .devices
+            .iter()
+            .map(|d| {
+                let g = &d.delays;
+                Sampler::sum(&[
+                    (d.place_time, d.place_dist.as_ref()),
+                    (g.release_time.seconds, g.release_time.dist.as_ref()),
+                ])
+            })
+            .collect::<Result<_, _>>()?,
+        start_latency: samplers(&|d| d.delays.start_latency.dist.as_ref())?,
+        signal_latency: samplers(&|d| d.delays.signal_latency.dist.as_ref())?,
         failures: cell
             .devices
             .iter()

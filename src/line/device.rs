@@ -203,6 +203,11 @@ pub struct DeviceModel {
     pub kind: DeviceKind,
     /// τ_i, seconds (its nominal value when it varies).
     pub tooling: f64,
+    /// The start latency and the signal latency (s, nominal when they
+    /// vary): t_a(C) is start latency + τ_i (+ repairs) + signal latency.
+    /// The machine shows WORKING from the event that starts it until the
+    /// robot sees it READY.
+    pub latency: [f64; 2],
     /// When τ_i varies or the machine breaks down: how, and the device's
     /// stream to start from. Boxed: the line's components share one enum.
     pub varies: Option<Box<Varies>>,
@@ -218,6 +223,10 @@ pub struct Varies {
     /// repair time. The device stays C (WORKING) through the repair: the
     /// program sees the states it always saw.
     pub failures: Option<Breakdowns>,
+    /// The start and signal latencies, drawn per tooling after τ_i and its
+    /// failures; `None`: fixed at [`DeviceModel::latency`].
+    pub start_latency: Option<Sampler>,
+    pub signal_latency: Option<Sampler>,
     pub stream: Stream,
 }
 
@@ -237,12 +246,41 @@ pub struct DeviceRandom {
 impl DeviceModel {
     /// t_a of state `next`, entered now. For C: τ_i (a fresh draw when it
     /// varies), plus the repair time of every failure that falls within
-    /// this tooling's τ_i of WORKING time.
+    /// this tooling's τ_i of WORKING time, plus the start and signal
+    /// latencies (failures do not count during those).
     #[inline]
     fn ta_entering(&self, next: DeviceState, random: &mut Option<Box<DeviceRandom>>) -> f64 {
         let (DeviceState::Working, Some(v), Some(r)) = (next, &self.varies, random) else {
-            return device_ta(next, self.tooling);
+            return match (next, self.latency) {
+                (DeviceState::Working, [start, signal]) if start != 0.0 || signal != 0.0 => {
+                    start + self.tooling + signal
+                }
+                _ => device_ta(next, self.tooling),
+            };
         };
+        let work = self.work(v, r);
+        let [fixed_start, fixed_signal] = self.latency;
+        if v.start_latency.is_none()
+            && v.signal_latency.is_none()
+            && fixed_start == 0.0
+            && fixed_signal == 0.0
+        {
+            return work;
+        }
+        let start = v
+            .start_latency
+            .as_ref()
+            .map_or(fixed_start, |s| s.sample(&mut r.rng));
+        let signal = v
+            .signal_latency
+            .as_ref()
+            .map_or(fixed_signal, |s| s.sample(&mut r.rng));
+        start + work + signal
+    }
+
+    /// One tooling's τ_i and the repairs of the failures within it.
+    #[inline]
+    fn work(&self, v: &Varies, r: &mut DeviceRandom) -> f64 {
         let tau = match &v.tooling {
             Some(s) => s.sample(&mut r.rng),
             None => self.tooling,

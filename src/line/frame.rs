@@ -587,7 +587,7 @@ pub enum End {
 /// long tooling times many slow ones, but neither makes both.
 ///
 /// `time` is 100 times the line's own work on one part (every tooling,
-/// pickup and place time, at least 1 s); `events` is 1000 events per
+/// pickup and place time and latency, at least 1 s); `events` is 1000 events per
 /// device.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NoDelivery {
@@ -603,6 +603,8 @@ impl NoDelivery {
             .iter()
             .chain(&spec.pickup)
             .chain(&spec.place)
+            .chain(&spec.start_latency)
+            .chain(&spec.signal_latency)
             .sum();
         NoDelivery {
             time: 100.0 * work.max(1.0),
@@ -795,13 +797,22 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
             LineComponent::Device(DeviceModel {
                 kind,
                 tooling: spec.tooling[j],
+                latency: spec.latency(j),
                 varies: spec.variation.as_ref().and_then(|v| {
                     let tooling = v.tooling.get(j).cloned().flatten();
                     let failures = v.failures.get(j).cloned().flatten();
-                    (tooling.is_some() || failures.is_some()).then(|| {
+                    let start_latency = v.start_latency.get(j).cloned().flatten();
+                    let signal_latency = v.signal_latency.get(j).cloned().flatten();
+                    (tooling.is_some()
+                        || failures.is_some()
+                        || start_latency.is_some()
+                        || signal_latency.is_some())
+                    .then(|| {
                         Box::new(Varies {
                             tooling,
                             failures,
+                            start_latency,
+                            signal_latency,
                             stream: v.stream(j as u64),
                         })
                     })

@@ -56,6 +56,9 @@ pub enum Sampler {
     Empirical(Arc<[f64]>),
     /// A distribution of no spread (an sd of 0, min = max).
     Constant(f64),
+    /// The sum of one draw of each, drawn in order: a robot operation with
+    /// its gripper delays (PICKUP: τ_u + grip_time + confirm_time).
+    Sum(Arc<[Sampler]>),
 }
 
 /// A distribution whose parameters cannot be sampled.
@@ -129,6 +132,11 @@ impl Sampler {
             Sampler::Exponential(e) => e.sample(rng),
             Sampler::Empirical(values) => values[rng.random_range(0..values.len())],
             Sampler::Constant(c) => *c,
+            Sampler::Sum(parts) => {
+                let mut parts = parts.iter();
+                let first = parts.next().map_or(0.0, |p| p.sample(rng));
+                parts.fold(first, |sum, p| sum + p.sample(rng))
+            }
         };
         // Rounding in a sampler's formula must not make a time negative.
         x.max(0.0)
@@ -144,7 +152,31 @@ impl Sampler {
             Sampler::Exponential(_) => true,
             Sampler::Empirical(values) => values.contains(&0.0),
             Sampler::Constant(c) => *c == 0.0,
+            Sampler::Sum(parts) => parts.iter().all(Sampler::may_be_zero),
         }
+    }
+
+    /// The sampler of a sum of durations, each a fixed number of seconds or
+    /// a distribution, in order; `None` when none varies (the sum is then
+    /// fixed). Fixed terms of 0 s are left out, so that one varying term
+    /// alone draws exactly as it would on its own.
+    pub fn sum(terms: &[(f64, Option<&Dist>)]) -> Result<Option<Sampler>, BadDist> {
+        if terms.iter().all(|(_, d)| d.is_none()) {
+            return Ok(None);
+        }
+        let mut parts = Vec::new();
+        for (seconds, dist) in terms {
+            match dist {
+                Some(d) => parts.push(Sampler::new(d)?),
+                None if *seconds != 0.0 => parts.push(Sampler::Constant(*seconds)),
+                None => {}
+            }
+        }
+        Ok(Some(if parts.len() == 1 {
+            parts.remove(0)
+        } else {
+            Sampler::Sum(parts.into())
+        }))
     }
 }
 
@@ -164,6 +196,9 @@ pub struct Variation {
     pub tooling: Vec<Option<Sampler>>,
     pub pickup: Vec<Option<Sampler>>,
     pub place: Vec<Option<Sampler>>,
+    /// Per device: its start latency and its signal latency, when they vary.
+    pub start_latency: Vec<Option<Sampler>>,
+    pub signal_latency: Vec<Option<Sampler>>,
     /// Per device: its breakdowns, if it has any.
     pub failures: Vec<Option<Breakdowns>>,
     /// Move times by (from, to, holding) over the robot's positions.

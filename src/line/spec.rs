@@ -19,6 +19,13 @@ pub struct LineSpec {
     /// Each device's start mode; empty means [`StartMode::Place`] for all.
     /// The feeder's and the output's are not used.
     pub start: Vec<StartMode>,
+    /// Per device: the start latency, from the event that starts a machine
+    /// (PLACE, or START under [`StartMode::Signal`]) to its tooling, and the
+    /// signal latency, from the end of its tooling to the robot seeing it
+    /// READY (s); both lengthen t_a(C). Empty means 0 for every device. The
+    /// feeder's and the output's are not used.
+    pub start_latency: Vec<f64>,
+    pub signal_latency: Vec<f64>,
     /// What varies, and the streams to draw from; `None`: every time is as
     /// above (the paper's deterministic line). The times above are then the
     /// nominal ones.
@@ -117,6 +124,8 @@ impl LineSpec {
             pickup,
             place,
             start: Vec::new(),
+            start_latency: Vec::new(),
+            signal_latency: Vec::new(),
             variation: None,
             warmup_parts: None,
         }
@@ -141,6 +150,14 @@ impl LineSpec {
         } else {
             DeviceKind::Machine(self.start.get(j).copied().unwrap_or_default())
         }
+    }
+
+    /// Device j's start and signal latencies (s), 0 when not given.
+    pub fn latency(&self, j: usize) -> [f64; 2] {
+        [
+            self.start_latency.get(j).copied().unwrap_or(0.0),
+            self.signal_latency.get(j).copied().unwrap_or(0.0),
+        ]
     }
 
     /// Every device's kind, in line order.
@@ -170,10 +187,24 @@ impl LineSpec {
                 devices: n,
             });
         }
+        for (field, latency) in [
+            ("start_latency", &self.start_latency),
+            ("signal_latency", &self.signal_latency),
+        ] {
+            if !latency.is_empty() && latency.len() != n {
+                return Err(SpecError::Length {
+                    field,
+                    len: latency.len(),
+                    devices: n,
+                });
+            }
+        }
         for (field, times) in [
             ("tooling", &self.tooling),
             ("pickup", &self.pickup),
             ("place", &self.place),
+            ("start_latency", &self.start_latency),
+            ("signal_latency", &self.signal_latency),
         ] {
             for (i, &t) in times.iter().enumerate() {
                 check_time(field, i, t)?;

@@ -426,6 +426,7 @@ pub(crate) mod tests {
             place_time: 1.0,
             pickup_dist: None,
             place_dist: None,
+            delays: Default::default(),
             parking: "parking".into(),
             joints: vec![
                 joint(-180.0, 180.0),

@@ -122,15 +122,23 @@ pub fn cycle_line<M: MoveTimeSource>(
             empty.push(if a == b { 0.0 } else { time(a, b, false)? });
         }
     }
+    // The line's times with the gripper's delays and the latencies, as the
+    // run adds them (`interp::line_spec`).
+    let spec = interp::line_spec(cell);
     let mut work = Vec::with_capacity(k - 1);
     for i in 0..k - 1 {
-        work.push(
-            cell.devices[i].pickup_time + time(i, i + 1, true)? + cell.devices[i + 1].place_time,
-        );
+        work.push(spec.pickup[i] + time(i, i + 1, true)? + spec.place[i + 1]);
     }
     Ok(CycleLine {
         machines: k - 2,
-        tooling: cell.devices.iter().map(|d| d.tooling_time).collect(),
+        tooling: (0..k)
+            .map(|j| match spec.latency(j) {
+                [start, signal] if start != 0.0 || signal != 0.0 => {
+                    start + spec.tooling[j] + signal
+                }
+                _ => spec.tooling[j],
+            })
+            .collect(),
         work,
         empty,
     })

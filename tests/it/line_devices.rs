@@ -115,6 +115,7 @@ fn the_device_model_tools_for_tau_and_reports_completion() {
     let m = DeviceModel {
         kind: DeviceKind::Machine(StartMode::Place),
         tooling: 5.0,
+        latency: [0.0, 0.0],
         varies: None,
     };
     let s0 = m.initial_state();
@@ -154,9 +155,12 @@ fn a_variable_device_draws_a_tooling_time_per_part() {
     let m = DeviceModel {
         kind: DeviceKind::Machine(StartMode::Place),
         tooling: 15.0,
+        latency: [0.0, 0.0],
         varies: Some(Box::new(torpl::line::device::Varies {
             tooling: Some(sampler),
             failures: None,
+            start_latency: None,
+            signal_latency: None,
             stream: torpl::line::sample::stream(3, 0, 1),
         })),
     };
@@ -184,6 +188,7 @@ fn a_failure_is_reported_after_zero_seconds_then_the_device_stays_failed() {
     let m = DeviceModel {
         kind: DeviceKind::Machine(StartMode::Place),
         tooling: 5.0,
+        latency: [0.0, 0.0],
         varies: None,
     };
     let working = m.next_ext(&m.initial_state(), 0.0, &Place);
