@@ -325,6 +325,11 @@ pub struct TransducerState {
     interval_count: u64,
     /// Bit p − 1 set: every interval so far equals the one p before it.
     periods: u64,
+    /// At the cycle window's mark: each device's seconds FREE, READY and
+    /// WORKING so far, and the robot's idle seconds so far (the steady
+    /// state's figures are the run's less these).
+    mark_occupancy: Vec<[f64; 3]>,
+    mark_idle: f64,
 }
 
 /// The longest `cycle_period` looked for, in parts.
@@ -403,6 +408,8 @@ impl Transducer {
             intervals: [0.0; MAX_PERIOD],
             interval_count: 0,
             periods: u64::MAX,
+            mark_occupancy: vec![[0.0; 3]; n],
+            mark_idle: 0.0,
         }
     }
 
@@ -519,12 +526,22 @@ impl Transducer {
             transfer: p.transfer,
             waiting: p.waiting,
         });
-        match self.rule {
-            CycleRule::AfterDelivery(h) if s.deliveries == h => s.cycle_mark = Some((h, now)),
-            CycleRule::FromTime(t) if s.cycle_mark.is_none() && now >= t => {
-                s.cycle_mark = Some((s.deliveries, now))
-            }
-            _ => {}
+        let marked = match self.rule {
+            CycleRule::AfterDelivery(h) => s.deliveries == h,
+            CycleRule::FromTime(t) => s.cycle_mark.is_none() && now >= t,
+        };
+        if marked {
+            s.cycle_mark = Some((s.deliveries, now));
+            // The robot's account is closed at `now` (this PLACE ends now);
+            // each device's is closed at its last change.
+            s.mark_idle = s.robot.idle;
+            s.mark_occupancy = (0..s.view.len())
+                .map(|j| {
+                    let mut occ = s.occupancy[j];
+                    occ[column(s.view.state(j))] += now - s.since[j];
+                    occ
+                })
+                .collect();
         }
     }
 }
@@ -705,6 +722,28 @@ pub struct Report {
     /// period; `None` when none of at most [`MAX_PERIOD`] parts was seen
     /// twice over.
     pub cycle_period: Option<CyclePeriod>,
+    /// The devices' and the robot's figures over the cycle-time window alone
+    /// (after the warm-up), which the replications' statistics use; `None`
+    /// when the window is empty. Not in the JSON report.
+    #[serde(skip)]
+    pub steady: Option<Steady>,
+}
+
+/// The figures of the cycle-time window: from the warm-up's mark to the
+/// run's end.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Steady {
+    /// The window's length (s), greater than 0.
+    pub duration: f64,
+    /// Per device: its share of the window WORKING.
+    pub working: Vec<f64>,
+    /// Per device that breaks down: 1 − its DOWN seconds in the window over
+    /// the window, and its failures in the window (each counted with the
+    /// tooling it lengthens, when that completes, as over the whole run).
+    pub availability: Vec<Option<f64>>,
+    pub failures: Vec<Option<u64>>,
+    /// The robot's share of the window not idle.
+    pub robot_busy: f64,
 }
 
 /// After how many parts the delivery intervals repeat, and the intervals of
@@ -853,12 +892,17 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
     // The last delivery seen, and the internal events up to it.
     let mut last = (0u64, 0u64);
     let mut starved = false;
+    // Each device's failures and DOWN seconds at the cycle window's mark.
+    let mut mark_down: Option<Vec<(u64, f64)>> = None;
     let mut done = |s: &Simulator<LineComponent<R>, LineCoupling, O>| {
         let accepted = match s.state(a) {
             LineState::Acceptor(st) => st.done,
             _ => true,
         };
         if let LineState::Transducer(ts) = s.state(t) {
+            if mark_down.is_none() && ts.cycle_mark.is_some() {
+                mark_down = Some(downs(s, n));
+            }
             if ts.deliveries != last.0 {
                 last = (ts.deliveries, s.internal_transitions());
             } else if s.internal_transitions() - last.1 > bound.events
@@ -911,6 +955,7 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
         unprocessed: f.state == DeviceState::Loaded,
         message: f.to_string(),
     });
+    let mark_down = mark_down.unwrap_or_else(|| vec![(0, 0.0); n]);
     let breakdowns: Vec<Option<(u64, f64)>> = (0..n)
         .map(|j| match (sim.model().component(j), sim.state(j)) {
             (LineComponent::Device(m), LineState::Device(s))
@@ -941,6 +986,13 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
         end,
         failure,
     );
+    if let Some(steady) = &mut report.steady {
+        for (j, b) in breakdowns.iter().enumerate() {
+            let (failures, down) = mark_down[j];
+            steady.availability[j] = b.map(|(_, d)| 1.0 - (d - down).max(0.0) / steady.duration);
+            steady.failures[j] = b.map(|(f, _)| f.saturating_sub(failures));
+        }
+    }
     for (d, b) in report.devices.iter_mut().zip(breakdowns) {
         d.breakdowns = b.map(|(failures, down)| Breakdowns {
             failures,
@@ -958,6 +1010,20 @@ pub fn simulate_run<R: RobotModel, O: Observer<LineComponent<R>>>(
         robot,
         quiescent,
     })
+}
+
+/// Each of the `n` devices' failures and DOWN seconds so far (none for a
+/// device that does not break down).
+fn downs<R: RobotModel, O: Observer<LineComponent<R>>>(
+    s: &Simulator<LineComponent<R>, LineCoupling, O>,
+    n: usize,
+) -> Vec<(u64, f64)> {
+    (0..n)
+        .map(|j| match s.state(j) {
+            LineState::Device(d) => d.rng.as_ref().map_or((0, 0.0), |r| (r.failures, r.down)),
+            _ => (0, 0.0),
+        })
+        .collect()
 }
 
 fn robot_stopped<R: RobotModel, O: Observer<LineComponent<R>>>(
@@ -1045,6 +1111,22 @@ fn report(
     let cycle_time = ts
         .cycle_mark
         .and_then(|(m, tm)| (d > m).then(|| (ts.last_delivery - tm) / (d - m) as f64));
+    let steady = ts.cycle_mark.and_then(|(_, tm)| {
+        let duration = sim_time - tm;
+        (duration > 0.0).then(|| Steady {
+            duration,
+            working: (0..ts.view.len())
+                .map(|j| {
+                    let mut occ = ts.occupancy[j];
+                    occ[column(ts.view.state(j))] += sim_time - ts.since[j];
+                    (occ[2] - ts.mark_occupancy[j][2]) / duration
+                })
+                .collect(),
+            availability: vec![None; ts.view.len()],
+            failures: vec![None; ts.view.len()],
+            robot_busy: 1.0 - (robot.idle - ts.mark_idle).max(0.0) / duration,
+        })
+    });
     // The tallies cover positions × positions × {empty, holding}.
     let n = (ts.moves.len() / 2).isqrt();
     let moves = ts
@@ -1075,6 +1157,7 @@ fn report(
         failure,
         cycle_period,
         steady_deliveries: ts.cycle_mark.map_or(0, |(m, _)| d.saturating_sub(m)),
+        steady,
     }
 }
 

@@ -38,7 +38,7 @@ pub use device::{
 pub use frame::{
     Breakdowns as DeviceBreakdowns, CyclePeriod, Deliveries, DeviceReport, End, FailureReport,
     FlowTime, LineComponent, LineEvent, LineOutput, LineState, MoveReport, NoDelivery, PartTimes,
-    Report, Run, Stop, generator_deliveries, simulate, simulate_generator, simulate_run,
+    Report, Run, Steady, Stop, generator_deliveries, simulate, simulate_generator, simulate_run,
 };
 pub use generator::{Generator, GeneratorPhase, GeneratorState, acceptor_set, nearest};
 pub use robot::{DeviceOp, Move, RobotInput, RobotModel, RobotOutput, RobotTimes};

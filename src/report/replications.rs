@@ -73,12 +73,13 @@ impl Stat {
     }
 }
 
-/// One device's share of the run WORKING, over replications.
+/// One device's share of the steady state WORKING, over replications.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DeviceStat {
     pub name: String,
     pub working: Option<Stat>,
-    /// A machine that breaks down: its availability and failure count.
+    /// A machine that breaks down: its availability and its failure count
+    /// over the steady state.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub availability: Option<Stat>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -99,9 +100,10 @@ pub struct Replicated {
     pub throughput_per_hour: Option<Stat>,
     /// The mean flow time of the parts delivered after the warm-up.
     pub flow_time: Option<Stat>,
-    /// The robot's share of the run not idle.
+    /// The robot's share of the steady state (after the warm-up) not idle.
     pub robot_busy: Option<Stat>,
-    /// Each machine's share of the run WORKING.
+    /// Each machine's share of the steady state WORKING, and its
+    /// availability over it.
     pub devices: Vec<DeviceStat>,
     /// The fewest deliveries after the warm-up in one replication.
     pub min_steady_deliveries: u64,
@@ -137,13 +139,13 @@ impl Replicated {
             cycle_time: stat(&|r| r.cycle_time),
             throughput_per_hour: stat(&|r| r.throughput_per_hour),
             flow_time: stat(&|r| r.flow_time.and_then(|f| f.steady_mean)),
-            robot_busy: stat(&|r| (r.sim_time > 0.0).then(|| 1.0 - r.robot.idle / r.sim_time)),
+            robot_busy: stat(&|r| r.steady.as_ref().map(|s| s.robot_busy)),
             devices: (1..=machines)
                 .map(|j| DeviceStat {
                     name: devices[j].clone(),
-                    working: stat(&|r| r.devices.get(j).map(|d| d.working)),
-                    availability: stat(&|r| r.devices.get(j)?.breakdowns.map(|b| b.availability)),
-                    failures: stat(&|r| r.devices.get(j)?.breakdowns.map(|b| b.failures as f64)),
+                    working: stat(&|r| r.steady.as_ref()?.working.get(j).copied()),
+                    availability: stat(&|r| *r.steady.as_ref()?.availability.get(j)?),
+                    failures: stat(&|r| r.steady.as_ref()?.failures.get(j)?.map(|f| f as f64)),
                 })
                 .collect(),
             min_steady_deliveries: reports

@@ -172,8 +172,9 @@ fn breakdowns_lengthen_the_cycle_by_the_availability_formula() {
         (availability - (1.0 - 6.0 / 73.0)).abs() < 0.01,
         "{availability}"
     );
+    // Over the steady state (the run's second half): 300 parts, 0.1 each.
     let failures = m["failures"]["mean"].as_f64().expect("failures");
-    assert!((failures - 60.0).abs() < 5.0, "{failures}");
+    assert!((failures - 30.0).abs() < 3.0, "{failures}");
     // One run's report names the failures, and WORKING holds the DOWN time.
     let one = execute(&RunArgs {
         cell: Some("tests/variability/one-machine-failures.cell.toml".into()),
@@ -187,4 +188,69 @@ fn breakdowns_lengthen_the_cycle_by_the_availability_formula() {
     // A deterministic cell has no breakdowns in its report.
     let plain = execute(&args(1, None, 10)).report.expect("a report");
     assert!(plain.devices.iter().all(|d| d.breakdowns.is_none()));
+}
+
+/// The replications' utilisations cover the steady state alone, like the
+/// cycle time. On the fixed one-machine line (see tests/it/delays.rs) the
+/// first delivery comes at 66 s and then one every 67 s: after delivery 2
+/// the machine works 60 s and the robot 7 s of every 67. Over the whole run
+/// of 4 parts (267 s) the shares would be 240/267 and 27/267 instead.
+#[test]
+fn the_replications_utilisations_cover_the_steady_state_only() {
+    let a = RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        warmup_parts: Some(2),
+        ..args(2, None, 4)
+    };
+    let rep = execute(&a).replicated.expect("replications");
+    let working = rep.devices[0].working.expect("a working share").mean;
+    assert!((working - 60.0 / 67.0).abs() < 1e-12, "{working}");
+    let busy = rep.robot_busy.expect("the robot's share").mean;
+    assert!((busy - 7.0 / 67.0).abs() < 1e-12, "{busy}");
+    // The single run's report keeps its shares of the whole run.
+    let one = execute(&RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        ..args(1, None, 4)
+    })
+    .report
+    .expect("a report");
+    assert_eq!(one.sim_time, 267.0);
+    assert!((one.devices[1].working - 240.0 / 267.0).abs() < 1e-12);
+}
+
+/// Availability over the steady state: the DOWN time before the warm-up's
+/// mark does not count. The machine fails after every 30 s of WORKING and is
+/// repaired in 10 s: its first tooling (from 3 s) meets one failure and ends
+/// at 73 s, delivery 1 comes at 76 s; every later tooling meets two (80 s),
+/// so deliveries come every 87 s. After delivery 2 (163 s) up to delivery 4
+/// (337 s) the machine is DOWN 2 × 20 s of 174: availability 1 − 20/87,
+/// 4 failures. Over the whole run it would be 1 − 70/337 and 7 failures.
+#[test]
+fn the_replications_availability_covers_the_steady_state_only() {
+    let cell = "tests/variability/one-machine-fixed-failures.cell.toml";
+    let a = RunArgs {
+        cell: Some(cell.into()),
+        warmup_parts: Some(2),
+        ..args(2, None, 4)
+    };
+    let rep = execute(&a).replicated.expect("replications");
+    let m = &rep.devices[0];
+    let availability = m.availability.expect("an availability").mean;
+    assert!(
+        (availability - (1.0 - 20.0 / 87.0)).abs() < 1e-12,
+        "{availability}"
+    );
+    assert_eq!(m.failures.expect("failures").mean, 4.0);
+    let working = m.working.expect("a working share").mean;
+    assert!((working - 80.0 / 87.0).abs() < 1e-12, "{working}");
+    let one = execute(&RunArgs {
+        cell: Some(cell.into()),
+        ..args(1, None, 4)
+    })
+    .report
+    .expect("a report");
+    assert_eq!(one.sim_time, 337.0);
+    let b = one.devices[1].breakdowns.expect("breakdowns");
+    assert_eq!(b.failures, 7);
+    assert!((b.availability - (1.0 - 70.0 / 337.0)).abs() < 1e-12);
 }
