@@ -115,6 +115,10 @@ pub struct RunReport {
     pub cycle_pattern: Option<Vec<f64>>,
     /// What binds the cycle ([`bottleneck`]); `None` without a cycle time.
     pub bottleneck: Option<bottleneck::Bottleneck>,
+    /// `--warmup-parts W`: the cycle-time window opened at delivery W
+    /// instead of the run's second half.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warmup_parts: Option<u64>,
 }
 
 impl RunReport {
@@ -206,6 +210,16 @@ impl RunReport {
                 },
                 report,
             ),
+            warmup_parts: spec.warmup_parts,
+        }
+    }
+
+    /// Where the cycle-time window lies, for a sentence: `the second half of
+    /// the run`, or `the run after delivery W` with `--warmup-parts W`.
+    pub fn window_words(&self) -> String {
+        match self.warmup_parts {
+            Some(w) => format!("the run after delivery {w} (the warm-up)"),
+            None => "the second half of the run".to_string(),
         }
     }
 
@@ -254,7 +268,8 @@ impl RunReport {
             _ => {
                 let _ = writeln!(
                     o,
-                    "  cycle time: too few deliveries in the second half of the run"
+                    "  cycle time: too few deliveries in {}",
+                    self.window_words()
                 );
             }
         }
@@ -267,9 +282,12 @@ impl RunReport {
                 f.transfer,
                 nonnegative(f.waiting)
             );
-            let steady = f.steady_mean.map_or(String::new(), |m| {
-                format!("; mean over the second half {}", seconds(m))
-            });
+            let steady = f
+                .steady_mean
+                .map_or(String::new(), |m| match self.warmup_parts {
+                    Some(w) => format!("; mean after delivery {w} {}", seconds(m)),
+                    None => format!("; mean over the second half {}", seconds(m)),
+                });
             let _ = writeln!(o, "    min {:.3} s, max {:.3} s{steady}", f.min, f.max);
         }
         if let Some(p) = self.cycle_period {

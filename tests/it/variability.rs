@@ -254,3 +254,37 @@ fn the_replications_availability_covers_the_steady_state_only() {
     assert_eq!(b.failures, 7);
     assert!((b.availability - (1.0 - 70.0 / 337.0)).abs() < 1e-12);
 }
+
+#[test]
+fn one_run_with_a_warm_up_says_which_it_used() {
+    let a = RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        warmup_parts: Some(3),
+        ..args(1, None, 10)
+    };
+    let human = execute(&a).report.expect("a report").human();
+    assert!(human.contains("mean after delivery 3 "), "{human}");
+    assert!(!human.contains("second half"), "{human}");
+    // Without it, the second half as before.
+    let plain = execute(&RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        ..args(1, None, 10)
+    })
+    .report
+    .expect("a report")
+    .human();
+    assert!(plain.contains("mean over the second half"), "{plain}");
+    // Too few deliveries after the warm-up: the sentence names it.
+    let late = execute(&RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        warmup_parts: Some(10),
+        ..args(1, None, 10)
+    })
+    .report
+    .expect("a report")
+    .human();
+    assert!(
+        late.contains("too few deliveries in the run after delivery 10 (the warm-up)"),
+        "{late}"
+    );
+}

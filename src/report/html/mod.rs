@@ -237,9 +237,14 @@ fn summary(r: &RunReport) -> String {
     };
     item(
         "cycle time",
-        r.cycle_time.map_or("too few deliveries in the second half of the run".into(), |c| {
-            format!("{c:.3} s per detail (the mean interval between deliveries over the run's second half)")
-        }),
+        r.cycle_time
+            .map_or(format!("too few deliveries in {}", r.window_words()), |c| {
+                let over = match r.warmup_parts {
+                    Some(_) => r.window_words(),
+                    None => "the run's second half".to_string(),
+                };
+                format!("{c:.3} s per detail (the mean interval between deliveries over {over})")
+            }),
     );
     if let Some(t) = r.throughput_per_hour {
         item("throughput", format!("{t:.3} details per hour"));
