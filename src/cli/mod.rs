@@ -99,7 +99,7 @@ enum Command {
         no_cache: bool,
         /// Run R independent replications in parallel and report each statistic's mean
         /// with its 95% confidence interval.
-        #[arg(long, value_name = "R", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100_000), conflicts_with_all = ["trace", "report"])]
+        #[arg(long, value_name = "R", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100_000), conflicts_with_all = ["trace", "window"])]
         replications: u64,
         /// The seed of the variable times [default: 1992].
         #[arg(long, value_name = "S")]

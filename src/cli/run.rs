@@ -2,7 +2,8 @@
 //! [--format human|json] [--trace F.csv] [--report F.html [--window T0..T1]] [--no-parts]`:
 //! the program against the simulated line, and the timing report (TORPL.md
 //! sections 3 and 5), with the HTML page of its figures
-//! ([`crate::report::html`]). Move times come from the cell's overrides,
+//! ([`crate::report::html`]; with `--replications R`, the page of the
+//! replications' statistics). Move times come from the cell's overrides,
 //! else from planned paths ([`PlannedMoves`]).
 
 use super::check::print_diagnostics;
@@ -33,7 +34,8 @@ pub struct RunArgs {
     /// `--criterion`, else the cell's.
     pub criterion: Option<Criterion>,
     pub trace: Option<PathBuf>,
-    /// `--report F.html`: the page of the run's figures.
+    /// `--report F.html`: the page of the run's figures (with replications,
+    /// of their statistics).
     pub report: Option<PathBuf>,
     /// `--window T0..T1`: the Gantt chart's window; by default two cycles of
     /// the run's second half.
@@ -208,6 +210,14 @@ pub fn execute(args: &RunArgs) -> RunResult {
                     &names,
                     &reports,
                 );
+                if let Some(page_path) = &args.report {
+                    let cycles: Vec<Option<f64>> = reports.iter().map(|r| r.cycle_time).collect();
+                    let page = crate::report::html::replications_page(&rep, &cycles);
+                    if let Err(e) = std::fs::write(page_path, page) {
+                        diagnostics.push(unwritable(&mut files, page_path, &e));
+                        return done(files, diagnostics, Outcome::BadInput);
+                    }
+                }
                 diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
                 RunResult {
                     files,

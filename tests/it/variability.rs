@@ -288,3 +288,57 @@ fn one_run_with_a_warm_up_says_which_it_used() {
         "{late}"
     );
 }
+
+/// `--replications R --report F.html`: the page holds the statistics'
+/// table, one dot per replication at its own cycle time, the band of the
+/// interval, and the statistics as data; the report printed is unchanged.
+#[test]
+fn replications_with_a_report_write_the_page_of_their_statistics() {
+    let dir = std::env::temp_dir().join(format!("torpl-replications-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    let page = dir.join("replications.html");
+    let a = RunArgs {
+        report: Some(page.clone()),
+        ..args(6, Some(3), 60)
+    };
+    let with = execute(&a);
+    assert_eq!(with.outcome, Outcome::Ok, "{:?}", with.diagnostics);
+    let html = std::fs::read_to_string(&page).expect("the page was written");
+    let _ = std::fs::remove_dir_all(&dir);
+    let without = execute(&args(6, Some(3), 60));
+    assert_eq!(json(&with), json(&without));
+    let rep = with.replicated.expect("replications");
+    let ct = rep.cycle_time.expect("a cycle time");
+    assert!(html.contains(&format!(
+        "<td>cycle_time (s)</td><td>{:.3}</td><td>[{:.3}, {:.3}]</td>",
+        ct.mean, ct.ci95[0], ct.ci95[1]
+    )));
+    let start = html.find("<svg").expect("a figure");
+    let end = html.find("</svg>").expect("closed") + "</svg>".len();
+    let doc = roxmltree::Document::parse(&html[start..end]).expect("the figure is XML");
+    let dots: Vec<String> = doc
+        .descendants()
+        .filter(|n| n.attribute("class") == Some("replication"))
+        .filter_map(|n| {
+            let title = n.children().find(|c| c.has_tag_name("title"))?;
+            Some(title.text()?.trim().to_string())
+        })
+        .collect();
+    assert_eq!(dots.len(), 6);
+    // Replication i's dot names its own cycle time: one run of replication
+    // 0 alone draws the same.
+    let first = execute(&RunArgs {
+        report: None,
+        ..args(1, Some(3), 60)
+    })
+    .report
+    .expect("a report")
+    .cycle_time
+    .expect("a cycle time");
+    assert_eq!(dots[0], format!("replication 0: {first:.3} s"));
+    let data_at = html.find("id=\"report-data\">").expect("the data block") + 17;
+    let data_end = data_at + html[data_at..].find("</script>").expect("closed");
+    let data: serde_json::Value = serde_json::from_str(&html[data_at..data_end]).expect("JSON");
+    assert_eq!(data["replicated"]["replications"], 6);
+    assert_eq!(data["cycle_times"].as_array().map(Vec::len), Some(6));
+}

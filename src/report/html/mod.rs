@@ -9,7 +9,10 @@
 //! - [`flow`]: each part's flow time split, and the distribution (Fig. 10b);
 //! - [`utilisation`]: the devices' and the robot's shares of the run;
 //! - [`topview`]: the workcell from above with the planned paths (Fig. 8);
-//! - [`motion`]: each planned move's phase plane, q(t) and torques (Fig. 9).
+//! - [`motion`]: each planned move's phase plane, q(t) and torques (Fig. 9);
+//! - [`replications`]: each replication's cycle time against the mean and
+//!   its interval (`torpl run --replications R --report F.html`,
+//!   [`replications_page`]).
 //!
 //! [`svg`] holds what they share. The data the page draws is in it too, as
 //! an inert JSON block (`<script type="application/json" id="report-data">`,
@@ -18,10 +21,12 @@
 pub mod flow;
 pub mod gantt;
 pub mod motion;
+pub mod replications;
 pub mod svg;
 pub mod topview;
 pub mod utilisation;
 
+use super::replications::{Replicated, Stat};
 use super::timeline::Timeline;
 use super::{RunEnd, RunReport, human_duration};
 use std::fmt::Write;
@@ -158,6 +163,102 @@ pub fn run_page(
         ..report.clone()
     };
     let data = serde_json::json!({ "report": brief, "timeline": timeline });
+    // Plain data always serialises; "</" is escaped so that no text ends the block.
+    let data = serde_json::to_string(&data)
+        .unwrap_or_default()
+        .replace("</", "<\\/");
+    let _ = writeln!(
+        o,
+        "<script type=\"application/json\" id=\"report-data\">{data}</script>\n</body></html>"
+    );
+    o
+}
+
+/// The page of `torpl run --replications R --report F.html`: the
+/// statistics over the replications (each as mean, 95 % interval and sd,
+/// over the steady state) and the figure of each replication's cycle time
+/// (`cycles`, in replication order).
+pub fn replications_page(rep: &Replicated, cycles: &[Option<f64>]) -> String {
+    let mut o = String::new();
+    let title = format!("{} on {}", rep.program, rep.cell);
+    // Writing to a String cannot fail.
+    let _ = write!(
+        o,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <meta name=\"viewport\" content=\"width=device-width\">\
+         <title>torpl run: {}</title><style>{STYLE}</style></head><body>\n",
+        escape(&title)
+    );
+    let _ = writeln!(o, "<h1>torpl run: {}</h1>", escape(&title));
+    let window = match rep.warmup_parts {
+        Some(w) => format!("after delivery {w} of each replication"),
+        None => "over the second half of each replication".to_string(),
+    };
+    let _ = writeln!(
+        o,
+        "<section id=\"summary\"><h2>Summary</h2><p>{} replications, seed {}; every \
+         statistic over the steady state, {}: its mean over the replications, the 95 % \
+         confidence interval of the mean (Student's t) and the replications' standard \
+         deviation.</p>",
+        rep.replications,
+        rep.seed,
+        escape(&window)
+    );
+    if rep.too_short() {
+        let _ = writeln!(
+            o,
+            "<p class=\"warning\">A replication delivered only {} parts after the warm-up \
+             (fewer than {}): the intervals mean little.</p>",
+            rep.min_steady_deliveries,
+            super::replications::MIN_STEADY_DELIVERIES
+        );
+    }
+    o.push_str(
+        "<table class=\"statistics\"><tr><th>statistic</th><th>mean</th>\
+         <th>95% confidence interval</th><th>sd</th></tr>\n",
+    );
+    let mut row = |name: &str, st: &Option<Stat>| {
+        let _ = match st {
+            Some(st) => writeln!(
+                o,
+                "<tr><td>{}</td><td>{:.3}</td><td>[{:.3}, {:.3}]</td><td>{:.3}</td></tr>",
+                escape(name),
+                st.mean,
+                st.ci95[0],
+                st.ci95[1],
+                st.sd
+            ),
+            None => writeln!(
+                o,
+                "<tr><td>{}</td><td>-</td><td></td><td></td></tr>",
+                escape(name)
+            ),
+        };
+    };
+    row("cycle_time (s)", &rep.cycle_time);
+    row("throughput (/h)", &rep.throughput_per_hour);
+    row("flow_time (s)", &rep.flow_time);
+    row("robot busy (share)", &rep.robot_busy);
+    for d in &rep.devices {
+        row(&format!("{} working (share)", d.name), &d.working);
+        if d.availability.is_some() {
+            row(&format!("{} availability", d.name), &d.availability);
+            row(&format!("{} failures", d.name), &d.failures);
+        }
+    }
+    o.push_str("</table></section>\n");
+    if let Some(stat) = &rep.cycle_time {
+        let _ = writeln!(
+            o,
+            "<section id=\"cycles\"><h2>The cycle time of each replication</h2>\n\
+             <figure>{}<figcaption>Each dot is one replication's mean delivery interval over \
+             its steady state, in replication order; the line is their mean, the band the \
+             mean's 95 % confidence interval. Hover over a dot for its value.</figcaption>\
+             </figure></section>",
+            replications::svg(cycles, stat)
+        );
+    }
+    let data = serde_json::json!({ "replicated": rep, "cycle_times": cycles });
     // Plain data always serialises; "</" is escaped so that no text ends the block.
     let data = serde_json::to_string(&data)
         .unwrap_or_default()
