@@ -604,8 +604,8 @@ pub enum End {
 /// long tooling times many slow ones, but neither makes both.
 ///
 /// `time` is 100 times the line's own work on one part (every tooling,
-/// pickup and place time and latency, at least 1 s); `events` is 1000 events per
-/// device.
+/// pickup and place time and latency, at least 1 s); `events` is 1000
+/// events per device.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NoDelivery {
     pub time: f64,
