@@ -123,3 +123,47 @@ fn the_checker_proves_the_same_with_delays_as_without() {
         assert!(diagnostics.is_empty(), "{cell}: {diagnostics:?}");
     }
 }
+
+/// TORPL.md section 2 under delays: the devices go through the same states
+/// in the same order, and the robot makes the same operations, as without
+/// them; only the times differ. The traces of the two lines, their time
+/// column left out, are the same lines.
+#[test]
+fn the_delays_move_only_the_times_of_the_events() {
+    let dir = std::env::temp_dir().join(format!("torpl-delays-trace-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    let trace = |cell: &str, name: &str| {
+        let path = dir.join(name);
+        let r = execute(&RunArgs {
+            trace: Some(path.clone()),
+            ..args(cell, 1, 12)
+        });
+        assert_eq!(r.outcome, Outcome::Ok, "{:?}", r.diagnostics);
+        let text = std::fs::read_to_string(&path).expect("the trace");
+        let rows: Vec<(f64, String)> = text
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let (t, rest) = l.split_once(',').expect("a time column");
+                (t.parse().expect("a time"), rest.to_string())
+            })
+            .collect();
+        rows
+    };
+    let (plain, delayed) = (trace(FIXED, "fixed.csv"), trace(DELAYS, "delays.csv"));
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(plain.len() > 50, "{} events", plain.len());
+    let events = |rows: &[(f64, String)]| rows.iter().map(|r| r.1.clone()).collect::<Vec<_>>();
+    assert_eq!(events(&plain), events(&delayed));
+    // The first READY of A: 3 s (pickup, move, place) then 60 s of tooling
+    // without delays; 4.5 s (grip 0.5, confirm 0.25, release 0.75 more),
+    // then 2 + 60 + 1.5 s with them.
+    let ready = |rows: &[(f64, String)]| {
+        rows.iter()
+            .find(|r| r.1.starts_with("A,ready"))
+            .map(|r| r.0)
+            .expect("A gets READY")
+    };
+    assert_eq!(ready(&plain), 63.0);
+    assert_eq!(ready(&delayed), 68.0);
+}
