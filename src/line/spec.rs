@@ -160,6 +160,15 @@ impl LineSpec {
         ]
     }
 
+    /// Device j's WORKING per part at its nominal times: start latency +
+    /// τ_j + signal latency (exactly τ_j without latencies).
+    pub fn working(&self, j: usize) -> f64 {
+        match self.latency(j) {
+            [start, signal] if start != 0.0 || signal != 0.0 => start + self.tooling[j] + signal,
+            _ => self.tooling[j],
+        }
+    }
+
     /// Every device's kind, in line order.
     pub fn kinds(&self) -> impl Iterator<Item = DeviceKind> + '_ {
         (0..self.devices()).map(|j| self.kind(j))

@@ -7,7 +7,8 @@
 //!
 //! - the robot's share is its utilisation, the fraction of the run it spent
 //!   moving, picking up and placing;
-//! - machine M_i's share is its tooling τ_i plus the robot's least
+//! - machine M_i's share is its tooling τ_i (with its start and signal
+//!   latencies, which lengthen its WORKING alike) plus the robot's least
 //!   unload/reload window, over the cycle time. The window is the bound of
 //!   the 1-unit-cycle model that `torpl synth` uses
 //!   ([`crate::synth::cycles::reload_window`]): unload M_i and carry the part
@@ -49,7 +50,8 @@ pub struct Bottleneck {
     pub share: f64,
     /// The robot's busy fraction of the run.
     pub robot_utilisation: f64,
-    /// For a machine: its tooling time τ_i (s).
+    /// For a machine: its tooling time τ_i with its start and signal
+    /// latencies (s).
     pub tooling: Option<f64>,
     /// For a machine: the robot's least unload/reload window (s).
     pub reload_window: Option<f64>,
@@ -57,7 +59,8 @@ pub struct Bottleneck {
 
 /// The plain data the bottleneck is found from.
 pub struct Line<'a> {
-    /// τ_i, τ_u, τ_p per device, feeder first, output last.
+    /// τ_i (with the machine's start and signal latencies), τ_u, τ_p per
+    /// device, feeder first, output last.
     pub tooling: &'a [f64],
     pub pickup: &'a [f64],
     pub place: &'a [f64],

@@ -183,6 +183,8 @@ impl RunReport {
             .sum::<Option<f64>>()
             .filter(|_| report.details_completed > 0 && !moves.is_empty())
             .map(|work| work / report.details_completed as f64);
+        // A machine's WORKING per part: its tooling and its latencies.
+        let working: Vec<f64> = (0..spec.tooling.len()).map(|j| spec.working(j)).collect();
         RunReport {
             program,
             cell,
@@ -203,7 +205,7 @@ impl RunReport {
             cycle_pattern: report.cycle_period.as_ref().map(|c| c.intervals.clone()),
             bottleneck: bottleneck::of(
                 &bottleneck::Line {
-                    tooling: &spec.tooling,
+                    tooling: &working,
                     pickup: &spec.pickup,
                     place: &spec.place,
                     names: &positions[..spec.tooling.len().min(positions.len())],

@@ -131,14 +131,7 @@ pub fn cycle_line<M: MoveTimeSource>(
     }
     Ok(CycleLine {
         machines: k - 2,
-        tooling: (0..k)
-            .map(|j| match spec.latency(j) {
-                [start, signal] if start != 0.0 || signal != 0.0 => {
-                    start + spec.tooling[j] + signal
-                }
-                _ => spec.tooling[j],
-            })
-            .collect(),
+        tooling: (0..k).map(|j| spec.working(j)).collect(),
         work,
         empty,
     })

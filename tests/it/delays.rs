@@ -58,6 +58,14 @@ fn the_cycle_grows_by_the_delays_on_its_critical_path() {
     let delays = 2.0 + 1.5 + 1.0 + 0.5 + 2.0 * 0.25 + 2.0 * 0.75;
     assert_eq!(delays, 7.0);
     assert_eq!(cycle(DELAYS), 67.0 + delays);
+    // The machine binds the cycle: its WORKING (2 + 60 + 1.5 s) and the
+    // robot's least unload/reload window (10.5 s with the gripper's delays)
+    // fill all of it.
+    let r = execute(&args(DELAYS, 1, 40)).report.expect("a report");
+    let b = r.bottleneck.expect("a bottleneck");
+    assert_eq!(b.resource, "A", "{b:?}");
+    assert_eq!(b.tooling, Some(63.5));
+    assert!((b.share - 1.0).abs() < 1e-9, "{b:?}");
 }
 
 #[test]
