@@ -146,7 +146,8 @@ codes! {
 
     /// A value of the wrong type (a string where a number belongs, say), out
     /// of its range (a negative time, `nan`, a joint limit with `min > max`),
-    /// or given where it does not apply (a `tooling_time` on the feeder, both
+    /// or given where it does not apply (a `tooling_time` on the feeder, a
+    /// `signal_latency` or `start_latency` on the feeder or the output, both
     /// `min` and `min_deg`, both `box` and `points` in one body). A value of the
     /// wrong type stops the reading of the file; every other value problem is
     /// reported in one run.
