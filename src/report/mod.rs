@@ -115,6 +115,10 @@ pub struct RunReport {
     pub cycle_pattern: Option<Vec<f64>>,
     /// What binds the cycle ([`bottleneck`]); `None` without a cycle time.
     pub bottleneck: Option<bottleneck::Bottleneck>,
+    /// `--warmup-parts W`: the cycle-time window opened at delivery W
+    /// instead of the run's second half.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warmup_parts: Option<u64>,
 }
 
 impl RunReport {
@@ -179,6 +183,8 @@ impl RunReport {
             .sum::<Option<f64>>()
             .filter(|_| report.details_completed > 0 && !moves.is_empty())
             .map(|work| work / report.details_completed as f64);
+        // A machine's WORKING per part: its tooling and its latencies.
+        let working: Vec<f64> = (0..spec.tooling.len()).map(|j| spec.working(j)).collect();
         RunReport {
             program,
             cell,
@@ -199,13 +205,23 @@ impl RunReport {
             cycle_pattern: report.cycle_period.as_ref().map(|c| c.intervals.clone()),
             bottleneck: bottleneck::of(
                 &bottleneck::Line {
-                    tooling: &spec.tooling,
+                    tooling: &working,
                     pickup: &spec.pickup,
                     place: &spec.place,
                     names: &positions[..spec.tooling.len().min(positions.len())],
                 },
                 report,
             ),
+            warmup_parts: spec.warmup_parts,
+        }
+    }
+
+    /// Where the cycle-time window lies, for a sentence: `the second half of
+    /// the run`, or `the run after delivery W` with `--warmup-parts W`.
+    pub fn window_words(&self) -> String {
+        match self.warmup_parts {
+            Some(w) => format!("the run after delivery {w} (the warm-up)"),
+            None => "the second half of the run".to_string(),
         }
     }
 
@@ -254,7 +270,8 @@ impl RunReport {
             _ => {
                 let _ = writeln!(
                     o,
-                    "  cycle time: too few deliveries in the second half of the run"
+                    "  cycle time: too few deliveries in {}",
+                    self.window_words()
                 );
             }
         }
@@ -267,9 +284,12 @@ impl RunReport {
                 f.transfer,
                 nonnegative(f.waiting)
             );
-            let steady = f.steady_mean.map_or(String::new(), |m| {
-                format!("; mean over the second half {}", seconds(m))
-            });
+            let steady = f
+                .steady_mean
+                .map_or(String::new(), |m| match self.warmup_parts {
+                    Some(w) => format!("; mean after delivery {w} {}", seconds(m)),
+                    None => format!("; mean over the second half {}", seconds(m)),
+                });
             let _ = writeln!(o, "    min {:.3} s, max {:.3} s{steady}", f.min, f.max);
         }
         if let Some(p) = self.cycle_period {

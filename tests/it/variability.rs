@@ -172,8 +172,9 @@ fn breakdowns_lengthen_the_cycle_by_the_availability_formula() {
         (availability - (1.0 - 6.0 / 73.0)).abs() < 0.01,
         "{availability}"
     );
+    // Over the steady state (the run's second half): 300 parts, 0.1 each.
     let failures = m["failures"]["mean"].as_f64().expect("failures");
-    assert!((failures - 60.0).abs() < 5.0, "{failures}");
+    assert!((failures - 30.0).abs() < 3.0, "{failures}");
     // One run's report names the failures, and WORKING holds the DOWN time.
     let one = execute(&RunArgs {
         cell: Some("tests/variability/one-machine-failures.cell.toml".into()),
@@ -187,4 +188,157 @@ fn breakdowns_lengthen_the_cycle_by_the_availability_formula() {
     // A deterministic cell has no breakdowns in its report.
     let plain = execute(&args(1, None, 10)).report.expect("a report");
     assert!(plain.devices.iter().all(|d| d.breakdowns.is_none()));
+}
+
+/// The replications' utilisations cover the steady state alone, like the
+/// cycle time. On the fixed one-machine line (see tests/it/delays.rs) the
+/// first delivery comes at 66 s and then one every 67 s: after delivery 2
+/// the machine works 60 s and the robot 7 s of every 67. Over the whole run
+/// of 4 parts (267 s) the shares would be 240/267 and 27/267 instead.
+#[test]
+fn the_replications_utilisations_cover_the_steady_state_only() {
+    let a = RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        warmup_parts: Some(2),
+        ..args(2, None, 4)
+    };
+    let rep = execute(&a).replicated.expect("replications");
+    let working = rep.devices[0].working.expect("a working share").mean;
+    assert!((working - 60.0 / 67.0).abs() < 1e-12, "{working}");
+    let busy = rep.robot_busy.expect("the robot's share").mean;
+    assert!((busy - 7.0 / 67.0).abs() < 1e-12, "{busy}");
+    // The single run's report keeps its shares of the whole run.
+    let one = execute(&RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        ..args(1, None, 4)
+    })
+    .report
+    .expect("a report");
+    assert_eq!(one.sim_time, 267.0);
+    assert!((one.devices[1].working - 240.0 / 267.0).abs() < 1e-12);
+}
+
+/// Availability over the steady state: the DOWN time before the warm-up's
+/// mark does not count. The machine fails after every 30 s of WORKING and is
+/// repaired in 10 s: its first tooling (from 3 s) meets one failure and ends
+/// at 73 s, delivery 1 comes at 76 s; every later tooling meets two (80 s),
+/// so deliveries come every 87 s. After delivery 2 (163 s) up to delivery 4
+/// (337 s) the machine is DOWN 2 × 20 s of 174: availability 1 − 20/87,
+/// 4 failures. Over the whole run it would be 1 − 70/337 and 7 failures.
+#[test]
+fn the_replications_availability_covers_the_steady_state_only() {
+    let cell = "tests/variability/one-machine-fixed-failures.cell.toml";
+    let a = RunArgs {
+        cell: Some(cell.into()),
+        warmup_parts: Some(2),
+        ..args(2, None, 4)
+    };
+    let rep = execute(&a).replicated.expect("replications");
+    let m = &rep.devices[0];
+    let availability = m.availability.expect("an availability").mean;
+    assert!(
+        (availability - (1.0 - 20.0 / 87.0)).abs() < 1e-12,
+        "{availability}"
+    );
+    assert_eq!(m.failures.expect("failures").mean, 4.0);
+    let working = m.working.expect("a working share").mean;
+    assert!((working - 80.0 / 87.0).abs() < 1e-12, "{working}");
+    let one = execute(&RunArgs {
+        cell: Some(cell.into()),
+        ..args(1, None, 4)
+    })
+    .report
+    .expect("a report");
+    assert_eq!(one.sim_time, 337.0);
+    let b = one.devices[1].breakdowns.expect("breakdowns");
+    assert_eq!(b.failures, 7);
+    assert!((b.availability - (1.0 - 70.0 / 337.0)).abs() < 1e-12);
+}
+
+#[test]
+fn one_run_with_a_warm_up_says_which_it_used() {
+    let a = RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        warmup_parts: Some(3),
+        ..args(1, None, 10)
+    };
+    let human = execute(&a).report.expect("a report").human();
+    assert!(human.contains("mean after delivery 3 "), "{human}");
+    assert!(!human.contains("second half"), "{human}");
+    // Without it, the second half as before.
+    let plain = execute(&RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        ..args(1, None, 10)
+    })
+    .report
+    .expect("a report")
+    .human();
+    assert!(plain.contains("mean over the second half"), "{plain}");
+    // Too few deliveries after the warm-up: the sentence names it.
+    let late = execute(&RunArgs {
+        cell: Some("tests/variability/one-machine-fixed.cell.toml".into()),
+        warmup_parts: Some(10),
+        ..args(1, None, 10)
+    })
+    .report
+    .expect("a report")
+    .human();
+    assert!(
+        late.contains("too few deliveries in the run after delivery 10 (the warm-up)"),
+        "{late}"
+    );
+}
+
+/// `--replications R --report F.html`: the page holds the statistics'
+/// table, one dot per replication at its own cycle time, the band of the
+/// interval, and the statistics as data; the report printed is unchanged.
+#[test]
+fn replications_with_a_report_write_the_page_of_their_statistics() {
+    let dir = std::env::temp_dir().join(format!("torpl-replications-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    let page = dir.join("replications.html");
+    let a = RunArgs {
+        report: Some(page.clone()),
+        ..args(6, Some(3), 60)
+    };
+    let with = execute(&a);
+    assert_eq!(with.outcome, Outcome::Ok, "{:?}", with.diagnostics);
+    let html = std::fs::read_to_string(&page).expect("the page was written");
+    let _ = std::fs::remove_dir_all(&dir);
+    let without = execute(&args(6, Some(3), 60));
+    assert_eq!(json(&with), json(&without));
+    let rep = with.replicated.expect("replications");
+    let ct = rep.cycle_time.expect("a cycle time");
+    assert!(html.contains(&format!(
+        "<td>cycle_time (s)</td><td>{:.3}</td><td>[{:.3}, {:.3}]</td>",
+        ct.mean, ct.ci95[0], ct.ci95[1]
+    )));
+    let start = html.find("<svg").expect("a figure");
+    let end = html.find("</svg>").expect("closed") + "</svg>".len();
+    let doc = roxmltree::Document::parse(&html[start..end]).expect("the figure is XML");
+    let dots: Vec<String> = doc
+        .descendants()
+        .filter(|n| n.attribute("class") == Some("replication"))
+        .filter_map(|n| {
+            let title = n.children().find(|c| c.has_tag_name("title"))?;
+            Some(title.text()?.trim().to_string())
+        })
+        .collect();
+    assert_eq!(dots.len(), 6);
+    // Replication i's dot names its own cycle time: one run of replication
+    // 0 alone draws the same.
+    let first = execute(&RunArgs {
+        report: None,
+        ..args(1, Some(3), 60)
+    })
+    .report
+    .expect("a report")
+    .cycle_time
+    .expect("a cycle time");
+    assert_eq!(dots[0], format!("replication 0: {first:.3} s"));
+    let data_at = html.find("id=\"report-data\">").expect("the data block") + 17;
+    let data_end = data_at + html[data_at..].find("</script>").expect("closed");
+    let data: serde_json::Value = serde_json::from_str(&html[data_at..data_end]).expect("JSON");
+    assert_eq!(data["replicated"]["replications"], 6);
+    assert_eq!(data["cycle_times"].as_array().map(Vec::len), Some(6));
 }
