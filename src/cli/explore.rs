@@ -41,6 +41,11 @@ pub struct ExploreArgs {
     /// Plan every move afresh: neither read nor write the plan cache.
     #[arg(long)]
     no_cache: bool,
+    /// Write a self-contained HTML page of the result (the variants against
+    /// cycle time and energy with the Pareto front, the factors' effects,
+    /// the ranked table) to this file.
+    #[arg(long, value_name = "F.html")]
+    report: Option<PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -178,6 +183,20 @@ pub fn run(args: ExploreArgs, cache: Option<PathBuf>) -> Outcome {
             "\n{plans} plans made for {moves} moves simulated, over {scenes} workscenes; explored in {} ms\n",
             started.elapsed().as_millis()
         ));
+    }
+    if let Some(page) = &args.report
+        && let Err(e) = std::fs::write(page, report_page(&result, args.output.top))
+    {
+        let shown = page.display().to_string();
+        let f = files.add(shown.clone(), "");
+        let d = Diagnostic::new(
+            Code::E0007,
+            f,
+            Span::new(0, 0),
+            format!("cannot write `{shown}`: {e}"),
+        );
+        print_diagnostics(&files, &[d], super::Format::Human);
+        return Outcome::BadInput;
     }
     if let Some(dir) = &args.write_best {
         match write_best(&exp, &result, dir) {
@@ -330,4 +349,96 @@ fn write_best(
         program_path.display(),
         program_path.display()
     ))
+}
+
+/// The HTML page of `result`, its table cut at `top` rows (at least 50).
+fn report_page(result: &Summary, top: usize) -> String {
+    use crate::report::html::{explore_page, pareto::Point};
+    let meta = &result.meta;
+    let best = result.best;
+    let points: Vec<Point> = result
+        .rows
+        .iter()
+        .filter_map(|r| {
+            let m = r.result.as_ref()?;
+            Some(Point {
+                variant: r.variant,
+                cycle_time: m.cycle_time?,
+                energy_j: m.energy_j?,
+                on_front: result.pareto.contains(&r.variant),
+                best: Some(r.variant) == best,
+            })
+        })
+        .collect();
+    // The front in its own order (by cycle time), the others after it.
+    let mut ordered: Vec<Point> = result
+        .pareto
+        .iter()
+        .filter_map(|v| points.iter().find(|p| p.variant == *v).copied())
+        .collect();
+    ordered.extend(points.iter().filter(|p| !p.on_front).copied());
+    let effects: Vec<(String, f64)> = result
+        .effects
+        .iter()
+        .filter_map(|e| Some((e.factor.clone(), e.cycle_time_over_range?)))
+        .collect();
+    let mut stats = vec![
+        (
+            "variants".to_string(),
+            format!("{} ({} feasible)", meta.variants, result.feasible),
+        ),
+        ("parts per variant".to_string(), meta.details.to_string()),
+        (
+            "ranked by".to_string(),
+            format!("{:?}", result.objective).to_lowercase(),
+        ),
+    ];
+    if let Some(r) = best.and_then(|b| result.rows.iter().find(|r| r.variant == b)) {
+        let levels: Vec<String> = meta
+            .factors
+            .iter()
+            .zip(&r.levels)
+            .map(|(f, l)| format!("{} = {l}", f.name))
+            .collect();
+        stats.push((
+            "best".to_string(),
+            format!("variant {}: {}", r.variant, levels.join(", ")),
+        ));
+        if let Some(m) = &r.result {
+            stats.push((
+                "its figures".to_string(),
+                format!(
+                    "cycle time {}, energy {} per part",
+                    m.cycle_time.map_or("-".into(), |t| format!("{t:.3} s")),
+                    m.energy_j.map_or("-".into(), |e| format!("{e:.3} J"))
+                ),
+            ));
+        }
+    }
+    let mut table = vec![{
+        let mut h = vec!["rank".to_string(), "variant".to_string()];
+        h.extend(meta.factors.iter().map(|f| f.name.clone()));
+        h.extend(["cycle time (s)", "energy (J)", "bottleneck or code"].map(String::from));
+        h
+    }];
+    for (rank, r) in result.rows.iter().take(top.max(50)).enumerate() {
+        let mut line = vec![(rank + 1).to_string(), r.variant.to_string()];
+        line.extend(r.levels.iter().map(ToString::to_string));
+        let m = r.result.as_ref();
+        line.push(
+            m.and_then(|m| m.cycle_time)
+                .map_or("-".into(), |t| format!("{t:.3}")),
+        );
+        line.push(
+            m.and_then(|m| m.energy_j)
+                .map_or("-".into(), |e| format!("{e:.3}")),
+        );
+        line.push(match (&r.result, &r.infeasible) {
+            (Some(m), _) => m.bottleneck.clone().unwrap_or_default(),
+            (None, Some(i)) => format!("{} {}", i.code, i.message),
+            _ => String::new(),
+        });
+        table.push(line);
+    }
+    explore_page(&meta.experiment, &stats, &table, &ordered, &effects)
 }

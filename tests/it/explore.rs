@@ -400,3 +400,44 @@ fn run_args(program: &Path) -> RunArgs {
         warmup_parts: None,
     }
 }
+
+#[test]
+fn the_report_page_draws_every_feasible_variant_and_the_front() {
+    let dir = temp_dir("report");
+    let page = dir.join("criteria.html");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_torpl"))
+        .args([
+            "explore",
+            "tests/explore/criteria-three-moves.explore.toml",
+            "--no-cache",
+            "--report",
+        ])
+        .arg(&page)
+        .output()
+        .expect("the torpl binary runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    let s = summary_of(&load("criteria-three-moves.explore.toml"));
+    assert_eq!(
+        html.matches("class=\"variant").count(),
+        8,
+        "a dot per variant"
+    );
+    assert_eq!(
+        html.matches("class=\"variant front\"").count(),
+        s.pareto.len()
+    );
+    assert_eq!(html.matches("class=\"best\"").count(), 1);
+    let best = s.best.unwrap();
+    assert!(
+        html.contains(&format!("variant {best}:")),
+        "the best variant is named"
+    );
+    // A row per variant in the table, under its header.
+    assert_eq!(html.matches("<tr>").count(), 9);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -12,15 +12,20 @@
 //! - [`motion`]: each planned move's phase plane, q(t) and torques (Fig. 9);
 //! - [`replications`]: each replication's cycle time against the mean and
 //!   its interval (`torpl run --replications R --report F.html`,
-//!   [`replications_page`]).
+//!   [`replications_page`]);
+//! - [`pareto`] and [`effects`]: an experiment's variants against cycle time
+//!   and energy, and its factors' effects (`torpl explore --report`,
+//!   [`explore_page`]).
 //!
 //! [`svg`] holds what they share. The data the page draws is in it too, as
 //! an inert JSON block (`<script type="application/json" id="report-data">`,
 //! which a browser never runs).
 
+pub mod effects;
 pub mod flow;
 pub mod gantt;
 pub mod motion;
+pub mod pareto;
 pub mod replications;
 pub mod svg;
 pub mod topview;
@@ -47,6 +52,16 @@ h3{font-size:1em}figcaption{color:#555;font-size:.9em;margin-top:.4em}\
 table{border-collapse:collapse}td,th{padding:.2em .8em;text-align:right;border-bottom:1px solid #eee}\
 th:first-child,td:first-child{text-align:left}";
 
+/// The page's start, up to and with its heading: `torpl run: TITLE`.
+fn head(command: &str, title: &str) -> String {
+    let t = format!("{command}: {}", escape(title));
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <meta name=\"viewport\" content=\"width=device-width\">\
+         <title>{t}</title><style>{STYLE}</style></head><body>\n<h1>{t}</h1>\n"
+    )
+}
+
 /// A duration in seconds, with days, hours and minutes beside it when long.
 fn seconds(s: f64) -> String {
     match human_duration(s) {
@@ -71,14 +86,7 @@ pub fn run_page(
     let mut o = String::new();
     let title = format!("{} on {}", report.program, report.cell);
     // Writing to a String cannot fail.
-    let _ = write!(
-        o,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <meta name=\"viewport\" content=\"width=device-width\">\
-         <title>torpl run: {}</title><style>{STYLE}</style></head><body>\n",
-        escape(&title)
-    );
-    let _ = writeln!(o, "<h1>torpl run: {}</h1>", escape(&title));
+    o.push_str(&head("torpl run", &title));
     o.push_str(&summary(report));
     let g = &timeline.gantt;
     let _ = writeln!(
@@ -182,14 +190,7 @@ pub fn replications_page(rep: &Replicated, cycles: &[Option<f64>]) -> String {
     let mut o = String::new();
     let title = format!("{} on {}", rep.program, rep.cell);
     // Writing to a String cannot fail.
-    let _ = write!(
-        o,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <meta name=\"viewport\" content=\"width=device-width\">\
-         <title>torpl run: {}</title><style>{STYLE}</style></head><body>\n",
-        escape(&title)
-    );
-    let _ = writeln!(o, "<h1>torpl run: {}</h1>", escape(&title));
+    o.push_str(&head("torpl run", &title));
     let window = match rep.warmup_parts {
         Some(w) => format!("after delivery {w} of each replication"),
         None => "over the second half of each replication".to_string(),
@@ -281,14 +282,8 @@ pub fn plan_page(
 ) -> String {
     let mut o = String::new();
     // Writing to a String cannot fail.
-    let _ = write!(
-        o,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <meta name=\"viewport\" content=\"width=device-width\">\
-         <title>torpl plan: {0}</title><style>{STYLE}</style></head><body>\n\
-         <h1>torpl plan: {0}</h1>\n<section id=\"summary\"><h2>Summary</h2><dl class=\"summary\">",
-        escape(title)
-    );
+    o.push_str(&head("torpl plan", title));
+    o.push_str("<section id=\"summary\"><h2>Summary</h2><dl class=\"summary\">");
     for (k, v) in stats {
         let _ = write!(o, "<dt>{}</dt><dd>{}</dd>", escape(k), escape(v));
     }
@@ -406,5 +401,56 @@ fn spread_table(t: &Timeline) -> String {
         );
     }
     o.push_str("</table>");
+    o
+}
+
+/// The page of an experiment (`torpl explore --report`): its summary as
+/// (name, value) rows, the table's first rows (a header row, then one per
+/// variant), the variants in the plane of cycle time and energy, and the
+/// factors' effects over their ranges.
+pub fn explore_page(
+    title: &str,
+    stats: &[(String, String)],
+    table: &[Vec<String>],
+    points: &[pareto::Point],
+    effects: &[(String, f64)],
+) -> String {
+    let mut o = String::new();
+    // Writing to a String cannot fail.
+    o.push_str(&head("torpl explore", title));
+    o.push_str("<section id=\"summary\"><h2>Summary</h2><dl class=\"summary\">");
+    for (k, v) in stats {
+        let _ = write!(o, "<dt>{}</dt><dd>{}</dd>", escape(k), escape(v));
+    }
+    o.push_str("</dl></section>\n");
+    let _ = writeln!(
+        o,
+        "<section id=\"pareto\"><h2>Cycle time against energy per part</h2>\n<figure>{}\
+         <figcaption>Every feasible variant (hover for its number and figures); the Pareto \
+         front in red, joined in order of cycle time: no variant is at most as long and as \
+         costly as one of them and better in one. The best variant by the objective is \
+         ringed.</figcaption></figure></section>",
+        pareto::svg(points)
+    );
+    if !effects.is_empty() {
+        let _ = writeln!(
+            o,
+            "<section id=\"effects\"><h2>The factors' effects</h2>\n<figure>{}\
+             <figcaption>Each numeric factor's change of the cycle time at the base point, \
+             times its range: red lengthens the cycle as the factor grows, green shortens \
+             it.</figcaption></figure></section>",
+            effects::svg(effects)
+        );
+    }
+    o.push_str("<section id=\"table\"><h2>The variants, ranked</h2><table>");
+    for (i, row) in table.iter().enumerate() {
+        let cell = if i == 0 { "th" } else { "td" };
+        o.push_str("<tr>");
+        for c in row {
+            let _ = write!(o, "<{cell}>{}</{cell}>", escape(c));
+        }
+        o.push_str("</tr>");
+    }
+    o.push_str("</table></section>\n</body></html>\n");
     o
 }
