@@ -52,6 +52,27 @@ pub struct RunArgs {
     pub warmup_parts: Option<u64>,
 }
 
+impl RunArgs {
+    /// `torpl run FILE` with every option at its default but `--no-parts`
+    /// (the per-part list is for people reading JSON, and long).
+    pub fn new(file: impl Into<PathBuf>) -> RunArgs {
+        RunArgs {
+            file: file.into(),
+            cell: None,
+            stop: Stop::Parts(1000),
+            criterion: None,
+            trace: None,
+            report: None,
+            window: None,
+            no_parts: true,
+            cache: None,
+            replications: 1,
+            seed: None,
+            warmup_parts: None,
+        }
+    }
+}
+
 pub use crate::line::sample::DEFAULT_SEED;
 
 /// What `torpl run` did, without printing.

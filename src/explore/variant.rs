@@ -265,23 +265,19 @@ pub(crate) fn simulate(
             why.message,
         )));
     }
-    let spec = interp::variable_line_spec(cell, exp.spec.seed, 0).map_err(|e| {
+    // A validated cell always gives a simulable line: say so if it ever does not.
+    let unsimulable = |e: &dyn std::fmt::Display| {
         Box::new(Diagnostic::new(
             crate::diag::Code::E0803,
             file,
             crate::diag::Span::new(0, 0),
             format!("the cell's line cannot be simulated: {e}"),
         ))
-    })?;
+    };
+    let spec = interp::variable_line_spec(cell, exp.spec.seed, 0).map_err(|e| unsimulable(&e))?;
     let interp = interp::interpreter_on(file, program, cell, &spec, &source, criterion)?;
-    let o = interp::run(interp, &spec, Stop::Parts(exp.spec.details), ()).map_err(|e| {
-        Box::new(Diagnostic::new(
-            crate::diag::Code::E0803,
-            file,
-            crate::diag::Span::new(0, 0),
-            format!("the cell's line cannot be simulated: {e}"),
-        ))
-    })?;
+    let o = interp::run(interp, &spec, Stop::Parts(exp.spec.details), ())
+        .map_err(|e| unsimulable(&e))?;
     let end = match o.ending {
         Ending::Error(d) => return Err(d),
         Ending::Frame => RunReport::frame_end(&o.report),

@@ -24,18 +24,10 @@ const DELAYS: &str = "tests/variability/one-machine-delays.cell.toml";
 
 fn args(cell: &str, replications: u64, details: u64) -> RunArgs {
     RunArgs {
-        file: PROGRAM.into(),
         cell: Some(cell.into()),
         stop: Stop::Parts(details),
-        criterion: None,
-        trace: None,
-        report: None,
-        window: None,
-        no_parts: true,
-        cache: None,
         replications,
-        seed: None,
-        warmup_parts: None,
+        ..RunArgs::new(PROGRAM)
     }
 }
 

@@ -386,18 +386,8 @@ fn the_best_variant_written_out_runs_to_its_cycle_time() {
 
 fn run_args(program: &Path) -> RunArgs {
     RunArgs {
-        file: program.to_path_buf(),
-        cell: None,
         stop: Stop::Parts(40),
-        criterion: None,
-        trace: None,
-        report: None,
-        window: None,
-        no_parts: true,
-        cache: None,
-        replications: 1,
-        seed: None,
-        warmup_parts: None,
+        ..RunArgs::new(program)
     }
 }
 

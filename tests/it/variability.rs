@@ -12,18 +12,10 @@ const PROGRAM: &str = "tests/variability/one_machine.torpl";
 
 fn args(replications: u64, seed: Option<u64>, details: u64) -> RunArgs {
     RunArgs {
-        file: PROGRAM.into(),
-        cell: None,
         stop: Stop::Parts(details),
-        criterion: None,
-        trace: None,
-        report: None,
-        window: None,
-        no_parts: true,
-        cache: None,
         replications,
         seed,
-        warmup_parts: None,
+        ..RunArgs::new(PROGRAM)
     }
 }
 

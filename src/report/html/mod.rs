@@ -62,6 +62,17 @@ fn head(command: &str, title: &str) -> String {
     )
 }
 
+/// The summary section of (name, value) rows.
+fn summary_list(stats: &[(String, String)]) -> String {
+    let mut o = String::from("<section id=\"summary\"><h2>Summary</h2><dl class=\"summary\">");
+    for (k, v) in stats {
+        // Writing to a String cannot fail.
+        let _ = write!(o, "<dt>{}</dt><dd>{}</dd>", escape(k), escape(v));
+    }
+    o.push_str("</dl></section>\n");
+    o
+}
+
 /// A duration in seconds, with days, hours and minutes beside it when long.
 fn seconds(s: f64) -> String {
     match human_duration(s) {
@@ -283,11 +294,7 @@ pub fn plan_page(
     let mut o = String::new();
     // Writing to a String cannot fail.
     o.push_str(&head("torpl plan", title));
-    o.push_str("<section id=\"summary\"><h2>Summary</h2><dl class=\"summary\">");
-    for (k, v) in stats {
-        let _ = write!(o, "<dt>{}</dt><dd>{}</dd>", escape(k), escape(v));
-    }
-    o.push_str("</dl></section>\n");
+    o.push_str(&summary_list(stats));
     if let Some(v) = top {
         let _ = writeln!(
             o,
@@ -418,11 +425,7 @@ pub fn explore_page(
     let mut o = String::new();
     // Writing to a String cannot fail.
     o.push_str(&head("torpl explore", title));
-    o.push_str("<section id=\"summary\"><h2>Summary</h2><dl class=\"summary\">");
-    for (k, v) in stats {
-        let _ = write!(o, "<dt>{}</dt><dd>{}</dd>", escape(k), escape(v));
-    }
-    o.push_str("</dl></section>\n");
+    o.push_str(&summary_list(stats));
     let _ = writeln!(
         o,
         "<section id=\"pareto\"><h2>Cycle time against energy per part</h2>\n<figure>{}\
