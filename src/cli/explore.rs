@@ -150,7 +150,6 @@ pub fn run(args: ExploreArgs, cache: Option<PathBuf>) -> Outcome {
         }
     };
     let (k, n) = args.shard.unwrap_or((0, 1));
-    let progress = (args.output.format == ExploreFormat::Human).then(std::time::Instant::now);
     let rows = explore::run(&exp, k, n);
     let meta = exp.meta();
     if args.output.format == ExploreFormat::Jsonl {
@@ -171,7 +170,9 @@ pub fn run(args: ExploreArgs, cache: Option<PathBuf>) -> Outcome {
     }
     let result = Summary::of(meta, args.output.objective.objective(), rows);
     print(&result, &args.output);
-    if let Some(started) = progress {
+    if args.output.format == ExploreFormat::Human {
+        // On standard error: how much the plan cache (whose state is not the
+        // experiment's input) and the sharing spared.
         let (plans, scenes) = exp.plans_made();
         let moves: u64 = result
             .rows
@@ -179,9 +180,8 @@ pub fn run(args: ExploreArgs, cache: Option<PathBuf>) -> Outcome {
             .filter_map(|r| r.result.as_ref())
             .map(|m| m.moves)
             .sum();
-        super::out(&format!(
-            "\n{plans} plans made for {moves} moves simulated, over {scenes} workscenes; explored in {} ms\n",
-            started.elapsed().as_millis()
+        super::err(&format!(
+            "\n{plans} plans made for {moves} moves simulated, over {scenes} workscenes\n"
         ));
     }
     if let Some(page) = &args.report

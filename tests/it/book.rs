@@ -391,12 +391,12 @@ fn run_torpl(dir: &Path, command: &str) -> (i32, String) {
 }
 
 /// Wall times differ from run to run: the number after `"plan_ms":` and
-/// before ` ms` in `planned in ... ms` and `explored in ... ms` is shown as `N`.
+/// before ` ms` in `planned in ... ms` is shown as `N`.
 fn mask_timings(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
     loop {
-        let next = ["\"plan_ms\":", "planned in ", "explored in "]
+        let next = ["\"plan_ms\":", "planned in "]
             .iter()
             .filter_map(|m| rest.find(m).map(|i| (i, m.len())))
             .min();
