@@ -431,3 +431,31 @@ fn the_report_page_draws_every_feasible_variant_and_the_front() {
     assert_eq!(html.matches("<tr>").count(), 9);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn with_verify_a_program_not_proved_safe_makes_its_variants_infeasible() {
+    let s = summary_of(&load("unguarded-verified.explore.toml"));
+    assert_eq!(
+        s.feasible, 2,
+        "without --verify, both short tooling times run"
+    );
+    let mut files = Files::new();
+    let opts = Options {
+        verify: true,
+        ..options()
+    };
+    let exp = Experiment::load(
+        &mut files,
+        Path::new("tests/explore/unguarded-verified.explore.toml"),
+        &opts,
+    )
+    .unwrap_or_else(|d| panic!("{}", render::human(&files, &d, false)));
+    let verified = summary_of(&exp);
+    assert_eq!(verified.feasible, 0);
+    for r in &verified.rows {
+        assert_eq!(
+            r.infeasible.as_ref().map(|i| i.code.as_str()),
+            Some("E3002")
+        );
+    }
+}
