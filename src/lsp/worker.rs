@@ -8,7 +8,8 @@
 //!   of each winning over the jobs waiting. A lone change is checked at once.
 //!   When jobs arrived while it worked, changes are coming in a burst: it then
 //!   merges them until none has come for [`QUIET`] (at most [`MAX_WAIT`]). A
-//!   burst of changes costs one or two checks.
+//!   burst of changes costs one or two checks (three if the reader stops
+//!   for longer than `QUIET` in the middle of it, on a loaded machine).
 //! - The verifier takes a job only once the main loop's debounce has passed,
 //!   skips jobs whose cancellation flag is set, and hands the flag to the
 //!   search, which looks at it every 4096 states.

@@ -108,7 +108,7 @@ impl Process {
 }
 
 #[test]
-fn a_burst_of_twenty_changes_is_checked_once_or_twice() {
+fn a_burst_of_twenty_changes_is_checked_a_few_times_not_twenty() {
     let mut p = Process::start();
     let u = uri(PROGRAM);
     let text = read(PROGRAM);
@@ -133,8 +133,12 @@ fn a_burst_of_twenty_changes_is_checked_once_or_twice() {
     let checks = after["checks"].as_u64().expect("checks") - 1;
     let verifications = after["verifications"].as_u64().expect("verifications") - 1;
     eprintln!("20 changes in one write: {checks} static checks, {verifications} verification");
+    // The first change is checked at once and the rest merged: one or two
+    // checks. On a loaded machine the server's reader can stop for longer
+    // than the checker's QUIET (5 ms) in the middle of the burst, which
+    // splits it once more (seen once in CI with the test suite running).
     assert!(
-        (1..=2).contains(&checks),
+        (1..=3).contains(&checks),
         "{checks} checks for 20 changes: {after}"
     );
     assert_eq!(verifications, 1, "{after}");
