@@ -187,19 +187,12 @@ pub fn run(args: ExploreArgs, cache: Option<PathBuf>) -> Outcome {
     if let Some(page) = &args.report
         && let Err(e) = std::fs::write(page, report_page(&result, args.output.top))
     {
-        let shown = page.display().to_string();
-        let f = files.add(shown.clone(), "");
-        let d = Diagnostic::new(
-            Code::E0007,
-            f,
-            Span::new(0, 0),
-            format!("cannot write `{shown}`: {e}"),
-        );
+        let d = super::unwritable(&mut files, page, &e);
         print_diagnostics(&files, &[d], super::Format::Human);
         return Outcome::BadInput;
     }
     if let Some(dir) = &args.write_best {
-        match write_best(&exp, &result, dir) {
+        match write_best(&mut files, &exp, &result, dir) {
             Ok(written) => super::out(&written),
             Err(d) => {
                 print_diagnostics(&files, &[*d], super::Format::Human);
@@ -304,21 +297,15 @@ fn merge(paths: &[PathBuf], output: &OutputArgs) -> Outcome {
 }
 
 /// Writes the best variant's cell and program into `dir`; what it wrote.
+/// Its diagnostics' files are added to `files`, which the caller prints with.
 fn write_best(
+    files: &mut Files,
     exp: &Experiment,
     result: &Summary,
     dir: &std::path::Path,
 ) -> Result<String, Box<Diagnostic>> {
-    let mut files = Files::new();
-    let unwritable = |files: &mut Files, e: std::io::Error| {
-        let shown = dir.display().to_string();
-        let f = files.add(shown.clone(), "");
-        Box::new(Diagnostic::new(
-            Code::E0007,
-            f,
-            Span::new(0, 0),
-            format!("cannot write into `{shown}`: {e}"),
-        ))
+    let unwritable = |files: &mut Files, path: &std::path::Path, e: std::io::Error| {
+        Box::new(super::unwritable(files, path, &e))
     };
     let Some(best) = result
         .best
@@ -337,11 +324,11 @@ fn write_best(
                 format!("{} {}", i.code, i.message),
             ))
         })?;
-    std::fs::create_dir_all(dir).map_err(|e| unwritable(&mut files, e))?;
+    std::fs::create_dir_all(dir).map_err(|e| unwritable(files, dir, e))?;
     let cell_path = dir.join(&cell_name);
     let program_path = dir.join(format!("{program_name}.torpl"));
-    std::fs::write(&cell_path, cell_text).map_err(|e| unwritable(&mut files, e))?;
-    std::fs::write(&program_path, program_text).map_err(|e| unwritable(&mut files, e))?;
+    std::fs::write(&cell_path, cell_text).map_err(|e| unwritable(files, &cell_path, e))?;
+    std::fs::write(&program_path, program_text).map_err(|e| unwritable(files, &program_path, e))?;
     Ok(format!(
         "\nwrote the best variant ({}) to {} and {}: `torpl run {}`\n",
         best.variant,

@@ -252,6 +252,22 @@ pub(crate) fn err(text: &str) {
     let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
+/// E0007: an output file that cannot be written (exit code 2).
+pub(crate) fn unwritable(
+    files: &mut crate::diag::Files,
+    path: &std::path::Path,
+    e: &std::io::Error,
+) -> crate::diag::Diagnostic {
+    let shown = path.display().to_string();
+    let file = files.add(shown.clone(), "");
+    crate::diag::Diagnostic::new(
+        crate::diag::Code::E0007,
+        file,
+        crate::diag::Span::new(0, 0),
+        format!("cannot write `{shown}`: {e}"),
+    )
+}
+
 /// The plan cache's directory, unless `--no-cache`.
 fn cache_dir(no_cache: bool) -> Option<PathBuf> {
     if no_cache {

@@ -7,7 +7,7 @@
 //! else from planned paths ([`PlannedMoves`]).
 
 use super::check::print_diagnostics;
-use super::{Format, Outcome};
+use super::{Format, Outcome, unwritable};
 use crate::cell::Criterion;
 use crate::check::{self, LineNames};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
@@ -469,15 +469,4 @@ fn stem(path: &Path) -> String {
     path.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default()
-}
-
-fn unwritable(files: &mut Files, path: &Path, e: &std::io::Error) -> Diagnostic {
-    let shown = path.display().to_string();
-    let file = files.add(shown.clone(), "");
-    Diagnostic::new(
-        Code::E0007,
-        file,
-        Span::new(0, 0),
-        format!("cannot write `{shown}`: {e}"),
-    )
 }

@@ -3,9 +3,9 @@
 //! sections 3 and 6), on standard output or into `F.torpl`.
 
 use super::check::print_diagnostics;
-use super::{Format, Outcome};
+use super::{Format, Outcome, unwritable};
 use crate::cell::Cell;
-use crate::diag::{Code, Diagnostic, FileId, Files, Span};
+use crate::diag::{Diagnostic, FileId, Files};
 use crate::driver::input::Cells;
 use crate::plan::cache::PlanCache;
 use crate::plan::planned::PlannedMoves;
@@ -76,17 +76,6 @@ pub fn run(args: &SynthArgs) -> Outcome {
             Outcome::BadInput
         }
     }
-}
-
-fn unwritable(files: &mut Files, path: &Path, e: &std::io::Error) -> Diagnostic {
-    let shown = path.display().to_string();
-    let file = files.add(shown.clone(), "");
-    Diagnostic::new(
-        Code::E0007,
-        file,
-        Span::new(0, 0),
-        format!("cannot write `{shown}`: {e}"),
-    )
 }
 
 /// Reads the cell and synthesises the program, without printing, with the

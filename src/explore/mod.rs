@@ -74,7 +74,7 @@ pub struct Experiment {
     /// The plans of every workscene met so far, by [`Plans::scene_hash`].
     pub(crate) plans: Mutex<FxHashMap<String, Arc<Plans>>>,
     /// The verification of each program text met so far (`--verify`).
-    pub(crate) verified: Mutex<FxHashMap<String, Option<variant::Infeasible>>>,
+    pub(crate) verified: Mutex<FxHashMap<String, Option<Box<Diagnostic>>>>,
     pub verify: bool,
 }
 
@@ -312,13 +312,14 @@ impl Experiment {
 
     /// The shared plans of `cell`'s workscene.
     pub(crate) fn plans_for(&self, cell: &Cell, file: FileId) -> Arc<Plans> {
-        let fresh = Plans::new(cell, file, self.cache.clone());
+        // The hash first: a planner is built only for a workscene not met yet.
+        let hash = crate::plan::planned::scene_hash(cell);
         let mut all = self
             .plans
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        all.entry(fresh.scene_hash().to_string())
-            .or_insert_with(|| Arc::new(fresh))
+        all.entry(hash)
+            .or_insert_with(|| Arc::new(Plans::new(cell, file, self.cache.clone())))
             .clone()
     }
 
@@ -342,8 +343,7 @@ impl Experiment {
         let cell = &self.base_cell;
         let cell_file = files.add("<base cell>", "");
         let moves = PlannedMoves::sharing(self.plans_for(cell, cell_file), cell);
-        let ran = variant::simulate(self, cell, &moves, 0, None, files)?;
-        drop(ran);
+        variant::simulate(self, cell, &moves, 0, None, files)?;
         Ok(moves
             .made()
             .into_iter()

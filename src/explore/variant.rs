@@ -258,12 +258,7 @@ pub(crate) fn simulate(
     if exp.verify
         && let Some(why) = verified(exp, file, text, program, cell)
     {
-        return Err(Box::new(Diagnostic::new(
-            code_of(&why.code),
-            file,
-            crate::diag::Span::new(0, 0),
-            why.message,
-        )));
+        return Err(why);
     }
     // A validated cell always gives a simulable line: say so if it ever does not.
     let unsimulable = |e: &dyn std::fmt::Display| {
@@ -305,7 +300,7 @@ fn verified(
     text: &str,
     program: &Program,
     cell: &Cell,
-) -> Option<Infeasible> {
+) -> Option<Box<Diagnostic>> {
     let key = crate::plan::cache::hash_hex(text.as_bytes());
     let lock = || {
         exp.verified
@@ -316,26 +311,20 @@ fn verified(
         return v.clone();
     }
     let v = crate::verify::verify(file, text, program, cell, crate::verify::Budget::default());
-    let why = if let Some(d) = v.diagnostics.iter().find(|d| d.is_error()) {
-        Some(Infeasible::of(d))
+    let why = if let Some(d) = v.diagnostics.into_iter().find(Diagnostic::is_error) {
+        Some(Box::new(d))
     } else if !v.complete {
-        Some(Infeasible {
-            code: "W0010".into(),
-            message: "verification stopped at its budget: the program is not proved safe".into(),
-        })
+        Some(Box::new(Diagnostic::new(
+            crate::diag::Code::W0010,
+            file,
+            crate::diag::Span::new(0, 0),
+            "verification stopped at its budget: the program is not proved safe",
+        )))
     } else {
         None
     };
     lock().insert(key, why.clone());
     why
-}
-
-fn code_of(s: &str) -> crate::diag::Code {
-    crate::diag::Code::ALL
-        .iter()
-        .copied()
-        .find(|c| c.as_str() == s)
-        .unwrap_or(crate::diag::Code::E0803)
 }
 
 /// The files `--write-best` writes for the variant of `levels`: its cell

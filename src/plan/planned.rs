@@ -243,30 +243,106 @@ struct StoredMotion {
     samples: Vec<trajectory::Sample>,
 }
 
+/// The hash of everything about `cell` that a plan depends on
+/// ([`SceneKey`]): two cells with the same hash have the same plans, which
+/// [`super::planned::Plans`] of one may serve the other. Cheap next to
+/// building a [`Planner`].
+pub fn scene_hash(cell: &Cell) -> String {
+    let points = points_of(cell);
+    let part_half = part_half_of(cell);
+    let payload = payload_of(cell);
+    let budget = Budget::default();
+    let key = SceneKey {
+        planner: planner_version(),
+        cache_format: super::cache::FORMAT,
+        base_height: bits(cell.robot.base_height),
+        link_radius: bits(cell.robot.link_radius),
+        joints: cell
+            .robot
+            .joints
+            .iter()
+            .map(|j| {
+                (
+                    [
+                        j.min,
+                        j.max,
+                        j.step,
+                        j.torque_max,
+                        j.friction,
+                        j.rotor_inertia,
+                    ]
+                    .map(bits),
+                    j.velocity_max.map(bits),
+                )
+            })
+            .collect(),
+        links: cell
+            .robot
+            .links
+            .iter()
+            .map(|l| [l.length, l.mass, l.com, l.inertia].map(bits))
+            .collect(),
+        positions: points.iter().map(|p| [p.x, p.y, p.z].map(bits)).collect(),
+        devices: cell.devices.len(),
+        bodies: cell
+            .devices
+            .iter()
+            .enumerate()
+            .flat_map(|(i, d)| d.bodies.iter().map(move |b| body_key(Some(i), None, b)))
+            .chain(
+                cell.obstacles
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(i, o)| o.bodies.iter().map(move |b| body_key(None, Some(i), b))),
+            )
+            .collect(),
+        part_half: part_half.map(bits),
+        payload: bits(payload),
+        node_budget: budget.nodes,
+    };
+    // Integers in a struct always serialise.
+    hash_hex(&serde_json::to_vec(&key).unwrap_or_default())
+}
+
+/// Every position, devices first (the numbering of [`super`]).
+fn points_of(cell: &Cell) -> Vec<Vector3<f64>> {
+    cell.devices
+        .iter()
+        .map(|d| Vector3::from(d.position))
+        .chain(cell.positions.iter().map(|p| Vector3::from(p.position)))
+        .collect()
+}
+
+/// Half extents of the held part: per axis, the largest of the cell's parts.
+fn part_half_of(cell: &Cell) -> [f64; 3] {
+    let mut part_half = [0.0f64; 3];
+    for p in &cell.parts {
+        for (h, size) in part_half.iter_mut().zip(p.size) {
+            *h = h.max(size / 2.0);
+        }
+    }
+    part_half
+}
+
+/// The payload while HOLDING: the heaviest of the cell's parts.
+fn payload_of(cell: &Cell) -> f64 {
+    cell.parts.iter().map(|p| p.mass).fold(0.0, f64::max)
+}
+
 impl Planner {
     /// The planner of `cell`, whose text is file `file` (for diagnostics).
     pub fn new(cell: &Cell, file: FileId) -> Planner {
         let arm = Arm::new(&cell.robot);
         let scene = Workscene::new(cell);
-        let points: Vec<Vector3<f64>> = cell
-            .devices
-            .iter()
-            .map(|d| Vector3::from(d.position))
-            .chain(cell.positions.iter().map(|p| Vector3::from(p.position)))
-            .collect();
+        let points = points_of(cell);
         let names: Vec<String> = cell.position_names().map(str::to_string).collect();
         let spans = (0..cell.devices.len())
             .map(|i| cell.device_position_span(i))
             .chain((0..cell.positions.len()).map(|i| cell.position_value_span(i)))
             .collect();
-        let mut part_half = [0.0f64; 3];
-        for p in &cell.parts {
-            for (h, size) in part_half.iter_mut().zip(p.size) {
-                *h = h.max(size / 2.0);
-            }
-        }
+        let part_half = part_half_of(cell);
         let part_diag = Vector3::from(part_half).norm();
-        let payload = cell.parts.iter().map(|p| p.mass).fold(0.0, f64::max);
+        let payload = payload_of(cell);
         let edge_empty = EdgeCheck::new(&arm, 0.0);
         let edge_holding = EdgeCheck::new(&arm, part_diag);
         let tolerance = arm.tolerance();
@@ -277,54 +353,7 @@ impl Planner {
             .position(|n| *n == cell.robot.parking)
             .unwrap_or(0);
         let budget = Budget::default();
-        let key =
-            SceneKey {
-                planner: planner_version(),
-                cache_format: super::cache::FORMAT,
-                base_height: bits(cell.robot.base_height),
-                link_radius: bits(cell.robot.link_radius),
-                joints: cell
-                    .robot
-                    .joints
-                    .iter()
-                    .map(|j| {
-                        (
-                            [
-                                j.min,
-                                j.max,
-                                j.step,
-                                j.torque_max,
-                                j.friction,
-                                j.rotor_inertia,
-                            ]
-                            .map(bits),
-                            j.velocity_max.map(bits),
-                        )
-                    })
-                    .collect(),
-                links: cell
-                    .robot
-                    .links
-                    .iter()
-                    .map(|l| [l.length, l.mass, l.com, l.inertia].map(bits))
-                    .collect(),
-                positions: points.iter().map(|p| [p.x, p.y, p.z].map(bits)).collect(),
-                devices: cell.devices.len(),
-                bodies: cell
-                    .devices
-                    .iter()
-                    .enumerate()
-                    .flat_map(|(i, d)| d.bodies.iter().map(move |b| body_key(Some(i), None, b)))
-                    .chain(cell.obstacles.iter().enumerate().flat_map(|(i, o)| {
-                        o.bodies.iter().map(move |b| body_key(None, Some(i), b))
-                    }))
-                    .collect(),
-                part_half: part_half.map(bits),
-                payload: bits(payload),
-                node_budget: budget.nodes,
-            };
-        // Integers in a struct always serialise.
-        let scene_hash = hash_hex(&serde_json::to_vec(&key).unwrap_or_default());
+        let scene_hash = scene_hash(cell);
         Planner {
             file,
             near: (0..points.len()).map(|_| OnceLock::new()).collect(),
