@@ -40,7 +40,7 @@ pub fn ring_cell_text(name: &str, tooling: &[f64], signal: &[usize]) -> String {
          \n[robot]\nbase_height = 0.3\nlink_radius = 0.05\npickup_time = 1\nplace_time = 1\n\
          parking = \"parking\"\n\n[[robot.joint]]\nmin_deg = -180\nmax_deg = 180\nstep_deg = 1\n\
          torque_max = 50\n\n[[robot.joint]]\nmin_deg = -90\nmax_deg = 90\nstep_deg = 1\n\
-         torque_max = 80\n\n[[robot.link]]\nlength = 0.9\nmass = 4\n",
+         torque_max = 80\n\n[[robot.link]]\nlength = 0.8\nmass = 4\n",
     );
     s
 }

@@ -466,17 +466,23 @@ codes! {
     /// No configuration of the arm's joint grid puts the effector within the
     /// terminal tolerance of the position: it is too far from the base, too
     /// close to it, or outside what the joint limits allow. The message gives
-    /// the distance of the nearest reachable effector position.
+    /// the distance of the nearest reachable effector position. Found when
+    /// the cell is loaded for the devices' and the parking position, for
+    /// every command; else when a move goes there.
     E4001 "position-out-of-reach" Error "the position is out of the arm's reach";
 
     /// The configuration a move starts from (the parking configuration, or
     /// where the previous move ended) collides with a body of the scene or the
-    /// robot itself; the message names the body.
+    /// robot itself; the message names the body. Every configuration at the
+    /// parking position colliding is found when the cell is loaded.
     E4002 "start-in-collision" Error "the move starts in a collision";
 
     /// Every configuration that reaches the target position collides; the
-    /// message names what the nearest one collides with. Move the position or
-    /// the body, or make the link radius or the part smaller.
+    /// message names what is in the way: a body of another device or an
+    /// obstacle if any configuration hits one, else what the nearest one
+    /// hits. Move the position or the body, or make the link radius or the
+    /// part smaller. Found when the cell is loaded for a device's position
+    /// (EMPTY), else when a move goes there.
     E4003 "goal-in-collision" Error "every configuration at the target collides";
 
     /// A* found no collision-free path: every configuration reachable from the

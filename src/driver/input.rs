@@ -104,7 +104,8 @@ pub fn cell_path(program_path: &Path, parse: &Parse, cell_flag: Option<&Path>) -
 
 /// Reads and validates the cell file at `path` ([`cell::load`]), then checks
 /// that its work scene can be built ([`crate::plan::scene_check`]: no bodies
-/// overlapping, none in the robot's base column or below the floor). Every
+/// overlapping, none in the robot's base column or below the floor) and that
+/// the arm can stand at every device and at parking. Every
 /// command loads its cell through here. On failure, every problem found, in
 /// file order, with the cell's warnings among them.
 pub fn load_cell(files: &mut Files, path: &str) -> Result<(Cell, FileId), Vec<Diagnostic>> {
@@ -121,7 +122,11 @@ pub fn parse_cell(file: FileId, text: &str) -> Result<Cell, Vec<Diagnostic>> {
 /// The cell if its scene can be built, else its warnings and the scene's
 /// problems, in file order.
 fn buildable(cell: Cell, file: FileId) -> Result<Cell, Vec<Diagnostic>> {
-    let scene = crate::plan::scene_check::check(&cell, file);
+    use crate::plan::scene_check;
+    let mut scene = scene_check::check(&cell, file);
+    if scene.is_empty() {
+        scene = scene_check::reachable(&cell, file);
+    }
     if scene.is_empty() {
         return Ok(cell);
     }

@@ -161,6 +161,8 @@ struct SceneKey<'a> {
     /// Every position, devices first.
     positions: Vec<[u64; 3]>,
     devices: usize,
+    /// The parking position's index: c_park depends on it.
+    parking: usize,
     bodies: Vec<BodyKey>,
     part_half: [u64; 3],
     payload: u64,
@@ -284,6 +286,7 @@ pub fn scene_hash(cell: &Cell) -> String {
             .collect(),
         positions: points.iter().map(|p| [p.x, p.y, p.z].map(bits)).collect(),
         devices: cell.devices.len(),
+        parking: parking_of(cell),
         bodies: cell
             .devices
             .iter()
@@ -311,6 +314,14 @@ fn points_of(cell: &Cell) -> Vec<Vector3<f64>> {
         .map(|d| Vector3::from(d.position))
         .chain(cell.positions.iter().map(|p| Vector3::from(p.position)))
         .collect()
+}
+
+/// The parking position's index among [`points_of`]'s (0 if the cell's
+/// `parking` names none, which validation rejects).
+fn parking_of(cell: &Cell) -> usize {
+    cell.position_names()
+        .position(|n| n == cell.robot.parking)
+        .unwrap_or(0)
 }
 
 /// Half extents of the held part: per axis, the largest of the cell's parts.
@@ -348,10 +359,7 @@ impl Planner {
         let tolerance = arm.tolerance();
         let approach =
             tolerance + arm.link_radius + edge_empty.margin.max(edge_holding.margin) + part_diag;
-        let parking = names
-            .iter()
-            .position(|n| *n == cell.robot.parking)
-            .unwrap_or(0);
+        let parking = parking_of(cell);
         let budget = Budget::default();
         let scene_hash = scene_hash(cell);
         Planner {
@@ -771,6 +779,57 @@ impl Planner {
         }
     }
 
+    /// Whether the arm can stand at position `to` under `probe`: some
+    /// configuration of the joint grid within the terminal tolerance of it
+    /// (else E4001) is free of collisions (else E4003, naming what blocks
+    /// it).
+    fn goal_free(&self, to: usize, probe: &Probe) -> Result<(), Box<Diagnostic>> {
+        let near = self.reachable(to)?;
+        if near.within.is_empty() {
+            return Ok(());
+        }
+        // What the nearest configuration hits, but a body of another owner
+        // than the target's own device if any configuration hits one: that
+        // is what blocks the position (the device's own body is in the way
+        // only of some of the arm's postures there).
+        let mut first_hit = None;
+        let mut first_other = None;
+        for (_, c) in &near.within {
+            match self.scene.collides_at(&self.arm, probe, c) {
+                None => return Ok(()),
+                Some(hit) => {
+                    first_hit.get_or_insert(hit);
+                    let own = matches!(hit, Hit::Body(i)
+                        if self.scene.bodies[i].owner == Owner::Device(to));
+                    if !own {
+                        first_other.get_or_insert(hit);
+                    }
+                }
+            }
+        }
+        match first_other.or(first_hit) {
+            Some(hit) => Err(self.collision(
+                Code::E4003,
+                to,
+                hit,
+                format!(
+                    "every configuration that reaches `{}` collides; {} is in the way",
+                    self.names[to],
+                    self.scene.describe(hit)
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// Whether the arm, EMPTY, can stand at position `i` without a
+    /// collision, the position's own device left out near it as in a move
+    /// there ([`Planner::probe`]): E4001 or E4003 if not. The parking
+    /// position is [`Planner::c_park`]'s to check.
+    pub fn can_stand_at(&self, i: usize) -> Result<(), Box<Diagnostic>> {
+        self.goal_free(i, &self.probe(i, i, false))
+    }
+
     /// Plans the move from position `from` to position `to` starting in
     /// configuration `c_init`.
     /// The plan cache answers it if it can.
@@ -841,35 +900,7 @@ impl Planner {
         let started = Instant::now();
         let probe = self.probe(from, to, holding);
         let goal = self.points[to];
-        let near = self.reachable(to)?;
-        // The goal: is any terminal configuration free at all?
-        if !near.within.is_empty() {
-            let mut first_hit = None;
-            let mut any_free = false;
-            for (_, c) in &near.within {
-                match self.scene.collides_at(&self.arm, &probe, c) {
-                    None => {
-                        any_free = true;
-                        break;
-                    }
-                    Some(hit) => {
-                        first_hit.get_or_insert(hit);
-                    }
-                }
-            }
-            if let (false, Some(hit)) = (any_free, first_hit) {
-                return Err(self.collision(
-                    Code::E4003,
-                    to,
-                    hit,
-                    format!(
-                        "every configuration that reaches `{}` collides; the nearest one with {}",
-                        self.names[to],
-                        self.scene.describe(hit)
-                    ),
-                ));
-            }
-        }
+        self.goal_free(to, &probe)?;
         let mut clear_probe = probe.clone();
         clear_probe.margin = self.edge(holding).clear_margin();
         let search = Search {

@@ -24,17 +24,80 @@
 //! as touching (`at = [0, 0, 0.35]`, `box = [.., .., 0.7]` on the floor) are
 //! never reported.
 //!
+//! **Reachability** ([`reachable`], E4001, E4002, E4003): the arm must be
+//! able to stand, EMPTY and without a collision, at every device's position
+//! and at its parking position, since the line sends it to all of them. The
+//! path planner's own tests decide it (the joint-grid scan within the
+//! terminal tolerance, the collision test of a move's goal, and the
+//! parking configuration's scan), so that a cell this check accepts is never
+//! refused by a run for these reasons at a device or parking; only the held
+//! part, and the paths between, are left to the run. A scene that passed is
+//! remembered by its plan hash for the rest of the process, so that an
+//! experiment's variants that differ in timings only pay for it once.
+//!
 //! The depth of a penetration is parry's contact depth (the shortest
 //! translation that separates the two bodies); pairs are first sorted and
 //! swept on their bounding boxes along x, so that a scene of many bodies
 //! apart from each other costs little more than sorting them.
 
+use super::planned::{Planner, scene_hash};
 use super::scene::{Owner, SceneBody, Workscene};
 use crate::cell::{Cell, MAX_DIAGNOSTICS};
 use crate::diag::{Code, Diagnostic, FileId, Span};
 use parry3d_f64::math::{Pose, Rotation, Vector};
 use parry3d_f64::query::contact;
 use parry3d_f64::shape::{Cylinder, Shape as ParryShape};
+use std::collections::HashSet;
+use std::sync::{Mutex, OnceLock};
+
+/// How many scenes [`reachable`] remembers as passed before it starts
+/// afresh (a bound on its memory in a long-lived process: an editor's
+/// session, an experiment of many layouts).
+const REMEMBERED: usize = 4096;
+
+/// Every position the line uses that the arm cannot stand at: the devices'
+/// positions in file order (E4001 out of reach, E4003 every configuration
+/// there collides), then the parking position (E4001, or E4002 when every
+/// configuration there collides). `file` is the cell file's text, for the
+/// spans. Run once the scene can be built ([`check`] found nothing).
+pub fn reachable(cell: &Cell, file: FileId) -> Vec<Diagnostic> {
+    static PASSED: OnceLock<Mutex<HashSet<String>>> = OnceLock::new();
+    let passed = PASSED.get_or_init(Mutex::default);
+    let hash = scene_hash(cell);
+    // A poisoned lock only means another thread panicked while holding it;
+    // the set of hashes is still a set of scenes that passed.
+    let known = |set: &Mutex<HashSet<String>>| {
+        set.lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .contains(&hash)
+    };
+    if known(passed) {
+        return Vec::new();
+    }
+    let planner = Planner::new(cell, file);
+    let parking = planner.parking();
+    let mut out: Vec<Diagnostic> = (0..cell.devices.len())
+        .filter(|&i| i != parking)
+        .filter_map(|i| planner.can_stand_at(i).err().map(|d| *d))
+        .collect();
+    // E4005 (an arm too large to scan for c_park) is left to the run, which
+    // needs no c_park when every move is given a duration.
+    if let Err(d) = planner.c_park()
+        && matches!(d.code, Code::E4001 | Code::E4002)
+    {
+        out.push(*d);
+    }
+    if out.is_empty() {
+        let mut set = passed
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if set.len() >= REMEMBERED {
+            set.clear();
+        }
+        set.insert(hash);
+    }
+    out
+}
 
 /// How deep two bodies may overlap, or a body reach below the floor, and
 /// still count as touching (m): 1 µm.

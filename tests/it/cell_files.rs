@@ -5,7 +5,8 @@
 //! Adding a case is adding a file (then `INSTA_UPDATE=always cargo test --test
 //! cell_files`, and read the new snapshot). Also: the example cells in
 //! `programs/` load clean, and no cell of `programs/` or `tests/` outside the
-//! `eNNNN` fixtures has a scene problem (E4008-E4010).
+//! `eNNNN` fixtures has a scene problem (E4008-E4010) or a device or parking
+//! the arm cannot stand at (E4001-E4003).
 
 use std::path::Path;
 use torpl::cell::{self, DeviceKind};
@@ -242,25 +243,31 @@ fn no_cell_meant_to_be_valid_has_a_scene_problem() {
             && paths.iter().any(|p| p.ends_with("ok-minimal.cell.toml")),
         "cells missing: {paths:?}"
     );
-    let scene = [Code::E4008, Code::E4009, Code::E4010];
+    let scene = [
+        Code::E4001,
+        Code::E4002,
+        Code::E4003,
+        Code::E4008,
+        Code::E4009,
+        Code::E4010,
+    ];
+    // Every cell with a problem, each with its diagnostics, in one failure.
+    let mut wrong = Vec::new();
     for path in &paths {
         let full = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
         let full = full.to_string_lossy();
         let mut files = Files::new();
         let file_ok = cell::load(&mut files, &full).is_ok();
         let mut files = Files::new();
-        match load_cell(&mut files, &full) {
-            Ok(_) => {}
-            Err(d) => {
-                assert!(
-                    !d.iter().any(|d| scene.contains(&d.code)),
-                    "{path}:\n{}",
-                    render::human(&files, &d, false)
-                );
-                assert!(!file_ok, "{path} loads as a file but not as a scene");
+        if let Err(d) = load_cell(&mut files, &full) {
+            if d.iter().any(|d| scene.contains(&d.code)) {
+                wrong.push(format!("{path}:\n{}", render::human(&files, &d, false)));
+            } else if file_ok {
+                wrong.push(format!("{path} loads as a file but not as a scene"));
             }
         }
     }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 
 /// The cell-file chapter's example of the scene check is what loading the
