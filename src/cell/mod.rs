@@ -309,6 +309,29 @@ pub struct Joint {
     pub velocity_max: Option<f64>,
     /// Rotor inertia about the joint's axis (kg m^2).
     pub rotor_inertia: f64,
+    /// The joint's motor, if the cell gives its constants: for the copper
+    /// losses of a motion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor: Option<Motor>,
+}
+
+/// A joint's motor as the joint sees it, for the copper losses
+/// R i² = R (u / k_t)² of a joint torque u.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Motor {
+    /// The torque constant seen at the joint (N m/A): the motor's constant
+    /// times the gear ratio, so that the current is u / k_t.
+    pub k_t: f64,
+    /// The winding's resistance (Ω).
+    pub winding_resistance: f64,
+}
+
+impl Motor {
+    /// R / k_t² (W per (N m)²): the copper loss of a joint torque u is this
+    /// times u².
+    pub fn loss_per_torque_squared(&self) -> f64 {
+        self.winding_resistance / (self.k_t * self.k_t)
+    }
 }
 
 /// One link of the arm.

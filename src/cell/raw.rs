@@ -141,6 +141,8 @@ pub(super) struct RawJoint {
     pub velocity_max: Option<S<f64>>,
     pub velocity_max_deg: Option<S<f64>>,
     pub rotor_inertia: Option<S<f64>>,
+    pub k_t: Option<S<f64>>,
+    pub winding_resistance: Option<S<f64>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -15,7 +15,7 @@ use super::{
     Body, Breakdown, Cell, CellSpans, Criterion, Delay, Delays, Device, DeviceKind, Joint, Link,
     MAX_BODIES, MAX_DEVICES, MAX_DIAGNOSTICS, MAX_EMPIRICAL, MAX_JOINT_STEPS, MAX_JOINTS,
     MAX_METRES, MAX_OBSTACLES, MAX_OVERRIDES, MAX_PARTS, MAX_POSITIONS, MAX_VERTICES, Motion,
-    MoveOverride, Obstacle, Part, Pose, Position, Robot, Shape, StartMode,
+    Motor, MoveOverride, Obstacle, Part, Pose, Position, Robot, Shape, StartMode,
 };
 use crate::diag::{Code, Diagnostic, FileId, Span, did_you_mean};
 use std::collections::HashMap;
@@ -1640,7 +1640,25 @@ fn joint(v: &mut V, j: &S<raw::RawJoint>, i: usize) -> Joint {
         &what,
         Range::Positive,
     );
+    // The motor's constants come together or not at all.
+    let motor = if j.k_t.is_some() || j.winding_resistance.is_some() {
+        let k_t = v.req_number(&j.k_t, table, "k_t", &what, Range::Positive);
+        let r = v.req_number(
+            &j.winding_resistance,
+            table,
+            "winding_resistance",
+            &what,
+            Range::NonNegative,
+        );
+        k_t.zip(r).map(|(k_t, winding_resistance)| Motor {
+            k_t,
+            winding_resistance,
+        })
+    } else {
+        None
+    };
     Joint {
+        motor,
         min: min.map_or(0.0, |m| m.0),
         max: max.map_or(0.0, |m| m.0),
         step: step.map_or(0.0, |m| m.0),

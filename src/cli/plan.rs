@@ -60,6 +60,10 @@ pub struct TrajectoryJson<'a> {
     pub energy: f64,
     /// ∫ Σ_i |u_i q̇_i| dt (J): the mechanical work the motors deliver.
     pub work_j: f64,
+    /// ∫ Σ_i R_i (u_i / k_t,i)² dt (J): the copper losses of the motors
+    /// whose constants the cell gives; left out if it gives none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub copper_j: Option<f64>,
     /// The configurations the spline q(s) passes through (rad): path*
     /// shortcut.
     pub waypoints: &'a [Vec<f64>],
@@ -257,10 +261,11 @@ fn page(cell: &Cell, planner: &Planner, j: &PlanJson, motion: Option<&Motion>) -
         stats.push((
             "trajectory".to_string(),
             format!(
-                "{:.3} s, effort {:.3} s, work {:.1} J, through {} waypoints{}",
+                "{:.3} s, effort {:.3} s, work {:.1} J{}, through {} waypoints{}",
                 t.duration,
                 t.energy,
                 t.work_j,
+                copper_text(t.copper_j),
                 t.waypoints.len(),
                 if t.verified {
                     ""
@@ -291,6 +296,11 @@ fn page(cell: &Cell, planner: &Planner, j: &PlanJson, motion: Option<&Motion>) -
     )
 }
 
+/// ", copper losses C J" where the cell gives motor constants, else nothing.
+fn copper_text(copper_j: Option<f64>) -> String {
+    copper_j.map_or(String::new(), |c| format!(", copper losses {c:.1} J"))
+}
+
 fn trajectory_json(m: &Motion, timings: bool) -> TrajectoryJson<'_> {
     let t = &m.trajectory;
     TrajectoryJson {
@@ -298,6 +308,7 @@ fn trajectory_json(m: &Motion, timings: bool) -> TrajectoryJson<'_> {
         duration: t.duration,
         energy: t.energy,
         work_j: t.work,
+        copper_j: t.copper,
         waypoints: &m.waypoints,
         verified: m.verified,
         segments: match t.criterion {
@@ -389,10 +400,11 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
     if let Some(t) = &j.trajectory {
         let _ = writeln!(
             s,
-            "  trajectory     {:.3} s, effort {:.3}, work {:.1} J ({} optimal, through {} waypoints{}){}",
+            "  trajectory     {:.3} s, effort {:.3}, work {:.1} J{} ({} optimal, through {} waypoints{}){}",
             t.duration,
             t.energy,
             t.work_j,
+            copper_text(t.copper_j),
             match t.criterion {
                 Criterion::Time => "time",
                 Criterion::Energy => "energy",

@@ -39,7 +39,8 @@ pub struct Measured {
     /// Mean seconds per part over the run's second half.
     pub cycle_time: Option<f64>,
     pub throughput_per_hour: Option<f64>,
-    /// The robot's mechanical work per part (J).
+    /// The robot's energy per part (J): its mechanical work, plus the copper
+    /// losses where the cell gives motor constants.
     pub energy_j: Option<f64>,
     pub details_completed: u64,
     /// Moves the robot made in the run.

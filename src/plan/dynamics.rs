@@ -43,6 +43,9 @@ pub struct Arm {
     pub velocity_max: Vec<Option<f64>>,
     /// The held part's mass (kg); 0 when EMPTY.
     pub payload: f64,
+    /// Per joint, R / k_t² of its motor (W/(N m)²), if the cell gives the
+    /// motor's constants ([`crate::cell::Motor`]).
+    pub copper: Vec<Option<f64>>,
 }
 
 impl Arm {
@@ -59,6 +62,11 @@ impl Arm {
             torque_max: robot.joints.iter().map(|j| j.torque_max).collect(),
             velocity_max: robot.joints.iter().map(|j| j.velocity_max).collect(),
             payload,
+            copper: robot
+                .joints
+                .iter()
+                .map(|j| j.motor.map(|m| m.loss_per_torque_squared()))
+                .collect(),
         }
     }
 
@@ -236,6 +244,7 @@ mod tests {
             friction: vec![0.0; 3],
             torque_max: vec![100.0; 3],
             velocity_max: vec![None; 3],
+            copper: vec![None; 3],
             payload,
         }
     }

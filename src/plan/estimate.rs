@@ -100,6 +100,7 @@ impl MoveTimeSource for CellMoveTimes {
                 path_length,
                 energy: None,
                 work: None,
+                copper: None,
                 source: MoveSource::Override,
             },
             None => MoveTime {
@@ -107,6 +108,7 @@ impl MoveTimeSource for CellMoveTimes {
                 path_length,
                 energy: None,
                 work: None,
+                copper: None,
                 source: MoveSource::Estimate,
             },
         })
@@ -142,6 +144,7 @@ impl MoveTimeSource for MoveTable {
             path_length: 0.0,
             energy: None,
             work: None,
+            copper: None,
             source: MoveSource::Table,
         })
     }

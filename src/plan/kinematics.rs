@@ -412,6 +412,7 @@ pub(crate) mod tests {
             friction: 0.0,
             velocity_max: None,
             rotor_inertia: 0.0,
+            motor: None,
         };
         let link = |length| Link {
             length,

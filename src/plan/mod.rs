@@ -89,6 +89,10 @@ pub struct MoveTime {
     /// The trajectory's mechanical work ([`trajectory::Trajectory::work`],
     /// J); `None` where no trajectory was planned.
     pub work: Option<f64>,
+    /// The trajectory's copper losses ([`trajectory::Trajectory::copper`],
+    /// J); `None` where no trajectory was planned or the cell gives no
+    /// motor constants.
+    pub copper: Option<f64>,
     pub source: MoveSource,
 }
 

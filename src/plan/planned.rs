@@ -154,8 +154,10 @@ struct SceneKey<'a> {
     cache_format: u32,
     base_height: u64,
     link_radius: u64,
-    /// min, max, step, torque_max, friction, rotor_inertia, velocity_max.
-    joints: Vec<([u64; 6], Option<u64>)>,
+    /// min, max, step, torque_max, friction, rotor_inertia, velocity_max,
+    /// and the motor's k_t and winding resistance (in the trajectories'
+    /// copper losses).
+    joints: Vec<JointKey>,
     /// length, mass, com, inertia.
     links: Vec<[u64; 4]>,
     /// Every position, devices first.
@@ -168,6 +170,9 @@ struct SceneKey<'a> {
     payload: u64,
     node_budget: u64,
 }
+
+/// A joint in a cache key: its numbers, its speed limit, its motor.
+type JointKey = ([u64; 6], Option<u64>, Option<[u64; 2]>);
 
 /// A body of the scene in a cache key: (device index or none, obstacle
 /// index or none, shape, pose).
@@ -275,6 +280,7 @@ pub fn scene_hash(cell: &Cell) -> String {
                     ]
                     .map(bits),
                     j.velocity_max.map(bits),
+                    j.motor.map(|m| [m.k_t, m.winding_resistance].map(bits)),
                 )
             })
             .collect(),
@@ -505,7 +511,13 @@ impl Planner {
                     waypoints: m.waypoints,
                     verified: m.verified,
                     collision_tests: m.collision_tests,
-                    trajectory: Trajectory::new(criterion, m.duration, m.energy, m.samples),
+                    trajectory: Trajectory::new(
+                        criterion,
+                        m.duration,
+                        m.energy,
+                        m.samples,
+                        &self.dynamics(holding).copper,
+                    ),
                     plan_time: started.elapsed(),
                 });
             }
@@ -539,11 +551,7 @@ impl Planner {
     ) -> Result<Motion, Box<Diagnostic>> {
         let started = Instant::now();
         let probe = self.probe(from, to, holding);
-        let arm = if holding {
-            &self.dynamics_holding
-        } else {
-            &self.dynamics_empty
-        };
+        let arm = self.dynamics(holding);
         let smoothed = smooth(
             &self.arm,
             &self.scene,
@@ -573,6 +581,7 @@ impl Planner {
                         qdd: zero,
                         torque,
                     }],
+                    &arm.copper,
                 ),
                 plan_time: started.elapsed(),
             });
@@ -613,6 +622,15 @@ impl Planner {
                     )),
                 ))
             }
+        }
+    }
+
+    /// The arm's dynamics, EMPTY or `holding` the part.
+    fn dynamics(&self, holding: bool) -> &dynamics::Arm {
+        if holding {
+            &self.dynamics_holding
+        } else {
+            &self.dynamics_empty
         }
     }
 
@@ -1066,6 +1084,8 @@ pub struct Made {
     pub energy: f64,
     /// Joules ([`Trajectory::work`]).
     pub work: f64,
+    /// Joules ([`Trajectory::copper`]), if the cell gives motor constants.
+    pub copper: Option<f64>,
 }
 
 /// The move-time source of `torpl run`: the cell's overrides, else the
@@ -1268,6 +1288,14 @@ impl MoveTimeSource for PlannedMoves {
                 path_length: 0.0,
                 energy: Some(0.0),
                 work: Some(0.0),
+                copper: self
+                    .plans
+                    .planner
+                    .dynamics_empty
+                    .copper
+                    .iter()
+                    .any(Option::is_some)
+                    .then_some(0.0),
                 source: MoveSource::Planned,
             });
         }
@@ -1282,7 +1310,7 @@ impl MoveTimeSource for PlannedMoves {
         let length = planned.path.effector_length;
         *lock(&self.current) = Some((q.to, planned.path.c_final()));
         let t = &motion.trajectory;
-        let (duration, energy, work) = (t.duration, t.energy, t.work);
+        let (duration, energy, work, copper) = (t.duration, t.energy, t.work, t.copper);
         let mut made = lock(&self.made);
         let e = made.entry((q.from, q.to, q.holding)).or_default();
         e.count += 1;
@@ -1290,11 +1318,15 @@ impl MoveTimeSource for PlannedMoves {
         e.duration += duration;
         e.energy += energy;
         e.work += work;
+        if let Some(c) = copper {
+            *e.copper.get_or_insert(0.0) += c;
+        }
         Ok(MoveTime {
             duration,
             path_length: length,
             energy: Some(energy),
             work: Some(work),
+            copper,
             source: MoveSource::Planned,
         })
     }
@@ -1315,6 +1347,7 @@ impl MoveTimeSource for PlannedMoves {
             path_length: m.path_length / n,
             energy: Some(m.energy / n),
             work: Some(m.work / n),
+            copper: m.copper.map(|c| c / n),
             source: MoveSource::Planned,
         })
     }

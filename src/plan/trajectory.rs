@@ -183,20 +183,61 @@ pub struct Trajectory {
     /// braking counted too. Unlike the effort, it does not change with the
     /// torque limits for the same motion.
     pub work: f64,
+    /// ∫ Σ_i R_i (u_i / k_t,i)² dt (J): the motors' copper losses, over the
+    /// joints whose motor constants the cell gives; `None` if it gives none.
+    pub copper: Option<f64>,
     pub samples: Vec<Sample>,
 }
 
 impl Trajectory {
-    /// The trajectory through `samples`, its work computed from them.
-    pub fn new(criterion: Criterion, duration: f64, energy: f64, samples: Vec<Sample>) -> Self {
+    /// The trajectory through `samples`, its work and copper losses computed
+    /// from them; `copper` is R / k_t² per joint ([`Arm::copper`]).
+    pub fn new(
+        criterion: Criterion,
+        duration: f64,
+        energy: f64,
+        samples: Vec<Sample>,
+        copper: &[Option<f64>],
+    ) -> Self {
         Trajectory {
             criterion,
             duration,
             energy,
             work: work(&samples),
+            copper: copper_losses(&samples, copper),
             samples,
         }
     }
+
+    /// The energy the motors draw for the motion (J): the mechanical work
+    /// plus the copper losses where the cell gives motor constants.
+    pub fn energy_j(&self) -> f64 {
+        self.work + self.copper.unwrap_or(0.0)
+    }
+}
+
+/// The copper losses of a motion, ∫ Σ_i R_i (u_i / k_t,i)² dt (J), over the
+/// joints with motor constants (`copper[i]` = R_i / k_t,i²): the current of
+/// a joint torque u is u / k_t, and its winding dissipates R i². The
+/// trapezoid rule over the samples, as for [`work`]; `None` if no joint has
+/// constants.
+fn copper_losses(samples: &[Sample], copper: &[Option<f64>]) -> Option<f64> {
+    if copper.iter().all(Option::is_none) {
+        return None;
+    }
+    let power = |s: &Sample| -> f64 {
+        s.torque
+            .iter()
+            .zip(copper)
+            .filter_map(|(u, c)| c.map(|c| c * u * u))
+            .sum()
+    };
+    Some(
+        samples
+            .windows(2)
+            .map(|w| 0.5 * (power(&w[0]) + power(&w[1])) * (w[1].t - w[0].t))
+            .fold(0.0, |total, step| total + step),
+    )
 }
 
 /// The mechanical work of a motion, ∫ Σ_i |u_i q̇_i| dt (J): what the joints'
@@ -493,7 +534,7 @@ impl<'a> Plane<'a> {
                 t += dt;
             }
         }
-        Trajectory::new(criterion, t, energy, samples)
+        Trajectory::new(criterion, t, energy, samples, &self.arm.copper)
     }
 }
 
@@ -558,6 +599,7 @@ mod tests {
             friction: vec![2.0, 3.0, 1.5],
             torque_max: vec![100.0, 250.0, 120.0],
             velocity_max: vec![Some(1.57), Some(1.57), Some(2.09)],
+            copper: vec![None; 3],
             payload: 1.5,
         }
     }
@@ -624,6 +666,46 @@ mod tests {
             "{stronger} J vs {} J",
             2.0 * want
         );
+    }
+
+    /// The same swing's copper losses: the base's torque is ±u_max for the
+    /// whole duration T, so its motor (k_t = 2 N m/A, R = 0.5 Ω) dissipates
+    /// R (u_max / k_t)² T. The shoulder holds the arm against gravity, still:
+    /// it does no work, but with a motor it heats it by about R (g_2 / k_t)² T:
+    /// the base's swing adds a centrifugal torque, which makes it 12 % more
+    /// here; a loss that left out still joints, or took |u| or k_t for u² and
+    /// k_t², would be far outside the bounds.
+    /// A joint without constants adds nothing, and none at all is `None`.
+    #[test]
+    fn a_single_joint_swing_loses_r_i_squared_in_its_copper() {
+        let mut a = arm();
+        a.friction = vec![0.0; 3];
+        a.velocity_max = vec![None; 3];
+        let (q2, q3, theta) = (0.3, -0.6, 1.5);
+        let sp = Spline::through(&[vec![0.0, q2, q3], vec![theta, q2, q3]]).expect("a path");
+        let none = time_optimal(&a, &sp, TIME_GRID).expect("feasible");
+        assert_eq!(none.copper, None);
+        assert_eq!(none.energy_j(), none.work);
+        let motor = crate::cell::Motor {
+            k_t: 2.0,
+            winding_resistance: 0.5,
+        };
+        let c = motor.loss_per_torque_squared();
+        assert_eq!(c, 0.125);
+        a.copper = vec![Some(c), None, None];
+        let t = time_optimal(&a, &sp, TIME_GRID).expect("feasible");
+        let base = c * a.torque_max[0].powi(2) * t.duration;
+        let got = t.copper.expect("the base has a motor");
+        assert!((got - base).abs() / base < 0.01, "{got} J vs {base} J");
+        assert!((t.energy_j() - (t.work + got)).abs() < 1e-12);
+        a.copper = vec![Some(c), Some(c), None];
+        let g2 = a.gravity(&[0.0, q2, q3])[1];
+        assert!(g2.abs() > 1.0, "the shoulder carries the arm: {g2} N m");
+        let both = time_optimal(&a, &sp, TIME_GRID).expect("feasible");
+        let holding = c * g2 * g2 * both.duration;
+        let got = both.copper.expect("motors") - got;
+        let ratio = got / holding;
+        assert!((1.0..1.3).contains(&ratio), "{got} J vs {holding} J");
     }
 
     fn example_path() -> Spline {

@@ -67,6 +67,10 @@ pub struct MoveRow {
     /// Mean mechanical work per move, ∫ Σ_i |u_i q̇_i| dt (J), for planned
     /// moves; `null` otherwise.
     pub work_j: Option<f64>,
+    /// Mean copper losses per move, ∫ Σ_i R_i (u_i / k_t,i)² dt (J), for
+    /// planned moves of a cell that gives motor constants; left out otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub copper_j: Option<f64>,
     /// Where the move time came from: `override`, `planned`, `estimate` (or `table`).
     pub source: MoveSource,
 }
@@ -100,10 +104,15 @@ pub struct RunReport {
     pub robot: RobotTimes,
     pub flow_time: Option<FlowTime>,
     pub moves: Vec<MoveRow>,
-    /// The mechanical work of every move of the run over the details
-    /// delivered (J); `null` unless every move was planned and a detail
+    /// The energy of every move of the run over the details delivered (J):
+    /// the mechanical work, plus the copper losses where the cell gives
+    /// motor constants; `null` unless every move was planned and a detail
     /// was delivered.
     pub energy_per_part_j: Option<f64>,
+    /// The copper losses in `energy_per_part_j` (J); left out when the cell
+    /// gives no motor constants.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub copper_per_part_j: Option<f64>,
     pub events: u64,
     pub end: RunEnd,
     /// Every delivered part, in order of delivery; left out with `--no-parts`.
@@ -159,10 +168,10 @@ impl RunReport {
                     holding: m.holding,
                     criterion,
                 });
-                let (path_length, energy, work_j, source) = match answer {
-                    Some(t) => (t.path_length, t.energy, t.work, t.source),
+                let (path_length, energy, work_j, copper_j, source) = match answer {
+                    Some(t) => (t.path_length, t.energy, t.work, t.copper, t.source),
                     // The run made this move, so the source answered before.
-                    None => (0.0, None, None, MoveSource::Estimate),
+                    None => (0.0, None, None, None, MoveSource::Estimate),
                 };
                 MoveRow {
                     from: name(m.from),
@@ -173,16 +182,26 @@ impl RunReport {
                     path_length,
                     energy,
                     work_j,
+                    copper_j,
                     source,
                 }
             })
             .collect::<Vec<_>>();
-        let energy_per_part_j = moves
-            .iter()
-            .map(|m| Some(m.work_j? * m.count as f64))
-            .sum::<Option<f64>>()
-            .filter(|_| report.details_completed > 0 && !moves.is_empty())
-            .map(|work| work / report.details_completed as f64);
+        let per_part = |of: &dyn Fn(&MoveRow) -> Option<f64>| {
+            moves
+                .iter()
+                .map(|m| Some(of(m)? * m.count as f64))
+                .sum::<Option<f64>>()
+                .filter(|_| report.details_completed > 0 && !moves.is_empty())
+                .map(|total| total / report.details_completed as f64)
+        };
+        let work_per_part = per_part(&|m| m.work_j);
+        let copper_per_part_j = if moves.iter().any(|m| m.copper_j.is_some()) {
+            per_part(&|m| m.work_j.map(|_| m.copper_j.unwrap_or(0.0)))
+        } else {
+            None
+        };
+        let energy_per_part_j = work_per_part.map(|w| w + copper_per_part_j.unwrap_or(0.0));
         // A machine's WORKING per part: its tooling and its latencies.
         let working: Vec<f64> = (0..spec.tooling.len()).map(|j| spec.working(j)).collect();
         RunReport {
@@ -198,6 +217,7 @@ impl RunReport {
             flow_time: report.flow_time,
             moves,
             energy_per_part_j,
+            copper_per_part_j,
             events: report.events,
             end,
             parts: None,
@@ -384,9 +404,13 @@ impl RunReport {
                 .max()
                 .unwrap_or(0)
                 .max(4);
+            // A copper column only for a cell with motor constants, so that
+            // the table of one without them is what it always was.
+            let copper = self.copper_per_part_j.is_some();
+            let copper_head = if copper { "  copper J" } else { "" };
             let _ = writeln!(
                 o,
-                "\n  {:<w$}  {:<7}  {:>7}  {:>8}  {:>7}  {:>8}  {:>8}  source",
+                "\n  {:<w$}  {:<7}  {:>7}  {:>8}  {:>7}  {:>8}  {:>8}{copper_head}  source",
                 "move", "", "count", "mean s", "path m", "effort s", "work J"
             );
             let mut planned = false;
@@ -395,10 +419,15 @@ impl RunReport {
                 let how = if m.holding { "holding" } else { "empty" };
                 let effort = m.energy.map_or("-".to_string(), |e| format!("{e:.3}"));
                 let work = m.work_j.map_or("-".to_string(), |e| format!("{e:.1}"));
+                let losses = match (copper, m.copper_j) {
+                    (false, _) => String::new(),
+                    (true, Some(c)) => format!("  {c:>8.1}"),
+                    (true, None) => format!("  {:>8}", "-"),
+                };
                 planned |= m.energy.is_some();
                 let _ = writeln!(
                     o,
-                    "  {label:<w$}  {how:<7}  {:>7}  {:>8.3}  {:>7.3}  {effort:>8}  {work:>8}  {}",
+                    "  {label:<w$}  {how:<7}  {:>7}  {:>8.3}  {:>7.3}  {effort:>8}  {work:>8}{losses}  {}",
                     m.count,
                     m.duration,
                     m.path_length,
@@ -417,8 +446,21 @@ impl RunReport {
                     "  work: the mean over a move of ∫ Σ_i |u_i q̇_i| dt, the mechanical work \
                      of the joints' motors, braking included (J)"
                 );
+                if copper {
+                    let _ = writeln!(
+                        o,
+                        "  copper: the mean over a move of ∫ Σ_i R_i (u_i / k_t,i)² dt, the heat in \
+                         the windings of the motors whose constants the cell gives (J)"
+                    );
+                }
             }
-            if let Some(e) = self.energy_per_part_j {
+            if let (Some(e), Some(c)) = (self.energy_per_part_j, self.copper_per_part_j) {
+                let _ = writeln!(
+                    o,
+                    "  the robot's energy per detail: {e:.1} J, of which {c:.1} J copper losses (every move of the run over the {} delivered)",
+                    self.details_completed
+                );
+            } else if let Some(e) = self.energy_per_part_j {
                 let _ = writeln!(
                     o,
                     "  the robot's work per detail: {e:.1} J (every move of the run over the {} delivered)",

@@ -459,3 +459,59 @@ fn with_verify_a_program_not_proved_safe_makes_its_variants_infeasible() {
         );
     }
 }
+
+/// The copper losses are in `energy_j`: the shoulder's motor constant k_t
+/// swept over 1 and 2 N m/A (R = 0.5 Ω) leaves every plan and its mechanical
+/// work as they are (the run without motor constants), and divides the losses
+/// R (u / k_t)² by exactly 4. Variants that shared the first one's plans, or
+/// an energy that left the losses out, would fail it.
+#[test]
+fn energy_counts_the_copper_losses_of_the_motor_constants_swept() {
+    let dir = temp_dir("copper");
+    let cell = std::fs::read_to_string("tests/explore/one-machine.cell.toml").unwrap();
+    let shoulder = "max_deg = 110\nstep_deg = 2\ntorque_max = 80\n";
+    assert!(cell.contains(shoulder));
+    let motors = cell.replace(
+        shoulder,
+        &format!("{shoulder}k_t = 1.0\nwinding_resistance = 0.5\n"),
+    );
+    std::fs::write(dir.join("motors.cell.toml"), motors).unwrap();
+    let program = std::fs::canonicalize("tests/explore/three_moves.torpl").unwrap();
+    let experiment = dir.join("copper.explore.toml");
+    std::fs::write(
+        &experiment,
+        format!(
+            "cell = \"motors.cell.toml\"\nprogram = {:?}\ndetails = 10\n\n[[parameter]]\nkey = \"robot.joint[2].k_t\"\nvalues = [1.0, 2.0]\n",
+            program.display().to_string()
+        ),
+    )
+    .unwrap();
+    let mut files = Files::new();
+    let exp = match Experiment::load(&mut files, &experiment, &options()) {
+        Ok(e) => e,
+        Err(d) => panic!("{}", render::human(&files, &d, false)),
+    };
+    let s = summary_of(&exp);
+    let energy = |v: u64| {
+        let r = s.rows.iter().find(|r| r.variant == v).unwrap();
+        r.result.as_ref().unwrap().energy_j.unwrap()
+    };
+    let plain = run(
+        &program,
+        &std::fs::canonicalize("tests/explore/one-machine.cell.toml").unwrap(),
+        10,
+    );
+    let plain = plain.report.unwrap();
+    assert_eq!(
+        plain.copper_per_part_j, None,
+        "no motor constants, no losses"
+    );
+    let work = plain.energy_per_part_j.unwrap();
+    let (weak, strong) = (energy(0) - work, energy(1) - work);
+    assert!(weak > 1.0, "the shoulder's losses: {weak} J per part");
+    assert!(
+        (weak - 4.0 * strong).abs() < 1e-9 * weak,
+        "{weak} J against 4 x {strong} J"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
