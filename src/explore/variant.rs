@@ -107,6 +107,95 @@ impl<M: MoveTimeSource> MoveTimeSource for PerMoveCriteria<'_, M> {
     }
 }
 
+/// `text` (the text of `program`) with each MOVE's `MINIMIZE` set to what
+/// `letters` (T or E per move kind of `kinds`, over the positions `names`)
+/// choose for the moves it makes: those of its HOLDING or EMPTY, to its
+/// target, from its FROM, where the place is a name or `M[k]` of a constant
+/// k (otherwise any). A MOVE whose moves all have one criterion gets it
+/// (replacing its clause, or adding one); one whose moves have both keeps
+/// its own, and its line is in the second list. MOVEs none of whose moves
+/// are in `kinds` are left as they are.
+fn with_criteria(
+    program: &Program,
+    text: &str,
+    names: &[&str],
+    kinds: &[(usize, usize, bool)],
+    letters: &[char],
+) -> (String, Vec<usize>) {
+    use crate::syntax::ast::{ExprKind, Place, StmtKind, walk};
+    let index = |p: &Place| match p {
+        Place::Named(n) => names.iter().position(|m| *m == n.text.as_str()),
+        Place::Indexed { index, .. } => match index.kind {
+            ExprKind::Int(k) => usize::try_from(k).ok(),
+            _ => None,
+        },
+    };
+    let mut edits: Vec<(usize, usize, &'static str)> = Vec::new();
+    let mut mixed = Vec::new();
+    let bodies = std::iter::once(program.body.as_slice())
+        .chain(program.macros.iter().map(|m| m.body.as_slice()));
+    for body in bodies {
+        walk(body, &mut |s| {
+            let StmtKind::Move {
+                holding,
+                from,
+                to,
+                minimize,
+                ..
+            } = &s.kind
+            else {
+                return;
+            };
+            let (to, from) = (index(to), from.as_deref().and_then(index));
+            let chosen: FxHashSet<char> = kinds
+                .iter()
+                .zip(letters)
+                .filter(|((f, t, h), _)| {
+                    *h == holding.is_some()
+                        && to.is_none_or(|to| to == *t)
+                        && from.is_none_or(|from| from == *f)
+                })
+                .map(|(_, c)| *c)
+                .collect();
+            let (start, end) = (s.span.start as usize, s.span.end as usize);
+            let Some(stmt) = text.get(start..end) else {
+                return;
+            };
+            match chosen.len() {
+                0 => {}
+                1 => {
+                    let word = if chosen.contains(&'E') {
+                        "ENERGY"
+                    } else {
+                        "TIME"
+                    };
+                    // A clause is the statement's last: its keyword (in any
+                    // case) is the last occurrence, and its word all that
+                    // follows it.
+                    let at = minimize.and_then(|_| stmt.to_ascii_uppercase().rfind("MINIMIZE"));
+                    match at {
+                        Some(at) => edits.push((start + at, end, word)),
+                        None => edits.push((end, end, word)),
+                    }
+                }
+                _ => mixed.push(text[..start].matches('\n').count() + 1),
+            }
+        });
+    }
+    edits.sort_by_key(|e| std::cmp::Reverse(e.0));
+    let mut out = text.to_string();
+    for (from, to, word) in edits {
+        let clause = if from == to {
+            format!(" MINIMIZE {word}")
+        } else {
+            format!("MINIMIZE {word}")
+        };
+        out.replace_range(from..to, &clause);
+    }
+    mixed.sort_unstable();
+    (out, mixed)
+}
+
 /// Runs variant `i` of `exp`.
 pub fn run(exp: &Experiment, i: u64) -> Row {
     let (levels, base) = levels_of(&exp.factors, exp.spec.design, exp.lhs.as_ref(), i);
@@ -344,18 +433,18 @@ pub fn best_files(
     for (f, l) in exp.factors.iter().zip(levels) {
         head.push_str(&format!("#   {} = {l}\n", f.name));
     }
-    if let Some(l) = exp
+    let letters: Option<Vec<char>> = exp
         .factors
         .iter()
         .zip(levels)
         .find(|(f, _)| f.kind() == "criteria")
-        .map(|(_, l)| l.to_string())
-    {
-        head.push_str("# The criteria level's moves (a program states them with MINIMIZE):\n");
-        for (m, c) in exp.criteria_moves.iter().zip(l.chars()) {
+        .map(|(_, l)| l.to_string().chars().collect());
+    if let Some(letters) = &letters {
+        head.push_str("# The criteria level's moves (the program's MINIMIZE clauses say them):\n");
+        for (m, c) in exp.criteria_moves.iter().zip(letters) {
             head.push_str(&format!(
                 "#   {m}: {}\n",
-                if c == 'E' { "energy" } else { "time" }
+                if *c == 'E' { "energy" } else { "time" }
             ));
         }
     }
@@ -373,9 +462,26 @@ pub fn best_files(
                 .as_ref()
                 .map(|n| n.text.to_string())
                 .unwrap_or_else(|| label.trim_end_matches(".torpl").replace('/', "_"));
+            let text = match &letters {
+                Some(letters) => {
+                    let names: Vec<&str> = exp.base_cell.position_names().collect();
+                    let (text, mixed) =
+                        with_criteria(program, text, &names, &exp.criteria_kinds, letters);
+                    for line in mixed {
+                        head.insert_str(
+                            head.len() - 1,
+                            &format!(
+                                "# The MOVE on line {line} makes moves of both criteria: a program cannot say so, and it keeps its own MINIMIZE.\n"
+                            ),
+                        );
+                    }
+                    text
+                }
+                None => text.clone(),
+            };
             let text = match &program.cell {
                 Some((_, span)) => {
-                    let mut t = text.clone();
+                    let mut t = text;
                     t.replace_range(
                         span.start as usize..span.end as usize,
                         &format!("\"{cell_name}\""),

@@ -515,3 +515,40 @@ fn energy_counts_the_copper_losses_of_the_motor_constants_swept() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--write-best` of a criteria sweep writes the best level's criteria into
+/// the program's MINIMIZE clauses: the written files run to the best
+/// variant's cycle time and energy, which differ from the base program's.
+#[test]
+fn the_best_criteria_written_out_run_to_the_best_variants_energy() {
+    let exp = load("criteria-three-moves.explore.toml");
+    let s = Summary::of(exp.meta(), Objective::Energy, explore::run(&exp, 0, 1));
+    let best = s.rows.iter().find(|r| Some(r.variant) == s.best).unwrap();
+    let want = best.result.as_ref().unwrap();
+    assert_ne!(
+        best.levels[0].to_string(),
+        "TTT",
+        "energy is saved somewhere"
+    );
+    let (cell, program, _) =
+        explore::variant::best_files(&exp, &best.levels, "best.cell.toml").unwrap();
+    let letters: Vec<char> = best.levels[0].to_string().chars().collect();
+    let base = std::fs::read_to_string("tests/explore/three_moves.torpl").unwrap();
+    let written = with_criteria(&base, &letters)
+        .replace("CELL \"one-machine.cell.toml\"", "CELL \"best.cell.toml\"");
+    assert_eq!(program.trim_end(), written.trim_end(), "{program}");
+    let dir = temp_dir("best-criteria");
+    std::fs::write(dir.join("best.cell.toml"), cell).unwrap();
+    std::fs::write(dir.join("three_moves.torpl"), program).unwrap();
+    let r = execute(&RunArgs {
+        stop: Stop::Parts(20),
+        ..RunArgs::new(dir.join("three_moves.torpl"))
+    });
+    assert_eq!(r.outcome, Outcome::Ok, "{:?}", r.diagnostics);
+    let report = r.report.unwrap();
+    assert_eq!(
+        (report.cycle_time, report.energy_per_part_j),
+        (want.cycle_time, want.energy_j)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
