@@ -1,5 +1,5 @@
 //! Verification speed: the paper's loop program (TORPL.md section 2) proved
-//! safe on lines of 2, 5, 8 and 10 machines, with states explored per second.
+//! safe on lines of 2, 5, 8, 10 and 12 machines, with states explored per second.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -15,7 +15,7 @@ fn bench(c: &mut Criterion) {
     let parsed = torpl::syntax::parse(FileId(0), PAPER);
     let mut group = c.benchmark_group("verify/paper-loop");
     group.sample_size(10);
-    for n in [2usize, 5, 8, 10] {
+    for n in [2usize, 5, 8, 10, 12] {
         let tooling: Vec<f64> = (0..n).map(|i| 30.0 + 7.0 * i as f64).collect();
         let cell = torpl::cell::parse(FileId(1), &ring_cell_text("ring", &tooling, &[]))
             .expect("a valid cell");

@@ -126,6 +126,10 @@ pub struct RobotState {
     pub error: Option<RuntimeError>,
     /// The robot's random stream, when its pickup, place or move times vary.
     rng: Option<Box<Stream>>,
+    /// While verification watches ([`RobotState::watch_devices`]): the
+    /// devices whose state the robot's transitions read, in the order they
+    /// first did. `None` in a run.
+    watched: Option<Vec<u32>>,
 }
 
 /// The interpreter: a compiled program and the line's times.
@@ -260,6 +264,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
                 state,
             } => {
                 let d = self.pos(s, device)?;
+                s.note_read(d as usize);
                 (s.view.state(d as usize).sensed() == state) == equal
             }
             Cond::Holding => s.hand.is_some(),
@@ -449,6 +454,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
                 &Instr::Start { device, span } => {
                     let d = self.pos(s, device)? as usize;
                     s.pc += 1;
+                    s.note_read(d);
                     // A START that changes nothing (it accompanies a PLACE
                     // that started the device already) is no event.
                     if device_start(s.view.kind(d), s.view.state(d)) != s.view.state(d) {
@@ -710,6 +716,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
             return;
         };
         let j = op.device;
+        s.note_read(j);
         match s.view.apply(j, op.event) {
             Ok(_) => {}
             Err(f) => {
@@ -790,6 +797,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
                 .as_ref()
                 .filter(|v| v.robot_varies())
                 .map(|v| Box::new(v.stream(crate::line::sample::ROBOT_STREAM))),
+            watched: None,
         }
     }
 }
@@ -816,17 +824,54 @@ impl RobotState {
         self.instant = (0.0, 0);
         self.waiting_since = 0.0;
         self.total = 0.0;
-        if self.phase == Phase::Busy {
-            self.sigma = 0.0;
-        }
         if let Some((_, left)) = &mut self.wait {
             *left = f64::INFINITY;
         }
         let now = self.progress;
+        let busy = self.phase == Phase::Busy;
+        if busy {
+            self.sigma = 0.0;
+        }
         for m in &mut self.marks {
-            *m = u64::from(*m == now);
+            // Busy, the robot's next transition ends the operation, which
+            // counts as progress before any LOOP looks at its mark: every
+            // mark reads "made progress" then, whatever it holds now, so
+            // Busy states that differ only in their marks are one.
+            *m = u64::from(*m == now && !busy);
         }
         self.progress = 1;
+    }
+
+    /// True when every LOOP's pass has made progress (after
+    /// [`RobotState::forget_time`]): then the robot's next transition does
+    /// not depend on whether a device finished before it, except through
+    /// the devices it reads.
+    pub fn every_pass_progressed(&self) -> bool {
+        self.marks.iter().all(|&m| m != self.progress)
+    }
+
+    /// Records, until [`RobotState::watched_devices`], every device whose
+    /// state the robot's transitions read (a condition, a START, the device
+    /// of an operation that ends): what verification's partial-order
+    /// reduction needs to know. `buffer` is reused, cleared.
+    pub fn watch_devices(&mut self, mut buffer: Vec<u32>) {
+        buffer.clear();
+        self.watched = Some(buffer);
+    }
+
+    /// The devices read since [`RobotState::watch_devices`], each once, in
+    /// the order they were first read; recording stops.
+    pub fn watched_devices(&mut self) -> Vec<u32> {
+        self.watched.take().unwrap_or_default()
+    }
+
+    #[inline]
+    fn note_read(&mut self, j: usize) {
+        if let Some(w) = &mut self.watched
+            && !w.contains(&(j as u32))
+        {
+            w.push(j as u32);
+        }
     }
 
     /// Appends the state (after [`RobotState::forget_time`]) as numbers: equal

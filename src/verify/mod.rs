@@ -15,6 +15,50 @@
 //! robot, a deadlock, is a reachable state here, and the first one found of
 //! each kind comes with the shortest trace that reaches it.
 //!
+//! # The partial-order reduction
+//!
+//! The search that decides does not try every order of the devices'
+//! completions: a device's finishing matters to the robot only when the
+//! robot looks at that device. While the robot is Busy (or about to run, with
+//! every LOOP pass having made progress), its next transition reads some
+//! devices (a condition, a START, the device of the operation that ends; the
+//! interpreter records them, [`RobotState::watch_devices`]) and nothing else
+//! that a completion changes. So the search lets a working device finish
+//! before that transition only if the transition reads it, and in the order
+//! it reads them: it branches on the first device read (finished or not),
+//! then, where that device stays WORKING, on the next one, and so on. A
+//! device set aside this way (its *sleep set*) stays WORKING until the robot's
+//! transition; one the transition does not read finishes later, when some
+//! transition reads it, or never, if none does.
+//!
+//! Soundness: let a run of the full model finish a set X of devices and then
+//! take the robot's transition. Follow the reads of that transition: the
+//! reduced search branches exactly on the read devices of X, in the order
+//! read, so it reaches the state where just those (Y) have finished, and there
+//! the robot's transition reads the same values, runs the same statements and
+//! ends the same way, with the same error if it errs. The devices of X \ Y,
+//! unread and untouched, finish afterwards with the same result, because a
+//! completion while the robot is Busy changes only that device (a Busy
+//! robot's LOOP marks are dead, [`RobotState::forget_time`]): so the full
+//! run's state is the reduced search's plus finishes still to come, and the
+//! argument goes on from there. Where it cannot (the robot's transition ends
+//! waiting, so an earlier completion would not wake it, or about to run
+//! again, after a START of a machine with zero tooling time; or a LOOP pass
+//! that made no progress would see any completion), the search branches on
+//! every working device, as the full model does. After a HALT it lets no
+//! device finish: nothing the robot does follows, so nothing is to be found. The full model's states are thus
+//! reduced states with some finishes deferred; a deadlock has none deferred
+//! (a deferred one would be WORKING), so every error the robot's transition
+//! meets, every delivery and every deadlock of the full model is met in the
+//! reduced search, with the same code at the same statement. A state is
+//! explored again only if it comes back with a sleep set that is not a
+//! superset of the one it was explored with, then with their intersection.
+//!
+//! The reduced search's runs are runs of the full model, but not always the
+//! shortest: when it finds an error, the full breadth-first search runs
+//! again, until it has found each of them, so that every error comes with
+//! the shortest run, the one the full model finds first.
+//!
 //! A state budget bounds the search; past it, it reports what it found and
 //! warns (W0010) that the program is not proved safe. Where it stops depends
 //! on the input alone; a wall-clock limit is only a safety net, with its own
@@ -27,7 +71,8 @@ use crate::interp::{self, Interpreter, Phase, RobotState};
 use crate::line::{DeviceEvent, DeviceState, RobotInput};
 use crate::plan::estimate::CellMoveTimes;
 use crate::syntax::Program;
-use std::collections::{HashMap, VecDeque};
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -63,9 +108,9 @@ const CLOCK_EVERY: usize = 1024;
 #[derive(Clone, Debug, Default)]
 pub struct Verification {
     pub diagnostics: Vec<Diagnostic>,
-    /// Distinct states reached.
+    /// Distinct states reached by the reduced search.
     pub states: usize,
-    /// Transitions taken.
+    /// Transitions it took.
     pub transitions: usize,
     /// True when every reachable state was explored.
     pub complete: bool,
@@ -94,13 +139,41 @@ struct Node {
     step: Step,
 }
 
+/// Which search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Mode {
+    /// The partial-order reduction (module doc): decides.
+    Reduced,
+    /// Every order of every completion: the shortest traces.
+    Every,
+}
+
+/// A state to explore, with the devices it must not let finish (sorted).
+struct Entry {
+    id: u32,
+    state: Box<RobotState>,
+    asleep: Vec<u32>,
+}
+
+/// How one search ended.
+struct Explored {
+    stopped: Option<Stopped>,
+    delivered: bool,
+    transitions: usize,
+}
+
 struct Search<'a> {
-    interp: Interpreter<&'a CellMoveTimes>,
+    interp: &'a Interpreter<&'a CellMoveTimes>,
     text: &'a str,
+    file: FileId,
+    /// The output device.
+    output: usize,
     nodes: Vec<Node>,
-    seen: HashMap<Box<[u32]>, u32>,
+    seen: FxHashMap<Box<[u32]>, u32>,
+    /// The sleep set a state was last explored with, where it is not empty.
+    asleep: FxHashMap<u32, Vec<u32>>,
     /// One diagnostic per (code, span), the first (shortest) found.
-    found: HashMap<(Code, Span), Diagnostic>,
+    found: FxHashMap<(Code, Span), Diagnostic>,
     order: Vec<(Code, Span)>,
 }
 
@@ -161,6 +234,29 @@ pub fn verify(
     cell: &Cell,
     budget: Budget,
 ) -> Verification {
+    search(file, text, program, cell, budget, Mode::Reduced)
+}
+
+/// [`verify`] without the partial-order reduction: every order of every
+/// completion, the search the reduction must agree with (for tests).
+pub fn verify_every_order(
+    file: FileId,
+    text: &str,
+    program: &Program,
+    cell: &Cell,
+    budget: Budget,
+) -> Verification {
+    search(file, text, program, cell, budget, Mode::Every)
+}
+
+fn search(
+    file: FileId,
+    text: &str,
+    program: &Program,
+    cell: &Cell,
+    budget: Budget,
+    mode: Mode,
+) -> Verification {
     let moves = CellMoveTimes::new(cell);
     let interp = match interp::interpreter(file, program, cell, &moves, cell.motion.criterion) {
         Ok(i) => i,
@@ -172,103 +268,41 @@ pub fn verify(
         }
     };
     let output = cell.devices.len() - 1;
-    let mut search = Search {
-        interp,
-        text,
-        nodes: Vec::new(),
-        seen: HashMap::new(),
-        found: HashMap::new(),
-        order: Vec::new(),
-    };
     let started = Instant::now();
-    let mut start = search.interp.initial_state();
-    start.forget_time();
-    let mut key = Vec::new();
-    start.key(&mut key);
-    search.seen.insert(key.clone().into_boxed_slice(), 0);
-    search.nodes.push(Node {
-        parent: u32::MAX,
-        step: Step::Robot,
-    });
-    let mut queue: VecDeque<(u32, Box<RobotState>)> = VecDeque::from([(0, start)]);
-    let mut delivered = false;
-    let mut transitions = 0usize;
-    let mut stopped = None;
-    let mut popped = 0usize;
-    while let Some((id, s)) = queue.pop_front() {
-        popped += 1;
-        if search.nodes.len() >= budget.states {
-            stopped = Some(Stopped::States);
-            break;
-        }
-        // A cancelled search (the editor's text changed) is stopped like one
-        // out of time; its caller drops the result.
-        if popped.is_multiple_of(CLOCK_EVERY)
-            && (started.elapsed() > budget.time
-                || budget
-                    .cancel
-                    .as_ref()
-                    .is_some_and(|c| c.load(Ordering::Relaxed)))
-        {
-            stopped = Some(Stopped::Clock);
-            break;
-        }
-        let mut moved = false;
-        for j in 0..s.view.len() {
-            if s.view.state(j) != DeviceState::Working {
-                continue;
-            }
-            moved = true;
-            let mut t = s.clone();
-            search.interp.delta_ext(&mut t, 0.0, &RobotInput::Ready(j));
-            t.forget_time();
-            transitions += 1;
-            if let Some(next) = search.add(&t, id, Step::Finish(j as u32), &mut key) {
-                queue.push_back((next, t));
-            }
-        }
-        // A WAIT with a TIMEOUT may time out at any moment while its
-        // condition does not hold: for some timing, every device it waits
-        // for takes longer than that. Its internal transition is the timeout.
-        let times_out = s.phase == Phase::Waiting && search.interp.wait_timeout(s.pc).is_some();
-        if matches!(s.phase, Phase::Busy | Phase::Run) || times_out {
-            moved = true;
-            let op = s.pending_op();
-            let mut t = s.clone();
-            search.interp.delta_int(&mut t);
-            transitions += 1;
-            if let Some(e) = &t.error {
-                let d = (*e.diagnostic).clone();
-                search.report(d, id, Step::Robot);
-                continue;
-            }
-            if op.is_some_and(|o| o.event == DeviceEvent::Place && o.device == output) {
-                delivered = true;
-            }
-            t.forget_time();
-            if let Some(next) = search.add(&t, id, Step::Robot, &mut key) {
-                queue.push_back((next, t));
-            }
-        }
-        if !moved && matches!(s.phase, Phase::Blocked | Phase::Waiting) {
-            let span = search.interp.statement_span(s.pc);
-            let d = Diagnostic::new(
-                Code::E3005,
-                file,
-                span,
-                "deadlock: the robot can wait here for ever".to_string(),
-            )
-            .primary("no device is working, so nothing can change");
-            search.report_at(d, id);
-        }
-    }
-    let mut diagnostics: Vec<Diagnostic> = search
-        .order
-        .iter()
-        .filter_map(|k| search.found.remove(k))
-        .collect();
-    let complete = stopped.is_none();
-    if complete && !delivered && diagnostics.is_empty() {
+    let mut search = Search::new(&interp, text, file, output);
+    let explored = search.explore(mode, &budget, started, None);
+    let mut diagnostics: Vec<Diagnostic> = if mode == Mode::Reduced && !search.order.is_empty() {
+        // The shortest traces: the full search, until it has met every
+        // error the reduced one found (it meets no other if that one was
+        // complete; if it was not, what the reduced search found is what is
+        // reported). Where the full search stops first, the reduced search's
+        // trace, a run of the model too, stands.
+        let keys: FxHashSet<(Code, Span)> = search.order.iter().copied().collect();
+        let mut every = Search::new(&interp, text, file, output);
+        every.explore(Mode::Every, &budget, started, Some(&keys));
+        let mut out: Vec<Diagnostic> = every
+            .order
+            .iter()
+            .filter(|k| keys.contains(k))
+            .filter_map(|k| every.found.remove(k))
+            .collect();
+        out.extend(
+            search
+                .order
+                .iter()
+                .filter(|k| !every.order.contains(k))
+                .filter_map(|k| search.found.remove(k)),
+        );
+        out
+    } else {
+        search
+            .order
+            .iter()
+            .filter_map(|k| search.found.remove(k))
+            .collect()
+    };
+    let complete = explored.stopped.is_none();
+    if complete && !explored.delivered && diagnostics.is_empty() {
         let span = program.name.as_ref().map_or(Span::new(0, 0), |n| n.span);
         diagnostics.push(
             Diagnostic::new(
@@ -283,7 +317,7 @@ pub fn verify(
             )),
         );
     }
-    if let Some(why) = stopped {
+    if let Some(why) = explored.stopped {
         let span = program.name.as_ref().map_or(Span::new(0, 0), |n| n.span);
         let d = match why {
             Stopped::States => Diagnostic::new(
@@ -315,23 +349,234 @@ pub fn verify(
     Verification {
         diagnostics,
         states: search.nodes.len(),
-        transitions,
+        transitions: explored.transitions,
         complete,
     }
 }
 
-impl Search<'_> {
-    /// Records state `s`, reached from `parent` by `step`; its id if it is new.
-    fn add(&mut self, s: &RobotState, parent: u32, step: Step, key: &mut Vec<u32>) -> Option<u32> {
+/// Whether sorted `a` is a subset of sorted `b`.
+fn subset(a: &[u32], b: &[u32]) -> bool {
+    a.iter().all(|x| b.binary_search(x).is_ok())
+}
+
+impl<'a> Search<'a> {
+    fn new(
+        interp: &'a Interpreter<&'a CellMoveTimes>,
+        text: &'a str,
+        file: FileId,
+        output: usize,
+    ) -> Self {
+        Search {
+            interp,
+            text,
+            file,
+            output,
+            nodes: Vec::new(),
+            seen: FxHashMap::default(),
+            asleep: FxHashMap::default(),
+            found: FxHashMap::default(),
+            order: Vec::new(),
+        }
+    }
+
+    /// Breadth-first from the initial state, in `mode`, until every state
+    /// is explored, the budget ends, or every error of `until` is found.
+    fn explore(
+        &mut self,
+        mode: Mode,
+        budget: &Budget,
+        started: Instant,
+        until: Option<&FxHashSet<(Code, Span)>>,
+    ) -> Explored {
+        let mut start = self.interp.initial_state();
+        start.forget_time();
+        let mut key = Vec::new();
+        self.add(&start, u32::MAX, Step::Robot, Vec::new(), &mut key);
+        let mut queue = VecDeque::from([Entry {
+            id: 0,
+            state: start,
+            asleep: Vec::new(),
+        }]);
+        let mut delivered = false;
+        let mut transitions = 0usize;
+        let mut stopped = None;
+        let mut popped = 0usize;
+        let mut reads = Vec::new();
+        let mut candidates: Vec<u32> = Vec::new();
+        while let Some(Entry {
+            id,
+            state: s,
+            asleep,
+        }) = queue.pop_front()
+        {
+            popped += 1;
+            if until.is_some_and(|keys| keys.iter().all(|k| self.found.contains_key(k))) {
+                break;
+            }
+            if self.nodes.len() >= budget.states {
+                stopped = Some(Stopped::States);
+                break;
+            }
+            // A cancelled search (the editor's text changed) is stopped like one
+            // out of time; its caller drops the result.
+            if popped.is_multiple_of(CLOCK_EVERY)
+                && (started.elapsed() > budget.time
+                    || budget
+                        .cancel
+                        .as_ref()
+                        .is_some_and(|c| c.load(Ordering::Relaxed)))
+            {
+                stopped = Some(Stopped::Clock);
+                break;
+            }
+            let working = |j: &u32| s.view.state(*j as usize) == DeviceState::Working;
+            let devices = s.view.len() as u32;
+            // A WAIT with a TIMEOUT may time out at any moment while its
+            // condition does not hold: for some timing, every device it waits
+            // for takes longer than that. Its internal transition is the timeout.
+            let times_out = s.phase == Phase::Waiting && self.interp.wait_timeout(s.pc).is_some();
+            let robot = matches!(s.phase, Phase::Busy | Phase::Run) || times_out;
+            // The robot's transition first: which devices it reads says which
+            // completions the reduced search lets happen before it.
+            candidates.clear();
+            let after = robot.then(|| {
+                let op = s.pending_op();
+                let mut t = s.clone();
+                if mode == Mode::Reduced {
+                    t.watch_devices(std::mem::take(&mut reads));
+                }
+                self.interp.delta_int(&mut t);
+                reads = t.watched_devices();
+                (op, t)
+            });
+            match (&after, mode) {
+                (Some((_, t)), Mode::Reduced) => {
+                    // The transition depends on the devices it read, and on
+                    // nothing else a completion changes, unless a LOOP pass
+                    // without progress would see one.
+                    let exact = s.phase == Phase::Busy
+                        || (s.phase == Phase::Run && s.every_pass_progressed());
+                    // A completion it does not read can come after it,
+                    // unless it ends waiting (a completion would wake it).
+                    let defers =
+                        t.error.is_some() || matches!(t.phase, Phase::Busy | Phase::Halted);
+                    if exact {
+                        candidates.extend(reads.iter().copied().filter(working));
+                    }
+                    if !exact || !defers {
+                        for j in (0..devices).filter(working) {
+                            if !candidates.contains(&j) {
+                                candidates.push(j);
+                            }
+                        }
+                    }
+                }
+                // After a HALT nothing the robot does follows: nothing to
+                // find in the completions.
+                (None, Mode::Reduced) if s.phase == Phase::Halted => {}
+                _ => candidates.extend((0..devices).filter(working)),
+            }
+            for (i, &j) in candidates.iter().enumerate() {
+                if asleep.binary_search(&j).is_ok() {
+                    continue;
+                }
+                let mut t = s.clone();
+                self.interp
+                    .delta_ext(&mut t, 0.0, &RobotInput::Ready(j as usize));
+                t.forget_time();
+                transitions += 1;
+                let sleep = if mode == Mode::Reduced && i > 0 {
+                    let mut z = asleep.clone();
+                    z.extend_from_slice(&candidates[..i]);
+                    z.sort_unstable();
+                    z.dedup();
+                    z
+                } else {
+                    asleep.clone()
+                };
+                if let Some((next, asleep)) = self.add(&t, id, Step::Finish(j), sleep, &mut key) {
+                    queue.push_back(Entry {
+                        id: next,
+                        state: t,
+                        asleep,
+                    });
+                }
+            }
+            if let Some((op, mut t)) = after {
+                transitions += 1;
+                if let Some(e) = &t.error {
+                    let d = (*e.diagnostic).clone();
+                    self.report(d, id, Step::Robot);
+                    continue;
+                }
+                if op.is_some_and(|o| o.event == DeviceEvent::Place && o.device == self.output) {
+                    delivered = true;
+                }
+                t.forget_time();
+                if let Some((next, asleep)) = self.add(&t, id, Step::Robot, Vec::new(), &mut key) {
+                    queue.push_back(Entry {
+                        id: next,
+                        state: t,
+                        asleep,
+                    });
+                }
+            } else if candidates.is_empty() && matches!(s.phase, Phase::Blocked | Phase::Waiting) {
+                let span = self.interp.statement_span(s.pc);
+                let d = Diagnostic::new(
+                    Code::E3005,
+                    self.file,
+                    span,
+                    "deadlock: the robot can wait here for ever".to_string(),
+                )
+                .primary("no device is working, so nothing can change");
+                self.report_at(d, id);
+            }
+        }
+        Explored {
+            stopped,
+            delivered,
+            transitions,
+        }
+    }
+
+    /// Records state `s`, reached from `parent` by `step`, to be explored
+    /// with sleep set `asleep`: its id and the sleep set to explore it with,
+    /// if it is new or comes back with a sleep set that is not a superset of
+    /// the one it was explored with.
+    fn add(
+        &mut self,
+        s: &RobotState,
+        parent: u32,
+        step: Step,
+        asleep: Vec<u32>,
+        key: &mut Vec<u32>,
+    ) -> Option<(u32, Vec<u32>)> {
         key.clear();
         s.key(key);
-        if self.seen.contains_key(key.as_slice()) {
-            return None;
+        if let Some(&id) = self.seen.get(key.as_slice()) {
+            let before = self.asleep.get(&id)?;
+            if subset(before, &asleep) {
+                return None;
+            }
+            let both: Vec<u32> = before
+                .iter()
+                .copied()
+                .filter(|j| asleep.binary_search(j).is_ok())
+                .collect();
+            if both.is_empty() {
+                self.asleep.remove(&id);
+            } else {
+                self.asleep.insert(id, both.clone());
+            }
+            return Some((id, both));
         }
         let id = self.nodes.len() as u32;
         self.seen.insert(key.clone().into_boxed_slice(), id);
         self.nodes.push(Node { parent, step });
-        Some(id)
+        if !asleep.is_empty() {
+            self.asleep.insert(id, asleep.clone());
+        }
+        Some((id, asleep))
     }
 
     /// The steps from the start to state `id`.

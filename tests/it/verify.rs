@@ -9,7 +9,7 @@ use torpl::diag::{Code, FileId, Span};
 use torpl::interp::{self, Ending};
 use torpl::line::Stop;
 use torpl::plan::estimate::CellMoveTimes;
-use torpl::verify::{Budget, verify};
+use torpl::verify::{Budget, verify, verify_every_order};
 
 fn verify_text(text: &str, cell: &torpl::cell::Cell) -> torpl::verify::Verification {
     let parsed = torpl::syntax::parse(FileId(0), text);
@@ -102,6 +102,76 @@ fn a_tiny_budget_ends_the_search_with_a_warning() {
     assert_eq!(v.diagnostics.last().map(|d| d.code), Some(Code::W0010));
 }
 
+/// The (code, span) of every diagnostic, sorted: what two searches must agree on.
+fn found(v: &torpl::verify::Verification) -> Vec<(Code, Span)> {
+    let mut found: Vec<(Code, Span)> = v.diagnostics.iter().map(|d| (d.code, d.loc.span)).collect();
+    found.sort_by_key(|&(c, s)| (c.as_str(), s.start, s.end));
+    found
+}
+
+/// The partial-order reduction lets a device finish before the robot's
+/// transition only if that transition reads it. Here the error needs one
+/// order of two completions: M2 finishes while the robot moves back to the
+/// feeder, and M1 does not. The robot's transition at the end of the move
+/// reads M1 first, then M2: a reduction that branched on the first device
+/// read only, or that put off every completion while the robot is busy,
+/// would prove this program safe (and report E3008 instead).
+#[test]
+fn an_error_that_needs_one_order_of_two_completions_is_found() {
+    let cell = torpl::cell::parse(FileId(1), &ring_cell_text("two", &[30.0, 40.0], &[]))
+        .expect("a valid cell");
+    let text = "\
+MOVE EMPTY FROM parking TO M[0]
+PICK-AND-PLACE part FROM M[0] TO M[1]
+PICK-AND-PLACE part FROM M[0] TO M[2]
+MOVE EMPTY TO M[0]
+IF M[1] EQ WORKING THEN
+  IF M[2] EQ READY THEN
+    PICKUP part AT M[2]
+  END IF
+END IF
+";
+    let v = verify_text(text, &cell);
+    assert!(v.complete);
+    let at = text.find("PICKUP part AT M[2]").expect("the PICKUP") as u32;
+    let codes: Vec<(Code, u32)> = v
+        .diagnostics
+        .iter()
+        .map(|d| (d.code, d.loc.span.start))
+        .collect();
+    assert_eq!(codes, [(Code::E2003, at)], "{:?}", v.diagnostics);
+    // The shortest run: M2 finishes, M1 never does.
+    let notes = v.diagnostics[0].notes.join("\n");
+    assert!(notes.contains("`M2` finishes tooling"), "{notes}");
+    assert!(!notes.contains("`M1` finishes tooling"), "{notes}");
+    let parsed = torpl::syntax::parse(FileId(0), text);
+    let every = verify_every_order(FileId(0), text, &parsed.program, &cell, Budget::default());
+    assert_eq!(found(&v), found(&every));
+    assert_eq!(v.diagnostics[0].notes, every.diagnostics[0].notes);
+}
+
+#[test]
+fn the_reduction_proves_the_papers_loop_in_fewer_states() {
+    let cell = five_machine();
+    let v = verify_text(PAPER_LOOP, &cell);
+    let parsed = torpl::syntax::parse(FileId(0), PAPER_LOOP);
+    let every = verify_every_order(
+        FileId(0),
+        PAPER_LOOP,
+        &parsed.program,
+        &cell,
+        Budget::default(),
+    );
+    assert!(v.complete && every.complete);
+    assert!(v.diagnostics.is_empty() && every.diagnostics.is_empty());
+    assert!(
+        v.states * 4 < every.states * 3,
+        "reduced {} states, every order {}",
+        v.states,
+        every.states
+    );
+}
+
 /// A small random program: statements over device indices 0..=F and the
 /// program's only part type.
 fn statement(f: i64) -> impl Strategy<Value = String> {
@@ -175,5 +245,36 @@ proptest! {
                 d.code.as_str(), d.loc.span, d.message, found, text
             );
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// The partial-order reduction is sound: on random programs and lines it
+    /// finds every error the search over every order of completions finds,
+    /// with the same code at the same statement (and no other), deadlocks
+    /// and a program that never delivers included; each error with the same
+    /// trace.
+    #[test]
+    fn the_reduced_search_finds_what_every_order_finds((text, tooling) in program_and_line()) {
+        let cell = torpl::cell::parse(FileId(1), &ring_cell_text("random", &tooling, &[]))
+            .expect("a valid cell");
+        let parsed = torpl::syntax::parse(FileId(0), &text);
+        prop_assume!(parsed.diagnostics.is_empty());
+        let v = verify(FileId(0), &text, &parsed.program, &cell, Budget::default());
+        let every = verify_every_order(FileId(0), &text, &parsed.program, &cell, Budget::default());
+        prop_assert!(v.complete && every.complete);
+        prop_assert_eq!(found(&v), found(&every), "{}", text);
+        prop_assert!(v.states <= every.states);
+        // And each error comes with the same (shortest) run, in the same order.
+        let shown = |v: &torpl::verify::Verification| {
+            v.diagnostics
+                .iter()
+                .filter(|d| d.code != Code::E3008)
+                .map(|d| (d.code, d.loc.span, d.message.clone(), d.notes.clone()))
+                .collect::<Vec<_>>()
+        };
+        prop_assert_eq!(shown(&v), shown(&every), "{}", text);
     }
 }
