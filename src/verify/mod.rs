@@ -169,7 +169,11 @@ struct Search<'a> {
     /// The output device.
     output: usize,
     nodes: Vec<Node>,
-    seen: FxHashMap<Box<[u32]>, u32>,
+    /// Every state stored, by its packed key ([`pack`]).
+    seen: FxHashMap<Box<[u8]>, u32>,
+    /// Scratch: a state's key as numbers, and packed.
+    words: Vec<u32>,
+    packed: Vec<u8>,
     /// The sleep set a state was last explored with, where it is not empty.
     asleep: FxHashMap<u32, Vec<u32>>,
     /// One diagnostic per (code, span), the first (shortest) found.
@@ -354,6 +358,24 @@ fn search(
     }
 }
 
+/// A state's key ([`RobotState::key`]) packed for storing: each number plus
+/// one (so that a `None`'s `u32::MAX` is 0) in LEB128, seven bits a byte.
+/// Almost all of them (states, positions, statements, indices) are below
+/// 128: a byte each, a quarter of the words. Equal keys pack equal, and
+/// unequal ones unequal (each number's bytes end where the high bit is
+/// clear).
+fn pack(words: &[u32], out: &mut Vec<u8>) {
+    out.clear();
+    for &w in words {
+        let mut v = w.wrapping_add(1);
+        while v >= 0x80 {
+            out.push(v as u8 | 0x80);
+            v >>= 7;
+        }
+        out.push(v as u8);
+    }
+}
+
 /// Whether sorted `a` is a subset of sorted `b`.
 fn subset(a: &[u32], b: &[u32]) -> bool {
     a.iter().all(|x| b.binary_search(x).is_ok())
@@ -373,6 +395,8 @@ impl<'a> Search<'a> {
             output,
             nodes: Vec::new(),
             seen: FxHashMap::default(),
+            words: Vec::new(),
+            packed: Vec::new(),
             asleep: FxHashMap::default(),
             found: FxHashMap::default(),
             order: Vec::new(),
@@ -390,8 +414,7 @@ impl<'a> Search<'a> {
     ) -> Explored {
         let mut start = self.interp.initial_state();
         start.forget_time();
-        let mut key = Vec::new();
-        self.add(&start, u32::MAX, Step::Robot, Vec::new(), &mut key);
+        self.add(&start, u32::MAX, Step::Robot, Vec::new());
         let mut queue = VecDeque::from([Entry {
             id: 0,
             state: start,
@@ -494,7 +517,7 @@ impl<'a> Search<'a> {
                 } else {
                     asleep.clone()
                 };
-                if let Some((next, asleep)) = self.add(&t, id, Step::Finish(j), sleep, &mut key) {
+                if let Some((next, asleep)) = self.add(&t, id, Step::Finish(j), sleep) {
                     queue.push_back(Entry {
                         id: next,
                         state: t,
@@ -513,7 +536,7 @@ impl<'a> Search<'a> {
                     delivered = true;
                 }
                 t.forget_time();
-                if let Some((next, asleep)) = self.add(&t, id, Step::Robot, Vec::new(), &mut key) {
+                if let Some((next, asleep)) = self.add(&t, id, Step::Robot, Vec::new()) {
                     queue.push_back(Entry {
                         id: next,
                         state: t,
@@ -549,11 +572,11 @@ impl<'a> Search<'a> {
         parent: u32,
         step: Step,
         asleep: Vec<u32>,
-        key: &mut Vec<u32>,
     ) -> Option<(u32, Vec<u32>)> {
-        key.clear();
-        s.key(key);
-        if let Some(&id) = self.seen.get(key.as_slice()) {
+        self.words.clear();
+        s.key(&mut self.words);
+        pack(&self.words, &mut self.packed);
+        if let Some(&id) = self.seen.get(self.packed.as_slice()) {
             let before = self.asleep.get(&id)?;
             if subset(before, &asleep) {
                 return None;
@@ -571,7 +594,7 @@ impl<'a> Search<'a> {
             return Some((id, both));
         }
         let id = self.nodes.len() as u32;
-        self.seen.insert(key.clone().into_boxed_slice(), id);
+        self.seen.insert(self.packed.clone().into_boxed_slice(), id);
         self.nodes.push(Node { parent, step });
         if !asleep.is_empty() {
             self.asleep.insert(id, asleep.clone());
@@ -732,5 +755,49 @@ impl<'a> Search<'a> {
             interp::device_states(states, positions),
             interp::name(positions, position as usize)
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pack;
+
+    /// Reads packed numbers back.
+    fn unpack(bytes: &[u8]) -> Vec<u32> {
+        let mut out = Vec::new();
+        let (mut v, mut shift) = (0u32, 0);
+        for &b in bytes {
+            v |= u32::from(b & 0x7f) << shift;
+            shift += 7;
+            if b & 0x80 == 0 {
+                out.push(v.wrapping_sub(1));
+                (v, shift) = (0, 0);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn packed_keys_read_back_and_small_numbers_take_a_byte() {
+        let words = [0, 1, 126, 127, 128, 300, 1 << 20, u32::MAX - 1, u32::MAX];
+        let mut packed = Vec::new();
+        pack(&words, &mut packed);
+        assert_eq!(unpack(&packed), words);
+        pack(&[0, 5, 126, u32::MAX], &mut packed);
+        assert_eq!(packed, [1, 6, 127, 0]);
+        // Unequal keys pack unequal: no number's bytes read as another's.
+        let values = [0, 1, 126, 127, 128, 16383, 16384, u32::MAX];
+        let mut sequences = std::collections::HashSet::new();
+        let mut keys = std::collections::HashSet::new();
+        for &a in &values {
+            for &b in &values {
+                for words in [vec![a], vec![a, b]] {
+                    pack(&words, &mut packed);
+                    keys.insert(packed.clone());
+                    sequences.insert(words);
+                }
+            }
+        }
+        assert_eq!(keys.len(), sequences.len());
     }
 }
