@@ -281,15 +281,10 @@ fn busy_loops(file: FileId, program: &Program, out: &mut Vec<Diagnostic>) {
     }
 }
 
-/// W0002: an extra position that the program never names (the robot's
-/// parking position is where it starts, so it counts as used).
-fn unused_positions(
-    file: FileId,
-    program: &Program,
-    bodies: &[&[Stmt]],
-    cell: &Cell,
-    out: &mut Vec<Diagnostic>,
-) {
+/// Every place the statements of `bodies` name (a MOVE's FROM, TO and VIA,
+/// a PICKUP's or PLACE's place), by its name; `M[expr]` places are not
+/// names and are left out.
+pub fn named_places(bodies: &[&[Stmt]]) -> HashSet<String> {
     let mut named = HashSet::new();
     let mut add = |p: &Place| {
         if let Place::Named(n) = p {
@@ -313,6 +308,19 @@ fn unused_positions(
             _ => {}
         });
     }
+    named
+}
+
+/// W0002: an extra position that the program never names (the robot's
+/// parking position is where it starts, so it counts as used).
+fn unused_positions(
+    file: FileId,
+    program: &Program,
+    bodies: &[&[Stmt]],
+    cell: &Cell,
+    out: &mut Vec<Diagnostic>,
+) {
+    let named = named_places(bodies);
     let span = program.name.as_ref().map_or(Span::new(0, 0), |n| n.span);
     for (i, p) in cell.positions.iter().enumerate() {
         if p.name != cell.robot.parking && !named.contains(&p.name) {

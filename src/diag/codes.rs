@@ -468,7 +468,8 @@ codes! {
     /// close to it, or outside what the joint limits allow. The message gives
     /// the distance of the nearest reachable effector position. Found when
     /// the cell is loaded for the devices' and the parking position, for
-    /// every command; else when a move goes there.
+    /// every command; by `torpl check` for the extra positions the program
+    /// names; else when a move goes there.
     E4001 "position-out-of-reach" Error "the position is out of the arm's reach";
 
     /// The configuration a move starts from (the parking configuration, or

@@ -88,18 +88,20 @@ pub fn check_program_with(
     let mut diags = Vec::new();
     let mut outcome = Outcome::Ok;
     let mut file_diags = loaded.parse.diagnostics.clone();
-    let cell = match cell_path(path, &loaded.parse, cell_flag) {
+    let cell_path = cell_path(path, &loaded.parse, cell_flag);
+    if let Some(cell_path) = &cell_path {
         // An invalid cell is reported once (by `cells`) and makes the run exit 2;
         // the program is still checked for what needs no cell.
-        Some(cell_path) => match cells.get(files, &cell_path, &mut diags) {
-            Some(cell) => Some(cell),
-            None => {
-                outcome = Outcome::BadInput;
-                None
-            }
-        },
-        None => None,
-    };
+        if cells.get(files, cell_path, &mut diags).is_none() {
+            outcome = Outcome::BadInput;
+        }
+        let unreachable = named_positions(cells, cell_path, &loaded.parse);
+        if !unreachable.is_empty() {
+            outcome = outcome.max(Outcome::ProgramErrors);
+        }
+        diags.extend(unreachable);
+    }
+    let cell = cell_path.as_ref().and_then(|p| cells.loaded(p));
     let text = &files.get(loaded.file).text;
     file_diags.extend(verify::check_file(
         loaded.file,
@@ -119,6 +121,26 @@ pub fn check_program_with(
     }
     diags.extend(file_diags);
     (diags, outcome)
+}
+
+/// The extra `[[position]]`s of the loaded cell at `cell_path` that the
+/// program names and the arm cannot stand at (E4001, E4003 at the position
+/// in the cell file): the devices and parking were checked when the cell
+/// was loaded ([`crate::plan::scene_check`]).
+fn named_positions(
+    cells: &Cells,
+    cell_path: &Path,
+    parse: &crate::syntax::Parse,
+) -> Vec<Diagnostic> {
+    let (Some(cell), Some(file)) = (cells.loaded(cell_path), cells.file(cell_path)) else {
+        return Vec::new();
+    };
+    let program = &parse.program;
+    let bodies: Vec<&[crate::syntax::ast::Stmt]> = std::iter::once(program.body.as_slice())
+        .chain(program.macros.iter().map(|m| m.body.as_slice()))
+        .collect();
+    let named = crate::check::lints::named_places(&bodies);
+    crate::plan::scene_check::named_positions_reachable(cell, file, &named)
 }
 
 /// The first stage of [`check_program`], for an editor that shows it at once
@@ -141,10 +163,12 @@ pub fn check_program_static(
     loaded: &Loaded,
 ) -> StaticCheck {
     let mut diags = Vec::new();
-    let cell = match cell_path(path, &loaded.parse, None) {
-        Some(cell_path) => cells.get(files, &cell_path, &mut diags),
-        None => None,
-    };
+    let cell_path = cell_path(path, &loaded.parse, None);
+    if let Some(cell_path) = &cell_path {
+        cells.get(files, cell_path, &mut diags);
+        diags.extend(named_positions(cells, cell_path, &loaded.parse));
+    }
+    let cell = cell_path.as_ref().and_then(|p| cells.loaded(p));
     let parse = &loaded.parse;
     let mut file_diags = parse.diagnostics.clone();
     let names = cell.map(crate::check::LineNames::from);

@@ -61,40 +61,72 @@ const REMEMBERED: usize = 4096;
 /// configuration there collides). `file` is the cell file's text, for the
 /// spans. Run once the scene can be built ([`check`] found nothing).
 pub fn reachable(cell: &Cell, file: FileId) -> Vec<Diagnostic> {
+    stand_at(
+        cell,
+        file,
+        &(0..cell.devices.len()).collect::<Vec<_>>(),
+        true,
+    )
+}
+
+/// The extra `[[position]]`s among `named` (a program's places) that the arm
+/// cannot stand at, as [`reachable`] reports the devices; the parking
+/// position is [`reachable`]'s.
+pub fn named_positions_reachable(
+    cell: &Cell,
+    file: FileId,
+    named: &std::collections::HashSet<String>,
+) -> Vec<Diagnostic> {
+    let devices = cell.devices.len();
+    let which: Vec<usize> = cell
+        .positions
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.name != cell.robot.parking && named.contains(&p.name))
+        .map(|(i, _)| devices + i)
+        .collect();
+    if which.is_empty() {
+        return Vec::new();
+    }
+    stand_at(cell, file, &which, false)
+}
+
+/// Positions `which` (the planner's numbering), and parking if `park`.
+fn stand_at(cell: &Cell, file: FileId, which: &[usize], park: bool) -> Vec<Diagnostic> {
     static PASSED: OnceLock<Mutex<HashSet<String>>> = OnceLock::new();
     let passed = PASSED.get_or_init(Mutex::default);
-    let hash = scene_hash(cell);
+    let key = format!("{} {which:?} {park}", scene_hash(cell));
     // A poisoned lock only means another thread panicked while holding it;
-    // the set of hashes is still a set of scenes that passed.
-    let known = |set: &Mutex<HashSet<String>>| {
-        set.lock()
+    // the set is still a set of checks that passed.
+    let lock = || {
+        passed
+            .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner)
-            .contains(&hash)
     };
-    if known(passed) {
+    if lock().contains(&key) {
         return Vec::new();
     }
     let planner = Planner::new(cell, file);
     let parking = planner.parking();
-    let mut out: Vec<Diagnostic> = (0..cell.devices.len())
-        .filter(|&i| i != parking)
-        .filter_map(|i| planner.can_stand_at(i).err().map(|d| *d))
+    let mut out: Vec<Diagnostic> = which
+        .iter()
+        .filter(|&&i| i != parking)
+        .filter_map(|&i| planner.can_stand_at(i).err().map(|d| *d))
         .collect();
     // E4005 (an arm too large to scan for c_park) is left to the run, which
     // needs no c_park when every move is given a duration.
-    if let Err(d) = planner.c_park()
+    if park
+        && let Err(d) = planner.c_park()
         && matches!(d.code, Code::E4001 | Code::E4002)
     {
         out.push(*d);
     }
     if out.is_empty() {
-        let mut set = passed
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut set = lock();
         if set.len() >= REMEMBERED {
             set.clear();
         }
-        set.insert(hash);
+        set.insert(key);
     }
     out
 }

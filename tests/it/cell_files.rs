@@ -299,9 +299,13 @@ fn every_command_refuses_a_cell_whose_scene_cannot_be_built() {
     let program = "programs/mill-lathe/line_service.torpl";
     let scene: Vec<String> = fixtures()
         .into_iter()
-        .filter(|n| ["e4008", "e4009", "e4010"].iter().any(|c| n.starts_with(c)))
+        .filter(|n| {
+            ["e4001", "e4002", "e4003", "e4008", "e4009", "e4010"]
+                .iter()
+                .any(|c| n.starts_with(c))
+        })
         .collect();
-    assert_eq!(scene.len(), 4, "{scene:?}");
+    assert_eq!(scene.len(), 7, "{scene:?}");
     for name in &scene {
         let cell = format!("{FIXTURES}/{name}");
         let code = name[..5].to_uppercase();
@@ -331,6 +335,54 @@ fn every_command_refuses_a_cell_whose_scene_cannot_be_built() {
             );
         }
     }
+}
+
+/// An extra `[[position]]` out of reach is `torpl check`'s E4001 when the
+/// program names it (exit 1, at the position in the cell file), and nothing
+/// when it does not: the line never sends the robot there.
+#[test]
+fn check_finds_an_unreachable_position_the_program_names() {
+    let dir = std::env::temp_dir().join(format!("torpl-far-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let cell = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/mill-lathe/mill-lathe.cell.toml"),
+    )
+    .unwrap();
+    let far = "[[position]]\nname = \"far\"\nposition = [2.5, 0.0, 0.5]\n\n[[obstacle]]";
+    std::fs::write(
+        dir.join("far.cell.toml"),
+        cell.replacen("[[obstacle]]", far, 1),
+    )
+    .unwrap();
+    let check = |program: &str| {
+        std::fs::write(dir.join("p.torpl"), program).unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_torpl"))
+            .args(["check", "p.torpl"])
+            .current_dir(&dir)
+            .env("NO_COLOR", "1")
+            .output()
+            .expect("the torpl binary runs");
+        let text = String::from_utf8_lossy(&out.stdout).into_owned()
+            + &String::from_utf8_lossy(&out.stderr);
+        (out.status.code(), text)
+    };
+    let (code, text) =
+        check("PROGRAM far_away\nCELL \"far.cell.toml\"\nMOVE EMPTY TO far\nEND PROGRAM\n");
+    assert_eq!(code, Some(1), "{text}");
+    assert!(
+        text.contains("[E4001]") && text.contains("`far` is out of the arm's reach"),
+        "{text}"
+    );
+    assert!(
+        text.contains("far.cell.toml"),
+        "at the cell's position: {text}"
+    );
+    let (code, text) =
+        check("PROGRAM near\nCELL \"far.cell.toml\"\nMOVE EMPTY TO A\nEND PROGRAM\n");
+    assert!(!text.contains("E4001"), "{text}");
+    assert_ne!(code, Some(2), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// An editor's buffer of a cell file is checked as the file would be:
