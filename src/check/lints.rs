@@ -12,9 +12,7 @@ use std::collections::{HashMap, HashSet};
 /// Every warning of `program`; `cell` adds those that need the line.
 pub fn lint(file: FileId, program: &Program, cell: Option<&Cell>) -> Vec<Diagnostic> {
     let mut out = Vec::new();
-    let bodies: Vec<&[Stmt]> = std::iter::once(program.body.as_slice())
-        .chain(program.macros.iter().map(|m| m.body.as_slice()))
-        .collect();
+    let bodies: Vec<&[Stmt]> = program.bodies().collect();
     unused_macros(file, program, &bodies, &mut out);
     let devices = Devices::new(program, cell);
     for body in &bodies {
@@ -260,9 +258,7 @@ fn busy_loops(file: FileId, program: &Program, out: &mut Vec<Diagnostic>) {
         .iter()
         .map(|m| (&*m.name.text, m.body.as_slice()))
         .collect();
-    let bodies = std::iter::once(program.body.as_slice())
-        .chain(program.macros.iter().map(|m| m.body.as_slice()));
-    for body in bodies {
+    for body in program.bodies() {
         walk(body, &mut |s| {
             if let StmtKind::Loop { body } = &s.kind
                 && !spends_time(body, &macros, &mut HashSet::new())

@@ -135,10 +135,7 @@ fn named_positions(
     let (Some(cell), Some(file)) = (cells.loaded(cell_path), cells.file(cell_path)) else {
         return Vec::new();
     };
-    let program = &parse.program;
-    let bodies: Vec<&[crate::syntax::ast::Stmt]> = std::iter::once(program.body.as_slice())
-        .chain(program.macros.iter().map(|m| m.body.as_slice()))
-        .collect();
+    let bodies: Vec<_> = parse.program.bodies().collect();
     let named = crate::check::lints::named_places(&bodies);
     crate::plan::scene_check::named_positions_reachable(cell, file, &named)
 }

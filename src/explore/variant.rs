@@ -132,9 +132,7 @@ fn with_criteria(
     };
     let mut edits: Vec<(usize, usize, &'static str)> = Vec::new();
     let mut mixed = Vec::new();
-    let bodies = std::iter::once(program.body.as_slice())
-        .chain(program.macros.iter().map(|m| m.body.as_slice()));
-    for body in bodies {
+    for body in program.bodies() {
         walk(body, &mut |s| {
             let StmtKind::Move {
                 holding,

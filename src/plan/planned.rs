@@ -410,11 +410,7 @@ impl Planner {
     /// dynamics empty or `holding` the part; `None` for a motion without a
     /// spline (a move to where the robot is) or one the limits forbid.
     pub fn max_velocity_curve(&self, motion: &Motion, holding: bool) -> Option<Vec<(f64, f64)>> {
-        let arm = if holding {
-            &self.dynamics_holding
-        } else {
-            &self.dynamics_empty
-        };
+        let arm = self.dynamics(holding);
         let spline = trajectory::Spline::through(&motion.waypoints)?;
         trajectory::max_velocity_curve(arm, &spline, trajectory::TIME_GRID).ok()
     }

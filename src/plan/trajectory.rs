@@ -225,27 +225,26 @@ fn copper_losses(samples: &[Sample], copper: &[Option<f64>]) -> Option<f64> {
     if copper.iter().all(Option::is_none) {
         return None;
     }
-    let power = |s: &Sample| -> f64 {
+    Some(integral(samples, |s| {
         s.torque
             .iter()
             .zip(copper)
             .filter_map(|(u, c)| c.map(|c| c * u * u))
             .sum()
-    };
-    Some(
-        samples
-            .windows(2)
-            .map(|w| 0.5 * (power(&w[0]) + power(&w[1])) * (w[1].t - w[0].t))
-            .fold(0.0, |total, step| total + step),
-    )
+    }))
 }
 
 /// The mechanical work of a motion, ∫ Σ_i |u_i q̇_i| dt (J): what the joints'
 /// motors deliver, braking counted as work too (none of it is recovered).
 /// The trapezoid rule over the samples.
 fn work(samples: &[Sample]) -> f64 {
-    let power =
-        |s: &Sample| -> f64 { s.torque.iter().zip(&s.qd).map(|(u, v)| (u * v).abs()).sum() };
+    integral(samples, |s| {
+        s.torque.iter().zip(&s.qd).map(|(u, v)| (u * v).abs()).sum()
+    })
+}
+
+/// ∫ power dt over the samples (J, for a power in W), by the trapezoid rule.
+fn integral(samples: &[Sample], power: impl Fn(&Sample) -> f64) -> f64 {
     samples
         .windows(2)
         .map(|w| 0.5 * (power(&w[0]) + power(&w[1])) * (w[1].t - w[0].t))

@@ -16,6 +16,13 @@ pub struct Program {
     pub end_program: bool,
 }
 
+impl Program {
+    /// The statements of the main body, then of each macro, in order.
+    pub fn bodies(&self) -> impl Iterator<Item = &[Stmt]> {
+        std::iter::once(self.body.as_slice()).chain(self.macros.iter().map(|m| m.body.as_slice()))
+    }
+}
+
 /// A name as written: bare (`lathe_B`) or quoted (`"0-position"`, without the quotes).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Name {
