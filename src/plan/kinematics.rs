@@ -310,8 +310,16 @@ impl Arm {
         // The joint-1 indices of this planar configuration already collected.
         let mut seen = vec![false; self.count[0] as usize + 1];
         let mut marked: Vec<i32> = Vec::new();
+        let r_p = p.x.hypot(p.y);
         loop {
             let (rho, h) = self.planar(&c);
+            // Whatever joint 1's angle, the effector lies at least the
+            // distance between (|ρ|, h) and the point's (r, z) in the arm's
+            // half-plane from it: a planar configuration farther than the
+            // radius and the nearest so far can change neither (1 nm of
+            // slack for rounding), and most of the grid is skipped so.
+            let bound = (rho.abs() - r_p).hypot(self.base_height + h - p.z);
+            let skip = bound > radius.max(nearest) + 1e-9;
             let ideal = if rho >= 0.0 {
                 theta
             } else {
@@ -319,7 +327,7 @@ impl Arm {
             };
             // Candidate joint-1 indices: the grid angles next to the ideal
             // direction, over the turns joint 1's range may cover.
-            for turn in -2..=2 {
+            for turn in (-2..=2).filter(|_| !skip) {
                 let a = ideal + f64::from(turn) * std::f64::consts::TAU;
                 let x = (a - self.min[0]) / self.step[0];
                 let lo = (x.floor() as i64).clamp(0, i64::from(self.count[0])) as i32;
@@ -501,6 +509,50 @@ pub(crate) mod tests {
             .near(&Vector3::new(3.0, 0.0, 0.5), eps, u64::MAX)
             .unwrap();
         assert!((far.nearest - 1.7).abs() < 1e-3 && far.within.is_empty());
+    }
+
+    #[test]
+    fn near_finds_what_a_scan_of_the_whole_grid_finds() {
+        // The scan skips planar configurations by a bound; a scan of every
+        // configuration must find the same set and the same nearest one.
+        let arm = Arm::new(&robot(4.0));
+        let eps = arm.tolerance();
+        let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
+        arm.skeleton(&[1.0, 0.4, -1.2], &mut p);
+        for (point, radius) in [
+            (p[3], eps),
+            (p[3], 0.2),
+            (Vector3::new(0.0, 0.0, 1.8), 0.1),
+            (Vector3::new(2.5, -1.0, 0.2), 0.05),
+        ] {
+            let near = arm.near(&point, radius, u64::MAX).unwrap();
+            let (mut nearest, mut within) = (f64::INFINITY, Vec::new());
+            let mut c: Grid = [0; MAX_JOINTS];
+            'all: loop {
+                let d = (arm.effector(&c) - point).norm();
+                nearest = nearest.min(d);
+                if d <= radius {
+                    within.push(c);
+                }
+                let mut i = 0;
+                loop {
+                    if i >= arm.joints() {
+                        break 'all;
+                    }
+                    if c[i] < arm.grid_max(i) {
+                        c[i] += 1;
+                        break;
+                    }
+                    c[i] = 0;
+                    i += 1;
+                }
+            }
+            assert!((near.nearest - nearest).abs() < 1e-12, "{point:?}");
+            let mut found: Vec<Grid> = near.within.iter().map(|w| w.1).collect();
+            found.sort_unstable();
+            within.sort_unstable();
+            assert_eq!(found, within, "{point:?} within {radius}");
+        }
     }
 
     #[test]
