@@ -13,17 +13,25 @@
 //!   0, not through ±180). The swing bound measures the effector in
 //!   cylindrical coordinates about the base axis with the angle unwrapped,
 //!   φ = q1 (ρ >= 0) or q1 + π (ρ < 0, the arm bent back over its base),
-//!   and the radius shrunk by R0 = the step sweep (r' = max(|ρ| - R0, 0)),
-//!   under the metric of the Euclidean cone over the line times the height:
-//!   d² = r'² + r_F'² - 2 r' r_F' cos(min(|φ - φ_F|, π)) + Δz², to the
-//!   nearest unwrapped target angle φ_F next to which a terminal
-//!   configuration may lie (joint 1's range, the signs of ρ that reach the
-//!   target). No edge is shorter than the d between its ends: along an edge
-//!   φ moves with q1 by less than π, shrinking the radius only shortens
-//!   paths, and an edge along which ρ changes sign has both ends within R0
-//!   of the axis, where r' = 0. Both bounds are 1-Lipschitz along edges and
-//!   at most ε on C_F, so h is consistent and admissible, and the first
+//!   and the radius scaled by k = cos(δ_1 / 2), δ_1 joint 1's step
+//!   (r' = k |ρ|), under the metric of the Euclidean cone over the line
+//!   times the height: d² = r'² + r_F'² - 2 r' r_F' cos(min(|φ - φ_F|, π)) +
+//!   Δz², to the nearest unwrapped target angle φ_F next to which a
+//!   terminal configuration may lie (joint 1's range, the signs of ρ that
+//!   reach the target). No edge is shorter than the d between its ends.
+//!   Along an edge where ρ keeps its sign, φ moves with q1 by less than π
+//!   and the cone distance of the unscaled radii is the edge's chord, which
+//!   scaling the radii only shortens. Along an edge where ρ changes sign, φ
+//!   jumps by π ± δ (δ = 0 or δ_1), d <= k (|ρ_a| + |ρ_b|) + Δz, and the
+//!   chord's horizontal part is √(ρ_a² + ρ_b² + 2 |ρ_a ρ_b| cos δ) >=
+//!   (|ρ_a| + |ρ_b|) cos(δ / 2) >= k (|ρ_a| + |ρ_b|). The cone metric keeps
+//!   the triangle inequality, so both bounds are 1-Lipschitz along edges
+//!   and at most ε on C_F: h is consistent and admissible, and the first
 //!   terminal configuration taken from the queue ends a shortest path.
+//!   (An earlier bound shrank the radius by the step sweep instead,
+//!   r' = max(|ρ| - R0, 0): flat for every q1 within R0 of the axis, where
+//!   the long swings pass, it let I -> O of the example expand 788,049
+//!   configurations.)
 //! - Terminal set C_F (eq. 49): the configurations whose effector lies within
 //!   ε of P_final, ε = [`Arm::tolerance`].
 //! - Feasibility (eq. 50) of configurations AND edges, checked lazily: a
@@ -301,13 +309,13 @@ pub(crate) struct Heuristic {
 
 /// The swing bound: distances in the space of (r', φ, z), the effector's
 /// cylindrical coordinates about the base axis with the angle unwrapped
-/// (φ = q1, or q1 + π where ρ < 0) and the radius shrunk by R0 (r' =
-/// max(|ρ| - R0, 0)), under the metric of the Euclidean cone over the line
+/// (φ = q1, or q1 + π where ρ < 0) and the radius scaled by k =
+/// cos(δ_1 / 2) (r' = k |ρ|), under the metric of the Euclidean cone over the line
 /// times the height: d² = r'² + r_F'² - 2 r' r_F' cos(min(|φ - φ_F|, π)) + Δz².
 struct Swing {
-    /// R0: no edge moves the effector's ρ by more (the step sweep), so an
-    /// edge along which ρ changes sign has both ends within R0 of the axis.
-    shrink: f64,
+    /// k = cos(δ_1 / 2): an edge along which ρ changes sign is at least
+    /// k (|ρ_a| + |ρ_b|) long across the axis.
+    scale: f64,
     /// The target's r' and height above the base point.
     r_goal: f64,
     z_goal: f64,
@@ -358,7 +366,7 @@ impl Swing {
         if arm.joints() < 2 || arm.step(0) >= std::f64::consts::FRAC_PI_2 {
             return None;
         }
-        let shrink = arm.step_sweep(0.0);
+        let scale = (arm.step(0) / 2.0).cos();
         let r_f = goal.x.hypot(goal.y);
         let theta = goal.y.atan2(goal.x);
         let z_f = goal.z - arm.base().z;
@@ -417,8 +425,8 @@ impl Swing {
             }
         }
         (!lifts.is_empty()).then_some(Swing {
-            shrink,
-            r_goal: (r_f - shrink).max(0.0),
+            scale,
+            r_goal: scale * r_f,
             z_goal: z_f,
             lifts,
         })
@@ -427,7 +435,7 @@ impl Swing {
     /// The cone distance from (ρ, z, q1) (cos and sin of q1 given) to the
     /// nearest lifted target.
     fn bound(&self, rho: f64, z: f64, q1: f64, c1: f64, s1: f64) -> f64 {
-        let r = (rho.abs() - self.shrink).max(0.0);
+        let r = self.scale * rho.abs();
         let (phi, c, s) = if rho < 0.0 {
             (q1 + PI, -c1, -s1)
         } else {
