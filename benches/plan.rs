@@ -6,8 +6,10 @@
 //!   cell's 4 devices, empty and holding, each from the configuration
 //!   `torpl plan --from P` starts in ([`Planner::start_at`]: where the EMPTY
 //!   move from parking to P ends), the search of those start configurations
-//!   included. Target: under 0.5 s together on one thread, no move over
-//!   100 ms.
+//!   included, with the planner's weighted search. Target: under 0.5 s
+//!   together on one thread, no move over 100 ms.
+//! - `mill-lathe 24 device pairs A* baseline`: the same with A* (weight 1),
+//!   whose paths are the shortest: the planner before the weight.
 //! - `wall 1deg`: the wall scene of the planning tests (`tests/it/plan.rs`)
 //!   at 1-degree steps, A -> E empty and holding around the wall, from
 //!   A's start configuration. Target: under 0.2 s.
@@ -58,11 +60,13 @@ fn device_pairs(cell: &Cell) -> Vec<Move> {
     moves
 }
 
-/// Plans every move of `moves` with a new planner; returns the total wall
-/// time in ms, and prints each move's figures if `print`.
-fn plan_set(cell: &Cell, file: FileId, moves: &[Move], print: bool) -> f64 {
+/// Plans every move of `moves` with a new planner of search weight `weight`
+/// (1: A*); returns the total wall time in ms, and prints each move's
+/// figures if `print`.
+fn plan_set(cell: &Cell, file: FileId, moves: &[Move], weight: f64, print: bool) -> f64 {
     let started = Instant::now();
-    let planner = Planner::new(cell, file);
+    let mut planner = Planner::new(cell, file);
+    planner.weight = weight;
     let idx = |n: &str| {
         cell.position_names()
             .position(|p| p == n)
@@ -70,7 +74,7 @@ fn plan_set(cell: &Cell, file: FileId, moves: &[Move], print: bool) -> f64 {
     };
     let mut here: Option<(usize, Grid)> = None;
     let mut times = Vec::new();
-    let mut lengths = 0.0;
+    let (mut lengths, mut worst) = (0.0, 1.0f64);
     for (from, to, holding, chained) in moves {
         let (f, t) = (idx(from), idx(to));
         let c_init = match here {
@@ -88,16 +92,23 @@ fn plan_set(cell: &Cell, file: FileId, moves: &[Move], print: bool) -> f64 {
         let ms = at.elapsed().as_secs_f64() * 1e3;
         times.push(ms);
         lengths += m.path.effector_length;
+        let certified = if m.path.lower_bound > 0.0 {
+            m.path.effector_length / m.path.lower_bound
+        } else {
+            1.0
+        };
+        worst = worst.max(certified);
         if print {
             println!(
-                "  {:>8} -> {:<8} {:<7}  {:8.1} ms  {:8} nodes  {:8} checks  {:.6} m",
+                "  {:>8} -> {:<8} {:<7}  {:8.1} ms  {:8} nodes  {:8} checks  {:.6} m  (at most {:.4} x the shortest)",
                 from,
                 to,
                 if *holding { "holding" } else { "empty" },
                 ms,
                 m.path.nodes_expanded,
                 m.path.collision_checks,
-                m.path.effector_length
+                m.path.effector_length,
+                certified
             );
         }
         here = Some((t, m.path.c_final()));
@@ -107,13 +118,14 @@ fn plan_set(cell: &Cell, file: FileId, moves: &[Move], print: bool) -> f64 {
         let searches: f64 = times.iter().sum();
         times.sort_by(f64::total_cmp);
         println!(
-            "  {} moves: {:.1} ms in all (the planner built, the start configurations searched), {:.1} ms in the moves' searches; median {:.1} ms, max {:.1} ms; path lengths sum to {:.6} m",
+            "  {} moves: {:.1} ms in all (the planner built, the start configurations searched), {:.1} ms in the moves' searches; median {:.1} ms, max {:.1} ms; path lengths sum to {:.6} m; certified within {:.4} x the shortest",
             times.len(),
             total,
             searches,
             times[times.len() / 2],
             times[times.len() - 1],
-            lengths
+            lengths,
+            worst
         );
     }
     total
@@ -133,24 +145,30 @@ fn bench(c: &mut Criterion) {
         .iter()
         .map(|&(f, t, h)| (f.to_string(), t.to_string(), h, true))
         .collect();
+    let w = torpl::plan::path::PLANNER_WEIGHT;
     println!("mill-lathe, 24 device pairs:");
-    plan_set(&mill, mf, &pairs, true);
+    plan_set(&mill, mf, &pairs, w, true);
+    println!("the same with A* (weight 1), the baseline:");
+    plan_set(&mill, mf, &pairs, 1.0, true);
     println!("wall scene at 1 deg, A -> E around the wall:");
-    plan_set(&wall, wf, &around, true);
+    plan_set(&wall, wf, &around, w, true);
     println!("mill-lathe, the example's chain of moves:");
-    plan_set(&mill, mf, &chain, true);
+    plan_set(&mill, mf, &chain, w, true);
     let mut g = c.benchmark_group("plan");
     // Each iteration takes seconds: ten of them, not ten growing batches.
     g.sample_size(10)
         .sampling_mode(criterion::SamplingMode::Flat);
     g.bench_function("mill-lathe 24 device pairs", |b| {
-        b.iter(|| plan_set(&mill, mf, &pairs, false))
+        b.iter(|| plan_set(&mill, mf, &pairs, w, false))
+    });
+    g.bench_function("mill-lathe 24 device pairs A* baseline", |b| {
+        b.iter(|| plan_set(&mill, mf, &pairs, 1.0, false))
     });
     g.bench_function("wall 1deg", |b| {
-        b.iter(|| plan_set(&wall, wf, &around, false))
+        b.iter(|| plan_set(&wall, wf, &around, w, false))
     });
     g.bench_function("mill-lathe example chain", |b| {
-        b.iter(|| plan_set(&mill, mf, &chain, false))
+        b.iter(|| plan_set(&mill, mf, &chain, w, false))
     });
     g.finish();
 

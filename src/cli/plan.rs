@@ -41,6 +41,9 @@ pub struct PathJson {
     pub waypoints: Vec<Vec<f64>>,
     /// The effector's path length (m).
     pub effector_length: f64,
+    /// The grid's shortest path is at least this long (m): the search's
+    /// certificate that `effector_length` is within their ratio of it.
+    pub lower_bound: f64,
     pub nodes_expanded: u64,
     /// Configurations tested for collision (nodes and points inside edges).
     pub collision_checks: u64,
@@ -99,6 +102,9 @@ pub struct PlannerJson {
     pub node_budget: u64,
     /// The wall-clock safety net (s) before E4006.
     pub time_limit_s: f64,
+    /// w of the weighted A* search: no path costs more than w times the
+    /// grid's shortest.
+    pub search_weight: f64,
 }
 
 /// The JSON object of `torpl plan`.
@@ -331,6 +337,7 @@ fn path_json(planner: &Planner, m: &PlannedMove, timings: bool) -> PathJson {
             .map(|c| planner.arm.angles(c))
             .collect(),
         effector_length: m.path.effector_length,
+        lower_bound: m.path.lower_bound,
         nodes_expanded: m.path.nodes_expanded,
         collision_checks: m.path.collision_checks,
         plan_ms: timings.then_some(m.plan_time.as_secs_f64() * 1000.0),
@@ -346,6 +353,7 @@ fn planner_json(planner: &Planner, holding: bool) -> PlannerJson {
         edge_margin: edge.margin,
         node_budget: planner.budget.nodes,
         time_limit_s: planner.budget.time.as_secs_f64(),
+        search_weight: planner.weight,
     }
 }
 
@@ -386,9 +394,10 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
     );
     let _ = writeln!(
         s,
-        "  effector       {:.3} m along the path, {:.3} m straight",
+        "  effector       {:.3} m along the path, {:.3} m straight; the grid's shortest is at least {:.3} m",
         j.path.effector_length,
-        (b - a).norm()
+        (b - a).norm(),
+        j.path.lower_bound
     );
     let _ = writeln!(
         s,

@@ -39,6 +39,10 @@
 //!   is taken from the queue ([`EdgeCheck`]). An edge whose check fails is
 //!   remembered, and its end is offered again from its other closed
 //!   neighbours, so that laziness loses no path.
+//! - The order: g + w h, w = [`Search::weight`]. With w = 1 (A*) the path
+//!   found is a shortest one; the planner's w = [`PLANNER_WEIGHT`] finds one
+//!   at most w times as long, far faster, and certifies its own bound
+//!   ([`PathStar::lower_bound`]).
 //! - A node budget ends a hopeless search; a wall-clock limit is only a
 //!   safety net, with its own failure.
 //!
@@ -55,6 +59,8 @@ use super::scene::{Hit, Probe, Workscene};
 use crate::cell::MAX_JOINTS;
 use nalgebra::Vector3;
 use rustc_hash::{FxHashMap, FxHashSet};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 use std::f64::consts::{PI, TAU};
 use std::time::{Duration, Instant};
 
@@ -144,6 +150,11 @@ pub struct PathStar {
     pub configs: Vec<Grid>,
     /// The effector's path length k(c_F) (m).
     pub effector_length: f64,
+    /// A certified lower bound of the grid's shortest path cost (m), at most
+    /// `effector_length`: equal to it for A*; for weighted A*, the least
+    /// g + h over the open list and the closed configurations a cheaper
+    /// path reached (Likhachev, Gordon and Thrun 2003, ARA*'s ε').
+    pub lower_bound: f64,
     pub nodes_expanded: u64,
     /// Configurations tested for collision (nodes and points inside edges).
     pub collision_checks: u64,
@@ -469,7 +480,21 @@ pub struct Search<'a> {
     pub tolerance: f64,
     /// Use the heuristic (A*); without it the search is Dijkstra's.
     pub heuristic: bool,
+    /// w >= 1: nodes are expanded in order of g + w h. 1 is A*, whose path is
+    /// a shortest one; above 1 (weighted A*, Pohl 1970) the path is at most
+    /// w times a shortest one's cost, and far fewer nodes are expanded where
+    /// h underestimates much (see [`PLANNER_WEIGHT`]).
+    pub weight: f64,
 }
+
+/// The weight of the planner's searches: every path* costs at most 1.5 times
+/// the grid's shortest path, and each plan states a certified bound of its
+/// own ([`PathStar::lower_bound`]). A* itself (weight 1) expanded 644,322
+/// configurations for the example's I -> O swing, whose heuristic says 1.80 m
+/// against the 2.14 m a grid path needs (the staircase of joint steps around
+/// the base axis): every configuration within that 19 % had to be closed.
+/// With 1.5 it expands 59,899 and the path is 3.1 % longer.
+pub const PLANNER_WEIGHT: f64 = 1.5;
 
 #[derive(Clone, Copy)]
 struct Entry {
@@ -538,6 +563,54 @@ impl RadixHeap {
             self.filled &= !1;
         }
         x.map(|x| x.1)
+    }
+}
+
+/// The open list of a search: the radix heap for A* (keys never decrease),
+/// a binary heap for weighted A*, whose keys g + w h may.
+enum Open {
+    Radix(RadixHeap),
+    Binary(BinaryHeap<(Reverse<u64>, u64, u32, u32)>),
+}
+
+impl Open {
+    fn push(&mut self, f: f64, e: Entry) {
+        match self {
+            Open::Radix(r) => r.push(f, e),
+            // Among equal f the larger g first.
+            Open::Binary(b) => b.push((Reverse(f.to_bits()), e.g.to_bits(), e.node, e.parent)),
+        }
+    }
+
+    /// The least g + h over the entries, their key being g + w h (stale
+    /// entries too: that only lowers it). Infinite when empty.
+    fn least_unweighted(&self, w: f64) -> f64 {
+        match self {
+            Open::Radix(r) => r
+                .buckets
+                .iter()
+                .flatten()
+                .map(|(k, _)| f64::from_bits(*k))
+                .fold(f64::INFINITY, f64::min),
+            Open::Binary(b) => b
+                .iter()
+                .map(|(Reverse(k), g, _, _)| {
+                    let (f, g) = (f64::from_bits(*k), f64::from_bits(*g));
+                    g + (f - g).max(0.0) / w
+                })
+                .fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    fn pop(&mut self) -> Option<Entry> {
+        match self {
+            Open::Radix(r) => r.pop(),
+            Open::Binary(b) => b.pop().map(|(_, g, node, parent)| Entry {
+                g: f64::from_bits(g),
+                node,
+                parent,
+            }),
+        }
     }
 }
 
@@ -659,7 +732,12 @@ impl Search<'_> {
         store.set_meta(start, SEEN | FREE);
         let (_, start_h) = heuristic.eval(self.arm, c_init);
         let mut failed_edges: FxHashSet<(u32, u32)> = FxHashSet::default();
-        let mut heap = RadixHeap::new();
+        let w = self.weight.max(1.0);
+        let mut heap = if w > 1.0 {
+            Open::Binary(BinaryHeap::new())
+        } else {
+            Open::Radix(RadixHeap::new())
+        };
         heap.push(
             start_h,
             Entry {
@@ -669,6 +747,8 @@ impl Search<'_> {
             },
         );
         let mut expanded = 0u64;
+        // The least g + h of a closed configuration a cheaper path reached.
+        let mut reached_closed = f64::INFINITY;
         let mut q = [0.0; MAX_JOINTS];
         let table = self.arm.planar_table();
         let base_z = self.arm.base().z;
@@ -744,7 +824,7 @@ impl Search<'_> {
                         if g < store.g(e.node) {
                             store.set_g(at, g);
                             heap.push(
-                                g + h,
+                                g + w * h,
                                 Entry {
                                     g,
                                     node: e.node,
@@ -761,7 +841,16 @@ impl Search<'_> {
             store.set_g(at, e.g);
             expanded += 1;
             if (effector - self.goal).norm() <= self.tolerance {
-                return Ok(self.path(&store, e, &decode, &inputs, expanded, checks));
+                let lower_bound = if w > 1.0 {
+                    // Less a rounding of g + w h's recovery of h.
+                    let least = heap.least_unweighted(w).min(reached_closed);
+                    (least * (1.0 - 1e-12)).clamp(0.0, e.g)
+                } else {
+                    e.g
+                };
+                let mut path = self.path(&store, e, &decode, &inputs, expanded, checks);
+                path.lower_bound = lower_bound;
+                return Ok(path);
             }
             if expanded > budget.nodes {
                 return Err(Failure::NoPath {
@@ -792,7 +881,9 @@ impl Search<'_> {
                 let yi = store.id(key.wrapping_add(u.delta));
                 let word = store.nodes[yi as usize];
                 let (ym, g32) = (word as u32, f32::from_bits((word >> 32) as u32));
-                if ym & (CLOSED | COLLIDES) != 0 {
+                // A weighted search does not reopen a closed configuration a
+                // cheaper path reaches, but remembers it for the bound.
+                if ym & COLLIDES != 0 || (ym & CLOSED != 0 && w == 1.0) {
                     continue;
                 }
                 let seen = ym & SEEN != 0;
@@ -814,11 +905,18 @@ impl Search<'_> {
                 let (c1, s1) = self.arm.cos_sin(0, j1);
                 let ye = Vector3::new(rho * c1, rho * s1, base_z + z);
                 let g = e.g + (ye - effector).norm();
+                if ym & CLOSED != 0 {
+                    if (g as f32) < g32 {
+                        reached_closed =
+                            reached_closed.min(g + heuristic.h(self.arm, &ye, rho, z, j1));
+                    }
+                    continue;
+                }
                 if !seen || (g as f32) < g32 {
                     store.set_g(yi, g);
                     store.set_meta(yi, ym | SEEN);
                     heap.push(
-                        g + heuristic.h(self.arm, &ye, rho, z, j1),
+                        g + w * heuristic.h(self.arm, &ye, rho, z, j1),
                         Entry {
                             g,
                             node: yi,
@@ -870,6 +968,7 @@ impl Search<'_> {
         PathStar {
             configs,
             effector_length: last.g,
+            lower_bound: last.g,
             nodes_expanded: expanded,
             collision_checks: checks,
         }

@@ -23,7 +23,7 @@ use super::cache::{PlanCache, bits, hash_hex};
 use super::dynamics;
 use super::estimate::CellMoveTimes;
 use super::kinematics::{Arm, Grid, Near};
-use super::path::{Budget, EdgeCheck, Failure, PathStar, Search};
+use super::path::{Budget, EdgeCheck, Failure, PLANNER_WEIGHT, PathStar, Search};
 use super::scene::{Hit, Owner, Probe, Workscene};
 use super::smooth::smooth;
 use super::trajectory::{self, Trajectory};
@@ -92,6 +92,9 @@ pub struct Planner {
     pub approach: f64,
     parking: usize,
     pub budget: Budget,
+    /// The weight of the searches ([`PLANNER_WEIGHT`]; 1 for A*, whose paths
+    /// are shortest). Part of the cache's keys.
+    pub weight: f64,
     /// The arm's dynamics, EMPTY and HOLDING.
     pub dynamics_empty: dynamics::Arm,
     pub dynamics_holding: dynamics::Arm,
@@ -206,6 +209,8 @@ fn body_key(
 #[derive(Serialize)]
 struct EntryKey<'a> {
     scene: &'a str,
+    /// The search's weight, by its bits.
+    weight: u64,
     entry: Entry,
 }
 
@@ -235,6 +240,7 @@ enum Entry {
 struct StoredPath {
     configs: Vec<Vec<i32>>,
     effector_length: f64,
+    lower_bound: f64,
     nodes_expanded: u64,
     collision_checks: u64,
 }
@@ -389,6 +395,7 @@ impl Planner {
             approach,
             parking,
             budget,
+            weight: PLANNER_WEIGHT,
             dynamics_empty: dynamics::Arm::from_robot(&cell.robot, 0.0),
             dynamics_holding: dynamics::Arm::from_robot(&cell.robot, payload),
             c_park: OnceLock::new(),
@@ -430,6 +437,7 @@ impl Planner {
     fn key(&self, entry: Entry) -> EntryKey<'_> {
         EntryKey {
             scene: &self.scene_hash,
+            weight: self.weight.to_bits(),
             entry,
         }
     }
@@ -874,12 +882,14 @@ impl Planner {
                         (self.arm.effector(&Self::grid(c)) - goal).norm() <= self.tolerance
                     })
                     && p.effector_length.is_finite()
+                    && (0.0..=p.effector_length).contains(&p.lower_bound)
             };
             if let Some(p) = cache.load::<StoredPath>(&key, fits) {
                 return Ok(PlannedMove {
                     path: PathStar {
                         configs: p.configs.iter().map(|c| Self::grid(c)).collect(),
                         effector_length: p.effector_length,
+                        lower_bound: p.lower_bound,
                         nodes_expanded: p.nodes_expanded,
                         collision_checks: p.collision_checks,
                     },
@@ -896,6 +906,7 @@ impl Planner {
                 &StoredPath {
                     configs: p.configs.iter().map(|c| c[..n].to_vec()).collect(),
                     effector_length: p.effector_length,
+                    lower_bound: p.lower_bound,
                     nodes_expanded: p.nodes_expanded,
                     collision_checks: p.collision_checks,
                 },
@@ -926,6 +937,7 @@ impl Planner {
             goal,
             tolerance: self.tolerance,
             heuristic: true,
+            weight: self.weight,
         };
         match search.run(c_init, self.budget) {
             Ok(path) if path.configs.len() == 1 && self.points[from] != self.points[to] => {

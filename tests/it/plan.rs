@@ -208,17 +208,29 @@ fn dijkstra(planner: &Planner, from: usize, to: usize, start: &Grid) -> Option<f
 
 #[test]
 fn a_star_costs_what_dijkstra_costs_on_small_grids() {
+    // A* (weight 1) finds Dijkstra's cost; the planner's weighted search at
+    // most its weight times it, with a certificate at most Dijkstra's.
+    let w = torpl::plan::path::PLANNER_WEIGHT;
     for (step, extra) in [(10.0, ""), (10.0, WALL), (15.0, WALL)] {
         let cell = load(&cell_text(step, "parking", extra));
-        let planner = Planner::new(&cell, FileId(0));
-        let start = planner.c_park().unwrap_or_else(|d| panic!("{}", d.message));
+        let mut exact = Planner::new(&cell, FileId(0));
+        exact.weight = 1.0;
+        let weighted = Planner::new(&cell, FileId(0));
+        let start = exact.c_park().unwrap_or_else(|d| panic!("{}", d.message));
         let from = index(&cell, "parking");
         for to in ["I", "A", "O"] {
             let to = index(&cell, to);
-            let a_star = planner
+            let a_star = exact
                 .plan(from, to, false, &start)
                 .map(|m| m.path.effector_length);
-            let plain = dijkstra(&planner, from, to, &start);
+            let plain = dijkstra(&exact, from, to, &start);
+            if let (Ok(p), Some(d)) = (weighted.plan(from, to, false, &start), plain) {
+                let (got, bound) = (p.path.effector_length, p.path.lower_bound);
+                assert!(
+                    got >= d - 1e-6 && got <= w * d + 1e-6 && bound <= d + 1e-6,
+                    "step {step}: weighted {got} (bound {bound}) against Dijkstra {d}"
+                );
+            }
             match (a_star, plain) {
                 (Ok(a), Some(d)) => assert!(
                     (a - d).abs() < 1e-6,
@@ -250,6 +262,7 @@ fn search_without_heuristic_agrees() {
         goal: planner.point(to),
         tolerance: planner.tolerance,
         heuristic,
+        weight: 1.0,
     };
     let a = search(true)
         .run(&start, Budget::default())
@@ -393,11 +406,15 @@ fn recorded_cell(name: &str) -> Option<Cell> {
 
 /// Plans every move of `tests/plan/optimal-costs.txt` whose cell `keep`
 /// accepts, from where `torpl plan --from` starts, and compares its cost
-/// with the one recorded there.
-fn costs_equal_the_recorded_ones(keep: impl Fn(&str) -> bool) {
+/// with the shortest one recorded there: equal with A* (`weight` 1); with a
+/// weighted search, at most `weight` times it, and its certified lower bound
+/// at most it.
+fn costs_equal_the_recorded_ones(keep: impl Fn(&str) -> bool, weight: f64) {
     let data = std::fs::read_to_string("tests/plan/optimal-costs.txt")
         .expect("the recorded costs are part of the repository");
-    let mut planners: HashMap<String, (Cell, Planner)> = HashMap::new();
+    // The start configurations are A*'s (those the costs were recorded
+    // from), the plans the given weight's.
+    let mut planners: HashMap<String, (Cell, Planner, Planner)> = HashMap::new();
     let mut compared = 0;
     for line in data
         .lines()
@@ -410,23 +427,39 @@ fn costs_equal_the_recorded_ones(keep: impl Fn(&str) -> bool) {
         if !keep(name) {
             continue;
         }
-        let (cell, planner) = planners.entry(name.to_string()).or_insert_with(|| {
+        let (cell, starts, planner) = planners.entry(name.to_string()).or_insert_with(|| {
             let cell = recorded_cell(name).unwrap_or_else(|| panic!("no cell {name}"));
-            let planner = Planner::new(&cell, FileId(0));
-            (cell, planner)
+            let mut starts = Planner::new(&cell, FileId(0));
+            starts.weight = 1.0;
+            let mut planner = Planner::new(&cell, FileId(0));
+            planner.weight = weight;
+            (cell, starts, planner)
         });
         let (f, t) = (index(cell, from), index(cell, to));
         let want: f64 = cost.parse().expect("a cost");
-        let path = planner
+        let path = starts
             .start_at(f)
             .and_then(|c| planner.plan(f, t, how == "holding", &c))
             .unwrap_or_else(|d| panic!("{line}: {}", d.message))
             .path;
-        assert!(
-            (path.effector_length - want).abs() <= 1e-9,
-            "{name} {from} -> {to} {how}: {} m, recorded {want} m",
-            path.effector_length
-        );
+        let got = path.effector_length;
+        if weight == 1.0 {
+            assert!(
+                (got - want).abs() <= 1e-9,
+                "{name} {from} -> {to} {how}: {got} m, recorded {want} m"
+            );
+            assert_eq!(path.lower_bound, got, "A*'s path is its own bound");
+        } else {
+            assert!(
+                got >= want - 1e-9 && got <= weight * want + 1e-9,
+                "{name} {from} -> {to} {how}: {got} m, the shortest {want} m, w = {weight}"
+            );
+            assert!(
+                path.lower_bound <= want + 1e-9 && path.lower_bound <= got,
+                "{name} {from} -> {to} {how}: the bound {} m, the shortest {want} m",
+                path.lower_bound
+            );
+        }
         compared += 1;
     }
     assert!(compared >= 10, "only {compared} moves compared");
@@ -434,17 +467,24 @@ fn costs_equal_the_recorded_ones(keep: impl Fn(&str) -> bool) {
 
 #[test]
 fn mill_lathe_paths_cost_what_the_previous_planner_found() {
-    costs_equal_the_recorded_ones(|name| name == "mill-lathe");
+    costs_equal_the_recorded_ones(|name| name == "mill-lathe", 1.0);
 }
 
 #[test]
 fn five_machine_paths_cost_what_the_previous_planner_found() {
-    costs_equal_the_recorded_ones(|name| name == "five-machine");
+    costs_equal_the_recorded_ones(|name| name == "five-machine", 1.0);
 }
 
 #[test]
 fn wall_scene_paths_cost_what_the_previous_planner_found() {
-    costs_equal_the_recorded_ones(|name| name.starts_with("wall"));
+    costs_equal_the_recorded_ones(|name| name.starts_with("wall"), 1.0);
+}
+
+#[test]
+fn the_planners_weighted_paths_keep_their_bounds() {
+    // The planner's own weight, on every recorded move: within w of the
+    // shortest, and the certificate it states never above the shortest.
+    costs_equal_the_recorded_ones(|_| true, torpl::plan::path::PLANNER_WEIGHT);
 }
 
 #[test]
