@@ -365,6 +365,9 @@ pub struct Motion {
     pub max_speed: f64,
     /// The effector's largest acceleration, for quick estimates (m/s^2).
     pub max_acceleration: f64,
+    /// w of the path planner's weighted A*: a path costs at most w times the
+    /// grid's shortest (1: A*, the shortest).
+    pub search_weight: f64,
     pub overrides: Vec<MoveOverride>,
 }
 
@@ -374,10 +377,18 @@ impl Default for Motion {
             criterion: Criterion::Time,
             max_speed: 1.0,
             max_acceleration: 2.0,
+            search_weight: crate::cell::DEFAULT_SEARCH_WEIGHT,
             overrides: Vec::new(),
         }
     }
 }
+
+/// The default `motion.search_weight`: see `plan::path::PLANNER_WEIGHT`,
+/// which is this value.
+pub const DEFAULT_SEARCH_WEIGHT: f64 = 1.5;
+
+/// The largest `motion.search_weight`: beyond it the bound says nothing.
+pub const MAX_SEARCH_WEIGHT: f64 = 10.0;
 
 /// A hand-given move time tau_m(from, to): the move is not planned.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -160,6 +160,7 @@ pub(super) struct RawMotion {
     pub criterion: Option<S<String>>,
     pub max_speed: Option<S<f64>>,
     pub max_acceleration: Option<S<f64>>,
+    pub search_weight: Option<S<f64>>,
     #[serde(rename = "override")]
     pub overrides: Option<S<Vec<S<RawOverride>>>>,
 }

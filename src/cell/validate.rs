@@ -104,6 +104,8 @@ enum Range {
     Length,
     /// A length in metres that may be 0.
     LengthOrZero,
+    /// A search weight: from 1 to [`crate::cell::MAX_SEARCH_WEIGHT`].
+    Weight,
 }
 
 impl Range {
@@ -117,6 +119,7 @@ impl Range {
                 Range::Coordinate => x.abs() <= MAX_METRES,
                 Range::Length => x > 0.0 && x <= MAX_METRES,
                 Range::LengthOrZero => (0.0..=MAX_METRES).contains(&x),
+                Range::Weight => (1.0..=crate::cell::MAX_SEARCH_WEIGHT).contains(&x),
             }
     }
 
@@ -129,6 +132,7 @@ impl Range {
             Range::Coordinate => "within ±100 m of the robot's base (a workcell is not that large)",
             Range::Length => "greater than 0 and at most 100 m",
             Range::LengthOrZero => "between 0 and 100 m",
+            Range::Weight => "between 1 (the shortest path) and 10",
         }
     }
 }
@@ -1713,6 +1717,15 @@ fn motion(
             Range::Positive,
         )
         .unwrap_or(0.0);
+    motion.search_weight = v
+        .opt_number(
+            &m.search_weight,
+            crate::cell::DEFAULT_SEARCH_WEIGHT,
+            "search_weight",
+            what,
+            Range::Weight,
+        )
+        .unwrap_or(1.0);
     let Some(list) = &m.overrides else {
         return motion;
     };

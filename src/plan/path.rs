@@ -494,7 +494,8 @@ pub struct Search<'a> {
 /// against the 2.14 m a grid path needs (the staircase of joint steps around
 /// the base axis): every configuration within that 19 % had to be closed.
 /// With 1.5 it expands 59,899 and the path is 3.1 % longer.
-pub const PLANNER_WEIGHT: f64 = 1.5;
+/// The cell's `motion.search_weight` chooses another.
+pub const PLANNER_WEIGHT: f64 = crate::cell::DEFAULT_SEARCH_WEIGHT;
 
 #[derive(Clone, Copy)]
 struct Entry {

@@ -23,7 +23,7 @@ use super::cache::{PlanCache, bits, hash_hex};
 use super::dynamics;
 use super::estimate::CellMoveTimes;
 use super::kinematics::{Arm, Grid, Near};
-use super::path::{Budget, EdgeCheck, Failure, PLANNER_WEIGHT, PathStar, Search};
+use super::path::{Budget, EdgeCheck, Failure, PathStar, Search};
 use super::scene::{Hit, Owner, Probe, Workscene};
 use super::smooth::smooth;
 use super::trajectory::{self, Trajectory};
@@ -92,7 +92,7 @@ pub struct Planner {
     pub approach: f64,
     parking: usize,
     pub budget: Budget,
-    /// The weight of the searches ([`PLANNER_WEIGHT`]; 1 for A*, whose paths
+    /// The weight of the searches (the cell's `motion.search_weight`; 1 for A*, whose paths
     /// are shortest). Part of the cache's keys.
     pub weight: f64,
     /// The arm's dynamics, EMPTY and HOLDING.
@@ -172,6 +172,7 @@ struct SceneKey<'a> {
     part_half: [u64; 3],
     payload: u64,
     node_budget: u64,
+    search_weight: u64,
 }
 
 /// A joint in a cache key: its numbers, its speed limit, its motor.
@@ -314,6 +315,7 @@ pub fn scene_hash(cell: &Cell) -> String {
         part_half: part_half.map(bits),
         payload: bits(payload),
         node_budget: budget.nodes,
+        search_weight: bits(cell.motion.search_weight),
     };
     // Integers in a struct always serialise.
     hash_hex(&serde_json::to_vec(&key).unwrap_or_default())
@@ -395,7 +397,7 @@ impl Planner {
             approach,
             parking,
             budget,
-            weight: PLANNER_WEIGHT,
+            weight: cell.motion.search_weight,
             dynamics_empty: dynamics::Arm::from_robot(&cell.robot, 0.0),
             dynamics_holding: dynamics::Arm::from_robot(&cell.robot, payload),
             c_park: OnceLock::new(),

@@ -481,6 +481,39 @@ fn wall_scene_paths_cost_what_the_previous_planner_found() {
 }
 
 #[test]
+fn the_cells_search_weight_of_1_plans_the_shortest_path() {
+    // motion.search_weight = 1 is A*: I -> A costs the recorded shortest;
+    // the default weight's path is longer, within its bound.
+    let text = std::fs::read_to_string("programs/mill-lathe/mill-lathe.cell.toml")
+        .expect("the example cell is part of the repository");
+    let shortest = 1.1200932612791696;
+    for (weight, exact) in [("1.0", true), ("1.5", false)] {
+        let cell = load(&text.replace(
+            "[motion]\n",
+            &format!("[motion]\nsearch_weight = {weight}\n"),
+        ));
+        let planner = Planner::new(&cell, FileId(0));
+        let mut starts = Planner::new(&cell, FileId(0));
+        starts.weight = 1.0;
+        let (f, t) = (index(&cell, "I"), index(&cell, "A"));
+        let path = starts
+            .start_at(f)
+            .and_then(|c| planner.plan(f, t, false, &c))
+            .unwrap_or_else(|d| panic!("{}", d.message))
+            .path;
+        let got = path.effector_length;
+        if exact {
+            assert!((got - shortest).abs() <= 1e-9, "weight 1: {got} m");
+        } else {
+            assert!(
+                got > shortest + 1e-6 && got <= 1.5 * shortest,
+                "weight 1.5: {got} m"
+            );
+        }
+    }
+}
+
+#[test]
 fn the_planners_weighted_paths_keep_their_bounds() {
     // The planner's own weight, on every recorded move: within w of the
     // shortest, and the certificate it states never above the shortest.
