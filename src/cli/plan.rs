@@ -64,6 +64,11 @@ pub struct TrajectoryJson<'a> {
     /// whose constants the cell gives; left out if it gives none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub copper_j: Option<f64>,
+    /// The largest |u_i| / u_max,i over the dense check of the executed
+    /// motion (20 points per segment): at most 1 + 1e-6.
+    pub max_limit_ratio: f64,
+    /// The largest |q̇_i| / q̇_max,i over the same points.
+    pub max_velocity_ratio: f64,
     /// The configurations the spline q(s) passes through (rad): path*
     /// shortcut.
     pub waypoints: &'a [Vec<f64>],
@@ -309,6 +314,8 @@ fn trajectory_json(m: &Motion, timings: bool) -> TrajectoryJson<'_> {
         energy: t.energy,
         work_j: t.work,
         copper_j: t.copper,
+        max_limit_ratio: t.max_limit_ratio,
+        max_velocity_ratio: t.max_velocity_ratio,
         waypoints: &m.waypoints,
         verified: m.verified,
         segments: match t.criterion {
@@ -420,6 +427,11 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
         if let Some(peak) = peak_torques(t.samples) {
             let _ = writeln!(s, "  peak torque    {peak} N m");
         }
+        let _ = writeln!(
+            s,
+            "  limits         torque {:.6}, velocity {:.6} of the limits at most (dense check)",
+            t.max_limit_ratio, t.max_velocity_ratio
+        );
     }
     s
 }

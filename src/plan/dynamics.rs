@@ -198,6 +198,76 @@ impl Arm {
         m * DVector::from_column_slice(qdd) + self.coriolis(q, qd) + friction + self.gravity(q)
     }
 
+    /// Inverse dynamics in closed form, without allocating: the torques U
+    /// for (q, q', q'') written into `out`, the same eq. 55 as [`Arm::inverse`]
+    /// but with the Coriolis and centrifugal torques exact (no differences).
+    /// Each point mass m at p(q) adds m Jᵀ (p̈ + g e_z), with p̈ from the arm
+    /// plane's cylindrical coordinates (ρ, q1, z): radial ρ̈ − ρ q̇1², tangential
+    /// 2 ρ̇ q̇1 + ρ q̈1; each link inertia ½ I (φ̇² + cos²φ q̇1²) adds its
+    /// Lagrange terms; the rotors I_r q̈, friction R q̇. The dense limit check
+    /// of the trajectories calls it thousands of times per move.
+    pub fn inverse_into(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+        let n = self.joints();
+        let links = self.lengths.len();
+        debug_assert!(n <= crate::cell::MAX_JOINTS);
+        // Per link: cos φ, sin φ, φ̇, φ̈ (φ its elevation).
+        let mut cs = [(0.0, 0.0); crate::cell::MAX_JOINTS];
+        let mut rates = [(0.0, 0.0); crate::cell::MAX_JOINTS];
+        let (mut phi, mut dphi, mut ddphi) = (0.0, 0.0, 0.0);
+        for j in 0..links {
+            phi += q[j + 1];
+            dphi += qd[j + 1];
+            ddphi += qdd[j + 1];
+            let (s, c) = phi.sin_cos();
+            cs[j] = (c, s);
+            rates[j] = (dphi, ddphi);
+        }
+        let (w, dw) = (qd[0], qdd[0]);
+        for (i, o) in out.iter_mut().enumerate().take(n) {
+            *o = self.rotor[i] * qdd[i] + self.friction[i] * qd[i];
+        }
+        let point = |mass: f64, link: usize, along: f64, out: &mut [f64]| {
+            let seg = |j: usize| if j < link { self.lengths[j] } else { along };
+            let (mut rho, mut drho, mut ddrho, mut ddz) = (0.0, 0.0, 0.0, 0.0);
+            for j in 0..=link {
+                let ((c, s), (v, a)) = (cs[j], rates[j]);
+                let l = seg(j);
+                rho += l * c;
+                drho -= l * s * v;
+                ddrho += l * (-s * a - c * v * v);
+                ddz += l * (c * a - s * v * v);
+            }
+            let f_r = mass * (ddrho - rho * w * w);
+            let f_t = mass * (2.0 * drho * w + rho * dw);
+            let f_z = mass * (ddz + GRAVITY);
+            out[0] += rho * f_t;
+            // Joint k (k ≥ 1) turns links k − 1 ..= link in the arm plane.
+            let (mut dr, mut dz) = (0.0, 0.0);
+            for k in (1..=link + 1).rev() {
+                let (c, s) = cs[k - 1];
+                let l = seg(k - 1);
+                dr -= l * s;
+                dz += l * c;
+                out[k] += dr * f_r + dz * f_z;
+            }
+        };
+        for i in 0..links {
+            point(self.masses[i], i, self.com[i] * self.lengths[i], out);
+            let inertia = self.inertia[i];
+            if inertia > 0.0 {
+                let ((c, s), (v, a)) = (cs[i], rates[i]);
+                out[0] += inertia * (c * c * dw - 2.0 * c * s * v * w);
+                for o in out.iter_mut().take(i + 2).skip(1) {
+                    *o += inertia * (a + s * c * w * w);
+                }
+            }
+        }
+        if self.payload > 0.0 {
+            let last = links - 1;
+            point(self.payload, last, self.lengths[last], out);
+        }
+    }
+
     /// Forward dynamics: q'' for torques `u` at (q, q'), or `None` if M(q)
     /// is singular (an arm without mass).
     pub fn forward(&self, q: &[f64], qd: &[f64], u: &[f64]) -> Option<DVector<f64>> {
@@ -351,6 +421,47 @@ mod tests {
         let e1 = arm.energy(&q, &qd);
         // Central differences in N limit the accuracy to about 1e-6 relative.
         assert!((e1 - e0).abs() < 1e-4 * e0.abs().max(1.0), "{e0} -> {e1}");
+    }
+
+    /// The closed-form inverse dynamics agree with M, the differenced
+    /// Coriolis terms and G at random states, with friction, rotors and a
+    /// payload, for the 3-joint arm and a 4-joint one.
+    #[test]
+    fn the_closed_form_inverse_dynamics_agree_with_the_matrices() {
+        let mut x: u64 = 99;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        };
+        let mut three = two_link(1.5);
+        three.rotor = vec![0.5, 0.1, 0.05];
+        three.friction = vec![2.0, 3.0, 1.5];
+        let mut four = three.clone();
+        four.lengths.push(0.3);
+        four.masses.push(2.0);
+        four.com.push(0.3);
+        four.inertia.push(0.02);
+        four.rotor.push(0.01);
+        four.friction.push(0.5);
+        four.torque_max.push(50.0);
+        four.velocity_max.push(None);
+        four.copper.push(None);
+        for arm in [&three, &four] {
+            let n = arm.joints();
+            for _ in 0..50 {
+                let q: Vec<f64> = (0..n).map(|_| next()).collect();
+                let qd: Vec<f64> = (0..n).map(|_| next()).collect();
+                let qdd: Vec<f64> = (0..n).map(|_| next()).collect();
+                let want = arm.inverse(&q, &qd, &qdd);
+                let mut got = vec![0.0; n];
+                arm.inverse_into(&q, &qd, &qdd, &mut got);
+                for i in 0..n {
+                    assert!(close(got[i], want[i], 1e-7), "{q:?}: {got:?} vs {want}");
+                }
+            }
+        }
     }
 
     #[test]

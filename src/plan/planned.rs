@@ -247,6 +247,8 @@ struct StoredMotion {
     collision_tests: u64,
     duration: f64,
     energy: f64,
+    max_limit_ratio: f64,
+    max_velocity_ratio: f64,
     samples: Vec<trajectory::Sample>,
 }
 
@@ -513,6 +515,7 @@ impl Planner {
                         m.energy,
                         m.samples,
                         &self.dynamics(holding).copper,
+                        (m.max_limit_ratio, m.max_velocity_ratio),
                     ),
                     plan_time: started.elapsed(),
                 });
@@ -530,6 +533,8 @@ impl Planner {
                     collision_tests: motion.collision_tests,
                     duration: t.duration,
                     energy: t.energy,
+                    max_limit_ratio: t.max_limit_ratio,
+                    max_velocity_ratio: t.max_velocity_ratio,
                     samples: t.samples.clone(),
                 },
             );
@@ -559,7 +564,12 @@ impl Planner {
             // A path of one configuration: the robot is where the move goes.
             let q = self.arm.angles(&path.c_final());
             let zero = vec![0.0; q.len()];
-            let torque = arm.inverse(&q, &zero, &zero).iter().copied().collect();
+            let torque: Vec<f64> = arm.inverse(&q, &zero, &zero).iter().copied().collect();
+            // At rest, the torques that hold the arm are the whole motion.
+            let ratio = torque
+                .iter()
+                .zip(&arm.torque_max)
+                .fold(0.0f64, |r, (u, m)| r.max(u.abs() / m));
             return Ok(Motion {
                 waypoints: vec![q.clone()],
                 verified: true,
@@ -578,6 +588,7 @@ impl Planner {
                         torque,
                     }],
                     &arm.copper,
+                    (ratio, 0.0),
                 ),
                 plan_time: started.elapsed(),
             });

@@ -15,6 +15,16 @@
 //!   limits), then maximal deceleration backward from rest at the end, then
 //!   maximal acceleration forward from rest at the start, each bounded by the
 //!   one before. The torques are met at each segment's start.
+//!
+//! The motion between grid points is what is executed: x = ṡ² linear in s
+//! and s̈ constant on each segment, the last sample included in the last
+//! segment. Both criteria check it on [`DENSE`] points per segment (both
+//! ends included) with the exact inverse dynamics
+//! ([`Arm::inverse_into`]); where a torque or a joint speed exceeds its
+//! limit, the limits at the segment's grid points are tightened by the
+//! excess and the profile made again, until every dense point keeps to
+//! every limit within [`LIMIT_TOLERANCE`]. The worst ratios are the
+//! trajectory's `max_limit_ratio` and `max_velocity_ratio`.
 //! - `energy`: dynamic programming over (s, μ) (eq. 58-59) minimising
 //!   ∫ (Σ_i (u_i/u_max,i)² + w) dt, with the time weight w =
 //!   [`ENERGY_TIME_WEIGHT`] so that the optimum is finite.
@@ -29,6 +39,24 @@ pub const ENERGY_GRID: (usize, usize) = (100, 60);
 /// The time weight w of the energy criterion: a second of motion costs as
 /// much as one joint at its full torque for that second.
 pub const ENERGY_TIME_WEIGHT: f64 = 1.0;
+/// Intervals per segment of the dense limit check: each segment is checked
+/// at DENSE + 1 evenly spaced points, both ends included.
+pub const DENSE: usize = 20;
+/// The refinement stops when every torque and joint speed of the dense
+/// check is within 1 + LIMIT_TOLERANCE of its limit.
+pub const LIMIT_TOLERANCE: f64 = 1e-7;
+/// At most this many rounds of tightening; the ratios reported say what
+/// holds if they do not suffice.
+const REFINEMENTS: usize = 40;
+/// A segment of the time-optimal grid whose dense check is over a limit by
+/// more than this is halved, at most [`SPLITS`] times, before the limits
+/// are tightened: held constant on a shorter segment, s̈ follows the limits
+/// closer, and tightening costs less time.
+pub const SPLIT_OVER: f64 = 0.002;
+pub const SPLITS: usize = 3;
+/// A segment whose end's limits cut off more than this fraction of the s̈
+/// its start's allow is halved too (at most [`SPLITS`] times).
+pub const SPLIT_NARROWED: f64 = 0.1;
 
 /// q(s): a natural cubic spline per joint through the path's configurations,
 /// s the cumulative joint-space distance between them (eq. 54).
@@ -84,24 +112,26 @@ impl Spline {
 
     /// q(s), q_s(s), q_ss(s).
     pub fn eval(&self, s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let n = self.values.len();
+        let (mut q, mut qs, mut qss) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        self.eval_into(s, &mut q, &mut qs, &mut qss);
+        (q, qs, qss)
+    }
+
+    /// q(s), q_s(s), q_ss(s) written into the slices (one entry per joint).
+    pub fn eval_into(&self, s: f64, q: &mut [f64], qs: &mut [f64], qss: &mut [f64]) {
         let s = s.clamp(0.0, self.length());
         let k = self.interval(s);
         let (x0, x1) = (self.knots[k], self.knots[k + 1]);
         let h = x1 - x0;
         let (a, b) = ((x1 - s) / h, (s - x0) / h);
-        let mut q = Vec::with_capacity(self.values.len());
-        let mut qs = Vec::with_capacity(self.values.len());
-        let mut qss = Vec::with_capacity(self.values.len());
-        for (v, m) in self.values.iter().zip(&self.second) {
+        for (j, (v, m)) in self.values.iter().zip(&self.second).enumerate() {
             let (y0, y1, m0, m1) = (v[k], v[k + 1], m[k], m[k + 1]);
-            q.push(a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0);
-            qs.push(
-                (y1 - y0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0
-                    + (3.0 * b * b - 1.0) / 6.0 * h * m1,
-            );
-            qss.push(a * m0 + b * m1);
+            q[j] = a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
+            qs[j] = (y1 - y0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0
+                + (3.0 * b * b - 1.0) / 6.0 * h * m1;
+            qss[j] = a * m0 + b * m1;
         }
-        (q, qs, qss)
     }
 }
 
@@ -186,18 +216,26 @@ pub struct Trajectory {
     /// ∫ Σ_i R_i (u_i / k_t,i)² dt (J): the motors' copper losses, over the
     /// joints whose motor constants the cell gives; `None` if it gives none.
     pub copper: Option<f64>,
+    /// The largest |u_i| / u_max,i over the dense check of the executed
+    /// motion ([`DENSE`] points per segment, exact inverse dynamics).
+    pub max_limit_ratio: f64,
+    /// The largest |q̇_i| / q̇_max,i over the same points (0 where no joint
+    /// has a velocity limit).
+    pub max_velocity_ratio: f64,
     pub samples: Vec<Sample>,
 }
 
 impl Trajectory {
     /// The trajectory through `samples`, its work and copper losses computed
-    /// from them; `copper` is R / k_t² per joint ([`Arm::copper`]).
+    /// from them; `copper` is R / k_t² per joint ([`Arm::copper`]), `ratios`
+    /// the dense check's (torque, velocity) ratios.
     pub fn new(
         criterion: Criterion,
         duration: f64,
         energy: f64,
         samples: Vec<Sample>,
         copper: &[Option<f64>],
+        ratios: (f64, f64),
     ) -> Self {
         Trajectory {
             criterion,
@@ -205,6 +243,8 @@ impl Trajectory {
             energy,
             work: work(&samples),
             copper: copper_losses(&samples, copper),
+            max_limit_ratio: ratios.0,
+            max_velocity_ratio: ratios.1,
             samples,
         }
     }
@@ -252,64 +292,225 @@ fn integral(samples: &[Sample], power: impl Fn(&Sample) -> f64) -> f64 {
         .fold(0.0, |total, step| total + step)
 }
 
+/// The phase-plane coefficients of eq. 56 at s.
+fn point(arm: &Arm, spline: &Spline, s: f64) -> Point {
+    let (q, qs, qss) = spline.eval(s);
+    let m = arm.mass_matrix(&q);
+    let a: Vec<f64> = (&m * nalgebra::DVector::from_column_slice(&qs))
+        .iter()
+        .copied()
+        .collect();
+    let mq = &m * nalgebra::DVector::from_column_slice(&qss);
+    let c = arm.coriolis(&q, &qs);
+    let b: Vec<f64> = (0..qs.len()).map(|i| mq[i] + c[i]).collect();
+    let r: Vec<f64> = qs.iter().zip(&arm.friction).map(|(v, f)| v * f).collect();
+    let g: Vec<f64> = arm.gravity(&q).iter().copied().collect();
+    let mut x_velocity = f64::INFINITY;
+    for (v, limit) in qs.iter().zip(&arm.velocity_max) {
+        if let Some(limit) = limit
+            && v.abs() > 1e-12
+        {
+            x_velocity = x_velocity.min((limit / v).powi(2));
+        }
+    }
+    Point {
+        a,
+        b,
+        r,
+        g,
+        x_velocity,
+    }
+}
+
+/// q, q_s, q_ss at DENSE + 1 evenly spaced points of [a, b], both ends
+/// included.
+fn dense_points(arm: &Arm, spline: &Spline, a: f64, b: f64) -> Vec<f64> {
+    let n = arm.joints();
+    let mut out = vec![0.0; (DENSE + 1) * 3 * n];
+    for (j, chunk) in out.chunks_exact_mut(3 * n).enumerate() {
+        let (q, rest) = chunk.split_at_mut(n);
+        let (qs, qss) = rest.split_at_mut(n);
+        let at = if j == DENSE {
+            b
+        } else {
+            a + (b - a) * j as f64 / DENSE as f64
+        };
+        spline.eval_into(at, q, qs, qss);
+    }
+    out
+}
+
 struct Plane<'a> {
     arm: &'a Arm,
     spline: &'a Spline,
+    /// The grid's s values: evenly spaced, then halved where the dense
+    /// check asks for it ([`SPLIT_OVER`]).
+    s: Vec<f64>,
+    /// The length of the even grid's segments.
     ds: f64,
     points: Vec<Point>,
+    /// Per grid point, the fraction of the torque limits its bounds use
+    /// (1 until the dense check tightens it).
+    scale: Vec<f64>,
+    /// Per grid point, the fraction of the velocity limit's x it allows.
+    x_scale: Vec<f64>,
+    /// Per segment, q, q_s, q_ss at its DENSE + 1 points, `n` values each,
+    /// joint by joint.
+    dense: Vec<Vec<f64>>,
+}
+
+/// The state of a time-optimal pass, kept so that the next one, after a
+/// few points were tightened, recomputes only what they change.
+struct TimePass {
+    mvc: Vec<f64>,
+    back: Vec<f64>,
+    x: Vec<f64>,
+    /// Per segment, the fraction of the s̈ its start's limits allow that
+    /// its end's cut off at the profile's x: where it is large, s̈ held
+    /// constant is far from what the limits allow along the segment.
+    narrowed: Vec<f64>,
+}
+
+/// The dense check of one segment: the worst torque and velocity ratios,
+/// and whether the worst torque lies in the segment's second half.
+#[derive(Clone, Copy, Debug)]
+struct SegmentCheck {
+    torque: f64,
+    velocity: f64,
+    late: bool,
 }
 
 impl<'a> Plane<'a> {
     fn new(arm: &'a Arm, spline: &'a Spline, segments: usize) -> Plane<'a> {
         let ds = spline.length() / segments as f64;
-        let points = (0..=segments)
-            .map(|k| {
-                let (q, qs, qss) = spline.eval(k as f64 * ds);
-                let m = arm.mass_matrix(&q);
-                let a: Vec<f64> = (&m * nalgebra::DVector::from_column_slice(&qs))
-                    .iter()
-                    .copied()
-                    .collect();
-                let mq = &m * nalgebra::DVector::from_column_slice(&qss);
-                let c = arm.coriolis(&q, &qs);
-                let b: Vec<f64> = (0..qs.len()).map(|i| mq[i] + c[i]).collect();
-                let r: Vec<f64> = qs.iter().zip(&arm.friction).map(|(v, f)| v * f).collect();
-                let g: Vec<f64> = arm.gravity(&q).iter().copied().collect();
-                let mut x_velocity = f64::INFINITY;
-                for (v, limit) in qs.iter().zip(&arm.velocity_max) {
-                    if let Some(limit) = limit
-                        && v.abs() > 1e-12
-                    {
-                        x_velocity = x_velocity.min((limit / v).powi(2));
-                    }
-                }
-                Point {
-                    a,
-                    b,
-                    r,
-                    g,
-                    x_velocity,
-                }
-            })
+        let s: Vec<f64> = (0..=segments).map(|k| k as f64 * ds).collect();
+        let points = s.iter().map(|&at| point(arm, spline, at)).collect();
+        let dense = s
+            .windows(2)
+            .map(|w| dense_points(arm, spline, w[0], w[1]))
             .collect();
         Plane {
             arm,
             spline,
+            s,
             ds,
             points,
+            scale: vec![1.0; segments + 1],
+            x_scale: vec![1.0; segments + 1],
+            dense,
         }
+    }
+
+    /// Halves segment k: a grid point at its middle, its limits the cell's.
+    fn split(&mut self, k: usize) {
+        let (a, b) = (self.s[k], self.s[k + 1]);
+        let mid = 0.5 * (a + b);
+        self.s.insert(k + 1, mid);
+        self.points.insert(k + 1, point(self.arm, self.spline, mid));
+        self.scale.insert(k + 1, 1.0);
+        self.x_scale.insert(k + 1, 1.0);
+        self.dense[k] = dense_points(self.arm, self.spline, a, mid);
+        self.dense
+            .insert(k + 1, dense_points(self.arm, self.spline, mid, b));
+    }
+
+    /// The dense check of segment k with x = x0 at its start and x1 at its
+    /// end: the torques by the exact inverse dynamics and the joint speeds
+    /// at its DENSE + 1 points, against the limits (unscaled).
+    fn check_segment(&self, k: usize, x0: f64, x1: f64, buf: &mut [Vec<f64>; 3]) -> SegmentCheck {
+        let n = self.arm.joints();
+        let sdd = (x1 - x0) / (2.0 * (self.s[k + 1] - self.s[k]));
+        let dense = &self.dense[k];
+        let mut worst = SegmentCheck {
+            torque: 0.0,
+            velocity: 0.0,
+            late: false,
+        };
+        let [qd, qdd, u] = buf;
+        for j in 0..=DENSE {
+            let d = j * 3 * n;
+            let (q, qs, qss) = (
+                &dense[d..d + n],
+                &dense[d + n..d + 2 * n],
+                &dense[d + 2 * n..d + 3 * n],
+            );
+            let x = (x0 + (x1 - x0) * j as f64 / DENSE as f64).max(0.0);
+            let mu = x.sqrt();
+            for i in 0..n {
+                qd[i] = qs[i] * mu;
+                qdd[i] = qs[i] * sdd + qss[i] * x;
+            }
+            self.arm.inverse_into(q, qd, qdd, u);
+            for i in 0..n {
+                let r = u[i].abs() / self.arm.torque_max[i];
+                if r > worst.torque {
+                    worst.torque = r;
+                    worst.late = 2 * j > DENSE;
+                }
+                if let Some(v) = self.arm.velocity_max[i] {
+                    worst.velocity = worst.velocity.max(qd[i].abs() / v);
+                }
+            }
+        }
+        worst
+    }
+
+    /// The dense check of every segment of the profile x; segments whose
+    /// ends are as in `prev` keep its result.
+    fn check(&self, x: &[f64], prev: Option<(&[f64], &[SegmentCheck])>) -> Vec<SegmentCheck> {
+        let n = self.arm.joints();
+        let mut buf = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        (0..x.len() - 1)
+            .map(|k| match prev {
+                Some((px, pc)) if px[k] == x[k] && px[k + 1] == x[k + 1] => pc[k],
+                _ => self.check_segment(k, x[k], x[k + 1], &mut buf),
+            })
+            .collect()
+    }
+
+    /// Tightens the limits at the grid points of the segments `checks`
+    /// finds over a limit by the excess (a torque over at the segment's end
+    /// tightens its end too; a speed, both ends), marking them in `changed`.
+    /// Whether any was tightened and every tightened limit stays above a
+    /// quarter of the cell's (below, refining cannot help: the grid is too
+    /// coarse for the path).
+    fn tighten(&mut self, checks: &[SegmentCheck], changed: &mut [bool]) -> bool {
+        changed.fill(false);
+        let over = 1.0 + LIMIT_TOLERANCE;
+        let mut any = false;
+        for (k, c) in checks.iter().enumerate() {
+            if c.torque > over {
+                let f = 1.0 / (c.torque * over);
+                self.scale[k] *= f;
+                changed[k] = true;
+                if c.late {
+                    self.scale[k + 1] *= f;
+                    changed[k + 1] = true;
+                }
+                any = true;
+            }
+            if c.velocity > over {
+                let f = 1.0 / (c.velocity * over).powi(2);
+                self.x_scale[k] *= f;
+                self.x_scale[k + 1] *= f;
+                changed[k] = true;
+                changed[k + 1] = true;
+                any = true;
+            }
+        }
+        any && self.scale.iter().chain(&self.x_scale).all(|&f| f > 0.25)
     }
 
     /// The admissible s̈ at grid point k and x, or `None` if there is none;
     /// the joint that cannot be satisfied, if one alone cannot.
     fn bounds(&self, k: usize, x: f64) -> Result<(f64, f64), Option<usize>> {
         let p = &self.points[k];
-        if x > p.x_velocity * (1.0 + 1e-9) {
+        if x > p.x_velocity * self.x_scale[k] * (1.0 + 1e-9) {
             return Err(None);
         }
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for i in 0..p.a.len() {
-            let u = self.arm.torque_max[i];
+            let u = self.arm.torque_max[i] * self.scale[k];
             let rest = p.b[i] * x + p.r[i] * x.max(0.0).sqrt() + p.g[i];
             let a = p.a[i];
             if a.abs() < 1e-9 {
@@ -354,7 +555,7 @@ impl<'a> Plane<'a> {
                 })
                 .unwrap_or(0)
         });
-        let s = k as f64 * self.ds;
+        let s = self.s[k];
         Infeasible {
             joint,
             s,
@@ -364,35 +565,80 @@ impl<'a> Plane<'a> {
         }
     }
 
-    /// The maximum velocity curve: the largest x at each point.
-    fn mvc(&self) -> Result<Vec<f64>, Infeasible> {
+    /// The maximum velocity curve's x at point k.
+    fn mvc_at(&self, k: usize) -> Result<f64, Infeasible> {
         // Above any speed the arm can reach in reality: 100 rad/s along s.
         let cap: f64 = 1e4;
-        (0..self.points.len())
-            .map(|k| {
-                if let Err(joint) = self.bounds(k, 0.0) {
-                    return Err(self.infeasible(k, joint));
-                }
-                let cap = cap.min(self.points[k].x_velocity);
-                self.largest(cap, |x| self.bounds(k, x).is_ok())
-                    .ok_or_else(|| self.infeasible(k, None))
-            })
-            .collect()
+        if let Err(joint) = self.bounds(k, 0.0) {
+            return Err(self.infeasible(k, joint));
+        }
+        let cap = cap.min(self.points[k].x_velocity * self.x_scale[k]);
+        self.largest(cap, |x| self.bounds(k, x).is_ok())
+            .ok_or_else(|| self.infeasible(k, None))
     }
 
-    /// Time-optimal x at every grid point.
-    fn time_optimal(&self) -> Result<Vec<f64>, Infeasible> {
-        let mvc = self.mvc()?;
+    /// The maximum velocity curve: the largest x at each point.
+    fn mvc(&self) -> Result<Vec<f64>, Infeasible> {
+        (0..self.points.len()).map(|k| self.mvc_at(k)).collect()
+    }
+
+    /// Time-optimal x at every grid point, collocated: the limits (as
+    /// scaled) met at the grid points. With `prev`, the pass before the
+    /// points `changed` were tightened: what they cannot change is kept.
+    ///
+    /// With `ends`, each segment's s̈ also meets the limits at the
+    /// segment's end, where x has changed by 2 Δs s̈ ([`Plane::end_bounds`]):
+    /// what is left between the ends is of second order in Δs.
+    fn time_pass(
+        &self,
+        prev: Option<&TimePass>,
+        changed: &[bool],
+        ends: bool,
+    ) -> Result<TimePass, Infeasible> {
         let last = self.points.len() - 1;
-        let two_ds = 2.0 * self.ds;
+        let kept = |k: usize| prev.filter(|_| !changed[k]);
+        // Segment k's bounds also depend on point k + 1 with `ends`.
+        let kept_segment = |k: usize| prev.filter(|_| !(changed[k] || ends && changed[k + 1]));
+        // The bounds of segment k at x, its end's limits included with `ends`
+        // (x' the end's x the s̈ chosen gives, for its friction).
+        let segment = |k: usize, x: f64, lo: f64, hi: f64, toward_lo: bool| -> Option<(f64, f64)> {
+            if !ends {
+                return Some((lo, hi));
+            }
+            let two_ds = 2.0 * (self.s[k + 1] - self.s[k]);
+            let (mut l, mut h) = (lo, hi);
+            for _ in 0..3 {
+                let x_end = (x + two_ds * if toward_lo { l } else { h }).max(0.0);
+                let (el, eh) = self.end_bounds(k, x, x_end)?;
+                l = lo.max(el);
+                h = hi.min(eh);
+            }
+            Some((l, h))
+        };
+        let mvc = (0..=last)
+            .map(|k| match kept(k) {
+                Some(p) => Ok(p.mvc[k]),
+                None => self.mvc_at(k),
+            })
+            .collect::<Result<Vec<f64>, Infeasible>>()?;
         // Backward: the fastest x from which the rest of the path can stop.
         let mut back = vec![0.0; last + 1];
         for k in (0..last).rev() {
+            let two_ds = 2.0 * (self.s[k + 1] - self.s[k]);
             let next = back[k + 1];
+            if let Some(p) = kept_segment(k).filter(|p| p.back[k + 1] == next) {
+                back[k] = p.back[k];
+                continue;
+            }
             let fits = |x: f64| match self.bounds(k, x) {
-                Ok((lo, hi)) => {
-                    x + two_ds * lo <= next * (1.0 + 1e-12) + 1e-15 && x + two_ds * hi >= 0.0
-                }
+                Ok((lo, hi)) => match segment(k, x, lo, hi, true) {
+                    Some((lo, hi)) => {
+                        lo <= hi
+                            && x + two_ds * lo <= next * (1.0 + 1e-12) + 1e-15
+                            && x + two_ds * hi >= 0.0
+                    }
+                    None => false,
+                },
                 Err(_) => false,
             };
             back[k] = self
@@ -401,8 +647,24 @@ impl<'a> Plane<'a> {
         }
         // Forward: accelerate as hard as allowed, below the backward curve.
         let mut x = vec![0.0; last + 1];
+        let mut narrowed = vec![0.0; last];
         for k in 0..last {
+            if let Some(p) =
+                kept_segment(k).filter(|p| p.x[k] == x[k] && p.back[k + 1] == back[k + 1])
+            {
+                x[k + 1] = p.x[k + 1];
+                narrowed[k] = p.narrowed[k];
+                continue;
+            }
+            let two_ds = 2.0 * (self.s[k + 1] - self.s[k]);
             let (lo, hi) = self.bounds(k, x[k]).map_err(|j| self.infeasible(k, j))?;
+            // Where the end's limits leave no s̈ (rounding, or the grid),
+            // the start's: the dense check finds what that costs.
+            let (l, h) = segment(k, x[k], lo, hi, false)
+                .filter(|(l, h)| l <= h)
+                .unwrap_or((lo, hi));
+            narrowed[k] = ((hi - h) + (l - lo)) / (hi - lo).max(1e-12);
+            let (lo, hi) = (l, h);
             let next = (x[k] + two_ds * hi).min(back[k + 1]);
             // Held on the backward curve where rounding (or the grid) puts
             // even the hardest deceleration a hair above it: above it lies
@@ -410,21 +672,89 @@ impl<'a> Plane<'a> {
             x[k + 1] = next.max((x[k] + two_ds * lo).max(0.0)).min(back[k + 1]);
         }
         x[last] = 0.0;
-        Ok(x)
+        Ok(TimePass {
+            mvc,
+            back,
+            x,
+            narrowed,
+        })
+    }
+
+    /// The s̈ that keep segment k within the (scaled) limits at its end,
+    /// from x at its start: there x' = x + 2 Δs s̈, so each torque is
+    /// (a + 2 Δs b) s̈ + b x + r √x' + g with the end's coefficients, the
+    /// friction's √x' taken at `x_end`. `None` if a joint whose torque does
+    /// not depend on s̈ is over its limit.
+    fn end_bounds(&self, k: usize, x: f64, x_end: f64) -> Option<(f64, f64)> {
+        let p = &self.points[k + 1];
+        let two_ds = 2.0 * (self.s[k + 1] - self.s[k]);
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in 0..p.a.len() {
+            let u = self.arm.torque_max[i] * self.scale[k + 1];
+            let rest = p.b[i] * x + p.r[i] * x_end.sqrt() + p.g[i];
+            let a = p.a[i] + two_ds * p.b[i];
+            if a.abs() < 1e-9 {
+                if rest.abs() > u {
+                    return None;
+                }
+                continue;
+            }
+            let (l, h) = ((-u - rest) / a, (u - rest) / a);
+            let (l, h) = if a > 0.0 { (l, h) } else { (h, l) };
+            lo = lo.max(l);
+            hi = hi.min(h);
+        }
+        Some((lo, hi))
+    }
+
+    /// Time-optimal x at every grid point, refined until the dense check
+    /// holds; with the check's worst (torque, velocity) ratios.
+    fn time_optimal(&mut self) -> Result<(Vec<f64>, (f64, f64)), Infeasible> {
+        let mut pass = self.time_pass(None, &vec![false; self.points.len()], true)?;
+        let mut checks = self.check(&pass.x, None);
+        // First halve the segments far over a limit, so that the motion
+        // follows the limits closely there, then tighten.
+        for _ in 0..SPLITS {
+            let over: Vec<usize> = (0..checks.len())
+                .filter(|&k| {
+                    (checks[k].torque.max(checks[k].velocity) > 1.0 + SPLIT_OVER
+                        || pass.narrowed[k] > SPLIT_NARROWED)
+                        && self.s[k + 1] - self.s[k] > self.ds / 2f64.powi(SPLITS as i32) * 1.5
+                })
+                .collect();
+            if over.is_empty() {
+                break;
+            }
+            for &k in over.iter().rev() {
+                self.split(k);
+            }
+            pass = self.time_pass(None, &vec![false; self.points.len()], true)?;
+            checks = self.check(&pass.x, None);
+        }
+        let mut changed = vec![false; self.points.len()];
+        for _ in 0..REFINEMENTS {
+            if !self.tighten(&checks, &mut changed) {
+                break;
+            }
+            let next = self.time_pass(Some(&pass), &changed, true)?;
+            checks = self.check(&next.x, Some((&pass.x, &checks)));
+            pass = next;
+        }
+        Ok((pass.x, worst(&checks)))
     }
 
     /// The effort rate Σ (u_i / u_max,i)² and feasibility at point k with
     /// x and s̈.
     fn effort(&self, k: usize, x: f64, sdd: f64) -> Option<f64> {
         let p = &self.points[k];
-        if x > p.x_velocity * (1.0 + 1e-9) {
+        if x > p.x_velocity * self.x_scale[k] * (1.0 + 1e-9) {
             return None;
         }
         let mut e = 0.0;
         for i in 0..p.a.len() {
             let u = p.a[i] * sdd + p.b[i] * x + p.r[i] * x.max(0.0).sqrt() + p.g[i];
             let limit = self.arm.torque_max[i];
-            if u.abs() > limit * (1.0 + 1e-9) {
+            if u.abs() > limit * self.scale[k] * (1.0 + 1e-9) {
                 return None;
             }
             e += (u / limit).powi(2);
@@ -432,8 +762,36 @@ impl<'a> Plane<'a> {
         Some(e)
     }
 
-    /// Energy-optimal x at every grid point: dynamic programming over μ.
-    fn energy_optimal(&self, levels: usize) -> Result<Vec<f64>, Infeasible> {
+    /// Energy-optimal x at every grid point, refined until the dense check
+    /// holds (the dynamic programme made again after each tightening); with
+    /// the check's worst ratios. Where the grid is too coarse for the
+    /// energy optimum, the time-optimal motion is the one that exists.
+    fn energy_optimal(&mut self, levels: usize) -> Result<(Vec<f64>, (f64, f64)), Infeasible> {
+        let Some(mut x) = self.energy_pass(levels)? else {
+            return self.time_optimal();
+        };
+        let mut checks = self.check(&x, None);
+        let mut changed = vec![false; self.points.len()];
+        for _ in 0..REFINEMENTS {
+            if !self.tighten(&checks, &mut changed) {
+                break;
+            }
+            match self.energy_pass(levels)? {
+                Some(next) => {
+                    checks = self.check(&next, Some((&x, &checks)));
+                    x = next;
+                }
+                // Tightened until the grid cannot follow the path: the
+                // time optimum under the limits as tightened.
+                None => return self.time_optimal(),
+            }
+        }
+        Ok((x, worst(&checks)))
+    }
+
+    /// Energy-optimal x at every grid point: dynamic programming over μ;
+    /// `None` if no motion on the grid keeps to the limits.
+    fn energy_pass(&self, levels: usize) -> Result<Option<Vec<f64>>, Infeasible> {
         let mvc = self.mvc()?;
         let last = self.points.len() - 1;
         let top = mvc.iter().fold(0.0f64, |m, &x| m.max(x)).sqrt();
@@ -455,8 +813,9 @@ impl<'a> Plane<'a> {
                     if !rest.is_finite() || ma + mb <= 0.0 {
                         continue;
                     }
-                    let dt = 2.0 * self.ds / (ma + mb);
-                    let sdd = (mb * mb - ma * ma) / (2.0 * self.ds);
+                    let ds = self.s[k + 1] - self.s[k];
+                    let dt = 2.0 * ds / (ma + mb);
+                    let sdd = (mb * mb - ma * ma) / (2.0 * ds);
                     let Some(e) = self.effort(k, ma * ma, sdd) else {
                         continue;
                     };
@@ -471,7 +830,7 @@ impl<'a> Plane<'a> {
         if !cost[0][0].is_finite() {
             // The grid is too coarse to follow the path: the time-optimal
             // motion is the one that exists.
-            return self.time_optimal();
+            return Ok(None);
         }
         let mut x = vec![0.0; last + 1];
         let mut l = 0;
@@ -479,21 +838,20 @@ impl<'a> Plane<'a> {
             l = choice[k][l];
             x[k + 1] = mu[l] * mu[l];
         }
-        Ok(x)
+        Ok(Some(x))
     }
 
-    /// The trajectory through the grid's x values.
-    fn trajectory(&self, x: &[f64], criterion: Criterion) -> Trajectory {
+    /// The trajectory through the grid's x values, whose dense check found
+    /// `ratios`.
+    fn trajectory(&self, x: &[f64], criterion: Criterion, ratios: (f64, f64)) -> Trajectory {
         let mut t = 0.0;
         let mut energy = 0.0;
         let mut samples = Vec::with_capacity(x.len());
         for k in 0..x.len() {
-            let sdd = if k + 1 < x.len() {
-                (x[k + 1] - x[k]) / (2.0 * self.ds)
-            } else {
-                (x[k] - x[k - 1]) / (2.0 * self.ds)
-            };
-            let s = k as f64 * self.ds;
+            // The last sample ends the last segment, with its s̈.
+            let seg = k.min(x.len() - 2);
+            let sdd = (x[seg + 1] - x[seg]) / (2.0 * (self.s[seg + 1] - self.s[seg]));
+            let s = self.s[k];
             let (q, qs, qss) = self.spline.eval(s);
             let mu = x[k].max(0.0).sqrt();
             let qd: Vec<f64> = qs.iter().map(|v| v * mu).collect();
@@ -511,7 +869,7 @@ impl<'a> Plane<'a> {
                 .collect();
             // The effort of the segment that starts here, if one does.
             let step = x.get(k + 1).map(|next| {
-                let dt = 2.0 * self.ds / (mu + next.max(0.0).sqrt());
+                let dt = 2.0 * (self.s[k + 1] - s) / (mu + next.max(0.0).sqrt());
                 let e: f64 = torque
                     .iter()
                     .zip(&self.arm.torque_max)
@@ -533,8 +891,15 @@ impl<'a> Plane<'a> {
                 t += dt;
             }
         }
-        Trajectory::new(criterion, t, energy, samples, &self.arm.copper)
+        Trajectory::new(criterion, t, energy, samples, &self.arm.copper, ratios)
     }
+}
+
+/// The worst (torque, velocity) ratios of a dense check.
+fn worst(checks: &[SegmentCheck]) -> (f64, f64) {
+    checks.iter().fold((0.0f64, 0.0f64), |(t, v), c| {
+        (t.max(c.torque), v.max(c.velocity))
+    })
 }
 
 /// The maximum-velocity curve of `arm` along `spline` on a grid of
@@ -551,7 +916,7 @@ pub fn max_velocity_curve(
     let x = plane.mvc()?;
     Ok(x.iter()
         .enumerate()
-        .map(|(k, x)| (k as f64 * plane.ds, x.max(0.0).sqrt()))
+        .map(|(k, x)| (plane.s[k], x.max(0.0).sqrt()))
         .collect())
 }
 
@@ -564,11 +929,28 @@ pub fn optimal(arm: &Arm, spline: &Spline, criterion: Criterion) -> Result<Traje
     }
 }
 
-/// The time-optimal motion on a grid of `segments` segments of s.
+/// The time-optimal motion on a grid of `segments` segments of s, refined
+/// until the executed motion keeps to the limits at every dense point.
 pub fn time_optimal(arm: &Arm, spline: &Spline, segments: usize) -> Result<Trajectory, Infeasible> {
+    let mut plane = Plane::new(arm, spline, segments.max(2));
+    let (x, ratios) = plane.time_optimal()?;
+    Ok(plane.trajectory(&x, Criterion::Time, ratios))
+}
+
+/// The time-optimal motion collocated on a grid of `segments` segments,
+/// unrefined: the limits met at the grid points only, as TOPP-RA and the
+/// phase-plane method do. On a fine grid (40,000 segments) it is the
+/// brute-force reference the refined motion's duration is measured
+/// against; its ratios are its own dense check's.
+pub fn time_collocated(
+    arm: &Arm,
+    spline: &Spline,
+    segments: usize,
+) -> Result<Trajectory, Infeasible> {
     let plane = Plane::new(arm, spline, segments.max(2));
-    let x = plane.time_optimal()?;
-    Ok(plane.trajectory(&x, Criterion::Time))
+    let pass = plane.time_pass(None, &vec![false; segments.max(2) + 1], false)?;
+    let ratios = worst(&plane.check(&pass.x, None));
+    Ok(plane.trajectory(&pass.x, Criterion::Time, ratios))
 }
 
 /// The energy-optimal motion on a grid of `segments` × `levels`.
@@ -578,9 +960,9 @@ pub fn energy_optimal(
     segments: usize,
     levels: usize,
 ) -> Result<Trajectory, Infeasible> {
-    let plane = Plane::new(arm, spline, segments.max(2));
-    let x = plane.energy_optimal(levels.max(2))?;
-    Ok(plane.trajectory(&x, Criterion::Energy))
+    let mut plane = Plane::new(arm, spline, segments.max(2));
+    let (x, ratios) = plane.energy_optimal(levels.max(2))?;
+    Ok(plane.trajectory(&x, Criterion::Energy, ratios))
 }
 
 #[cfg(test)]
@@ -635,8 +1017,26 @@ mod tests {
         let sp = Spline::through(&[vec![0.0, q2, q3], vec![theta, q2, q3]]).expect("a path");
         let inertia = a.mass_matrix(&[0.0, q2, q3])[(0, 0)];
         let want = 2.0 * (theta * inertia / a.torque_max[0]).sqrt();
-        let got = time_optimal(&a, &sp, TIME_GRID).expect("feasible").duration;
-        assert!((got - want).abs() / want < 0.005, "{got} vs {want}");
+        let t = time_optimal(&a, &sp, TIME_GRID).expect("feasible");
+        assert!(
+            (t.duration - want).abs() / want < 0.005,
+            "{} vs {want}",
+            t.duration
+        );
+        // M is constant and nothing else moves: s̈ constant on a segment is
+        // exact, no refining is needed, and the torque sits at its limit.
+        assert!(
+            (t.max_limit_ratio - 1.0).abs() < 1e-6,
+            "{}",
+            t.max_limit_ratio
+        );
+        let brute = time_collocated(&a, &sp, 40_000).expect("feasible").duration;
+        assert!((brute - want).abs() / want < 1e-4, "{brute} vs {want}");
+        assert!(
+            (t.duration - brute).abs() / brute < 1e-3,
+            "{} vs {brute}",
+            t.duration
+        );
     }
 
     /// The same swing's work: the base's torque is ±u_max over the whole
@@ -735,19 +1135,113 @@ mod tests {
         assert!((coarse - fine).abs() / fine < 0.005, "{coarse} vs {fine}");
     }
 
-    #[test]
-    fn the_trajectory_keeps_to_the_torque_limits() {
-        let a = arm();
-        let t = time_optimal(&a, &example_path(), TIME_GRID).expect("feasible");
-        // The torques are met exactly at each segment's start; re-evaluated
-        // by the inverse dynamics they stay within 2% of the limits.
-        for s in &t.samples {
-            for (u, m) in s.torque.iter().zip(&a.torque_max) {
-                assert!(u.abs() <= 1.02 * m, "{u} against {m} at s = {}", s.s);
+    /// The motion the samples define, resampled at `per` points a segment:
+    /// x = ṡ² linear in s and s̈ constant between two samples, the last
+    /// sample the end of the last segment; its worst torque and speed
+    /// ratios by the differenced inverse dynamics ([`Arm::inverse`]), not
+    /// the closed form the planner checks with.
+    fn resampled_ratios(a: &Arm, sp: &Spline, t: &Trajectory, per: usize) -> (f64, f64) {
+        let (mut torque, mut speed) = (0.0f64, 0.0f64);
+        for w in t.samples.windows(2) {
+            let (x0, x1) = (w[0].sdot.powi(2), w[1].sdot.powi(2));
+            let ds = w[1].s - w[0].s;
+            let sdd = (x1 - x0) / (2.0 * ds);
+            for j in 0..=per {
+                let f = j as f64 / per as f64;
+                let x = x0 + (x1 - x0) * f;
+                let (q, qs, qss) = sp.eval(w[0].s + ds * f);
+                let qd: Vec<f64> = qs.iter().map(|v| v * x.sqrt()).collect();
+                let qdd: Vec<f64> = qs.iter().zip(&qss).map(|(v, c)| v * sdd + c * x).collect();
+                let u = a.inverse(&q, &qd, &qdd);
+                for i in 0..a.joints() {
+                    torque = torque.max(u[i].abs() / a.torque_max[i]);
+                    if let Some(v) = a.velocity_max[i] {
+                        speed = speed.max(qd[i].abs() / v);
+                    }
+                }
             }
         }
+        (torque, speed)
+    }
+
+    #[test]
+    fn the_trajectory_keeps_to_the_limits_between_the_grid_points() {
+        let (a, sp) = (arm(), example_path());
+        let t = time_optimal(&a, &sp, TIME_GRID).expect("feasible");
+        let (torque, speed) = resampled_ratios(&a, &sp, &t, 25);
+        assert!(
+            torque <= 1.0 + 1e-6 && speed <= 1.0 + 1e-6,
+            "{torque} {speed}"
+        );
+        // The reported ratios are the dense check's, and a limit binds.
+        assert!(
+            (t.max_limit_ratio - torque).abs() < 1e-6,
+            "{}",
+            t.max_limit_ratio
+        );
+        assert!(t.max_limit_ratio > 0.999, "{}", t.max_limit_ratio);
         assert!(t.samples.first().is_some_and(|s| s.sdot == 0.0));
         assert!(t.samples.last().is_some_and(|s| s.sdot == 0.0));
+    }
+
+    /// A sharp corner of the path at full torque: the base swings, then the
+    /// elbow, the spline turning within a few segments. Collocated at the
+    /// grid points, the executed motion exceeds a limit between them; the
+    /// refined one keeps to every limit within 1e-6, and costs little time.
+    #[test]
+    fn a_sharp_corner_near_the_torque_limit_keeps_to_it_between_the_grid_points() {
+        let mut a = arm();
+        a.velocity_max = vec![None; 3];
+        let sp = Spline::through(&[
+            vec![0.0, 0.3, -0.6],
+            vec![1.2, 0.3, -0.6],
+            vec![1.25, 0.3, 0.6],
+        ])
+        .expect("a path");
+        let old = time_collocated(&a, &sp, TIME_GRID).expect("feasible");
+        let (over, _) = resampled_ratios(&a, &sp, &old, 20);
+        assert!(over > 1.01, "the collocated motion keeps to it: {over}");
+        let t = time_optimal(&a, &sp, TIME_GRID).expect("feasible");
+        let (torque, _) = resampled_ratios(&a, &sp, &t, 40);
+        assert!(torque <= 1.0 + 1e-6, "{torque}");
+        assert!(t.max_limit_ratio <= 1.0 + 1e-6, "{}", t.max_limit_ratio);
+        assert!(
+            t.duration >= old.duration,
+            "{} vs {}",
+            t.duration,
+            old.duration
+        );
+        assert!(
+            t.duration < 1.01 * old.duration,
+            "{} vs {}",
+            t.duration,
+            old.duration
+        );
+    }
+
+    /// Against the brute force, the limits met at 40,001 grid points (where
+    /// what s̈ held constant between them adds is 100 times smaller): the
+    /// refined duration on 400 segments is within 0.1 %, on the example
+    /// path and on the sharp corner.
+    #[test]
+    fn the_refined_duration_is_the_brute_force_one_within_a_thousandth() {
+        let mut a = arm();
+        a.velocity_max = vec![None; 3];
+        let corner = Spline::through(&[
+            vec![0.0, 0.3, -0.6],
+            vec![1.2, 0.3, -0.6],
+            vec![1.25, 0.3, 0.6],
+        ])
+        .expect("a path");
+        for (arm, sp) in [(arm(), example_path()), (a, corner)] {
+            let got = time_optimal(&arm, &sp, TIME_GRID)
+                .expect("feasible")
+                .duration;
+            let brute = time_collocated(&arm, &sp, 40_000)
+                .expect("feasible")
+                .duration;
+            assert!((got - brute).abs() / brute < 1e-3, "{got} vs {brute}");
+        }
     }
 
     /// The time-optimal profile stays under the maximum-velocity curve at
@@ -757,11 +1251,19 @@ mod tests {
         let (a, sp) = (arm(), example_path());
         let t = time_optimal(&a, &sp, TIME_GRID).expect("feasible");
         let mvc = max_velocity_curve(&a, &sp, TIME_GRID).expect("feasible");
-        assert_eq!(mvc.len(), t.samples.len());
+        // The even grid's points are among the samples (segments the dense
+        // check asked for are halved between them).
+        assert!(mvc.len() <= t.samples.len());
+        let on_grid: Vec<&Sample> = t
+            .samples
+            .iter()
+            .filter(|x| mvc.iter().any(|(s, _)| (x.s - s).abs() < 1e-9))
+            .collect();
+        assert_eq!(on_grid.len(), mvc.len());
         // The smallest relative gap between the profile and the curve.
         let mut closest = f64::INFINITY;
-        for (sample, (s, top)) in t.samples.iter().zip(&mvc) {
-            assert!((sample.s - s).abs() < 1e-12);
+        for (sample, (s, top)) in on_grid.into_iter().zip(&mvc) {
+            assert!((sample.s - s).abs() < 1e-9);
             assert!(
                 sample.sdot <= top * (1.0 + 1e-6),
                 "{} over {top} at s = {s}",

@@ -269,6 +269,9 @@ fn the_programs_directory_holds_the_synthesised_optimal_programs() {
         )
         .expect("synthesises");
         let path = format!("{dir}/line_service_optimal.torpl");
+        if std::env::var_os("TORPL_BLESS").is_some_and(|v| v == "1") {
+            std::fs::write(&path, &s.text).expect("the programs are writable");
+        }
         let file = std::fs::read_to_string(&path).expect("the synthesised program is committed");
         assert_eq!(
             file, s.text,

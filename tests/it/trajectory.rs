@@ -12,7 +12,7 @@ use torpl::diag::{FileId, Files};
 use torpl::line::Stop;
 use torpl::plan::path::PathStar;
 use torpl::plan::planned::Planner;
-use torpl::plan::trajectory::{Spline, TIME_GRID, time_optimal};
+use torpl::plan::trajectory::{Spline, TIME_GRID, Trajectory, time_collocated, time_optimal};
 use torpl::plan::{MoveSource, dynamics};
 
 const CELL: &str = "programs/mill-lathe/mill-lathe.cell.toml";
@@ -258,4 +258,137 @@ fn a_path_the_shoulder_cannot_hold_is_e5001_naming_the_joint() {
     let light = dynamics::Arm::from_robot(&cell.robot, 0.0);
     let q = [-0.456, 1.066, -1.522];
     assert!(heavy.gravity(&q)[1].abs() > 50.0 && light.gravity(&q)[1].abs() < 50.0);
+}
+
+/// The motion a trajectory's samples define, resampled at `per` points a
+/// segment: between two samples x = ṡ² linear in s and s̈ constant, the last
+/// sample the end of the last segment (its s̈ the last segment's); the worst
+/// torque and speed ratios to the limits by [`dynamics::Arm::inverse`], not
+/// the planner's own check.
+fn resampled_ratios(arm: &dynamics::Arm, sp: &Spline, t: &Trajectory, per: usize) -> (f64, f64) {
+    let (mut torque, mut speed) = (0.0f64, 0.0f64);
+    for w in t.samples.windows(2) {
+        let (x0, x1) = (w[0].sdot.powi(2), w[1].sdot.powi(2));
+        let ds = w[1].s - w[0].s;
+        let sdd = (x1 - x0) / (2.0 * ds);
+        for j in 0..=per {
+            let f = j as f64 / per as f64;
+            let x = x0 + (x1 - x0) * f;
+            let (q, qs, qss) = sp.eval(w[0].s + ds * f);
+            let qd: Vec<f64> = qs.iter().map(|v| v * x.sqrt()).collect();
+            let qdd: Vec<f64> = qs.iter().zip(&qss).map(|(v, c)| v * sdd + c * x).collect();
+            let u = arm.inverse(&q, &qd, &qdd);
+            for i in 0..arm.joints() {
+                torque = torque.max(u[i].abs() / arm.torque_max[i]);
+                if let Some(v) = arm.velocity_max[i] {
+                    speed = speed.max(qd[i].abs() / v);
+                }
+            }
+        }
+    }
+    (torque, speed)
+}
+
+/// Both criteria's motions of a planned move keep to every torque and
+/// joint speed limit at 20 points of every segment within 1e-6, and the
+/// JSON's ratio is the worst of them; returns the time optimum's ratio and
+/// its duration's relative excess over the brute force's.
+fn keeps_to_the_limits(
+    planner: &Planner,
+    f: usize,
+    t: usize,
+    holding: bool,
+    path: &PathStar,
+    what: &str,
+) -> (f64, f64) {
+    let arm = if holding {
+        &planner.dynamics_holding
+    } else {
+        &planner.dynamics_empty
+    };
+    let (mut worst, mut excess) = (0.0f64, 0.0);
+    for criterion in [Criterion::Time, Criterion::Energy] {
+        let m = planner
+            .motion(f, t, holding, path, criterion)
+            .expect("feasible");
+        let Some(sp) = Spline::through(&m.waypoints) else {
+            continue;
+        };
+        let (torque, speed) = resampled_ratios(arm, &sp, &m.trajectory, 20);
+        assert!(
+            torque <= 1.0 + 1e-6 && speed <= 1.0 + 1e-6,
+            "{what} {criterion:?}: torque {torque}, speed {speed}"
+        );
+        assert!(m.trajectory.max_limit_ratio <= 1.0 + 1e-6, "{what}");
+        assert!(
+            (m.trajectory.max_limit_ratio - torque).abs() < 1e-6,
+            "{what} {criterion:?}: {} vs {torque}",
+            m.trajectory.max_limit_ratio
+        );
+        if criterion == Criterion::Time {
+            worst = worst.max(torque);
+            // Against the brute force: the limits met at 40,001 points,
+            // where what lies between them is 100 times smaller.
+            let brute = time_collocated(arm, &sp, 40_000)
+                .expect("feasible")
+                .duration;
+            excess = m.trajectory.duration / brute - 1.0;
+        }
+    }
+    (worst, excess)
+}
+
+/// Every move of the example cycle (the moves `tools/toppra` compares, the
+/// long swings across the line among them) keeps to its limits between the
+/// grid points, and the time optimum runs at a limit somewhere.
+#[test]
+fn every_example_move_keeps_to_the_limits_at_every_dense_point() {
+    let (cell, file) = cell();
+    let planner = Planner::new(&cell, file);
+    for &(from, to, holding) in &[
+        ("parking", "I", false),
+        ("I", "A", true),
+        ("A", "B", false),
+        ("A", "B", true),
+        ("B", "O", true),
+        ("O", "A", false),
+        ("B", "I", false),
+        ("A", "I", false),
+    ] {
+        let (f, t) = (index(&cell, from), index(&cell, to));
+        let c_init = planner.start_at(f).expect("a start configuration");
+        let path = planner.plan(f, t, holding, &c_init).expect("a path").path;
+        let what = format!("{from} -> {to} holding={holding}");
+        let (worst, excess) = keeps_to_the_limits(&planner, f, t, holding, &path, &what);
+        assert!(worst > 0.999, "{what}: no limit binds ({worst})");
+        // Within 0.1 % of the brute force, and not faster than it.
+        assert!((0.0..1e-3).contains(&excess), "{what}: {excess}");
+    }
+}
+
+/// The wall scene of the planning tests, A -> E around the wall, empty and
+/// holding, at 1, 2 and 5 degree steps: the paths whose corners the old
+/// collocated motion overshot by up to 17 % between grid points.
+#[test]
+fn the_moves_around_the_wall_keep_to_the_limits_at_every_dense_point() {
+    use super::plan_scenes::{WALL, cell_text};
+    for step in [1.0, 2.0, 5.0] {
+        let text = cell_text(step, "parking", WALL);
+        let mut files = Files::new();
+        let file = files.add("wall.cell.toml", text.clone());
+        let cell = torpl::cell::parse(file, &text).expect("the wall scene is valid");
+        let planner = Planner::new(&cell, file);
+        let (f, t) = (index(&cell, "A"), index(&cell, "E"));
+        let c_init = planner.start_at(f).expect("a start configuration");
+        for holding in [false, true] {
+            let path = planner.plan(f, t, holding, &c_init).expect("a path").path;
+            let what = format!("wall at {step} deg holding={holding}");
+            let (_, excess) = keeps_to_the_limits(&planner, f, t, holding, &path, &what);
+            // Slower than the brute force by more than on the example's
+            // moves (0.73 % at 1 degree: the long path's coefficients vary
+            // fast, and a constant s̈ per segment follows the limits less
+            // closely), never faster.
+            assert!((0.0..1e-2).contains(&excess), "{what}: {excess}");
+        }
+    }
 }
