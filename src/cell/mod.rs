@@ -361,6 +361,11 @@ pub enum Criterion {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Motion {
     pub criterion: Criterion,
+    /// `goal_tolerance` (m): how far from a position the effector may end a
+    /// move; `None` (not stated): what a 1-degree grid allows
+    /// (`Arm::tolerance_at_one_degree` of the path planner).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub goal_tolerance: Option<f64>,
     /// The effector's largest speed, for quick estimates (m/s).
     pub max_speed: f64,
     /// The effector's largest acceleration, for quick estimates (m/s^2).
@@ -372,6 +377,7 @@ impl Default for Motion {
     fn default() -> Motion {
         Motion {
             criterion: Criterion::Time,
+            goal_tolerance: None,
             max_speed: 1.0,
             max_acceleration: 2.0,
             overrides: Vec::new(),

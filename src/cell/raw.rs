@@ -158,6 +158,7 @@ pub(super) struct RawLink {
 #[serde(deny_unknown_fields, expecting = "the motion table")]
 pub(super) struct RawMotion {
     pub criterion: Option<S<String>>,
+    pub goal_tolerance: Option<S<f64>>,
     pub max_speed: Option<S<f64>>,
     pub max_acceleration: Option<S<f64>>,
     #[serde(rename = "override")]

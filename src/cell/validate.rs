@@ -1701,6 +1701,10 @@ fn motion(
         let criteria = [("time", Criterion::Time), ("energy", Criterion::Energy)];
         motion.criterion = v.word(c, "criterion", what, &criteria).unwrap_or_default();
     }
+    motion.goal_tolerance = m
+        .goal_tolerance
+        .as_ref()
+        .and_then(|t| v.number(t, "goal_tolerance", what, Range::Length));
     motion.max_speed = v
         .opt_number(&m.max_speed, 1.0, "max_speed", what, Range::Positive)
         .unwrap_or(0.0);

@@ -459,8 +459,8 @@ codes! {
     // ---- E4xxx: geometry ----------------------------------------------------------
     //
     // The path planner (`torpl plan`, and `torpl run` for every MOVE) reports
-    // E4001-E4007 at the position in the cell file; see the book's planning
-    // chapter. E4008-E4010 are the scene's own problems, found when the cell
+    // E4001-E4007 and E4011 at the position in the cell file; see the book's
+    // planning chapter. E4008-E4010 are the scene's own problems, found when the cell
     // is loaded (src/plan/scene_check.rs).
 
     /// No configuration of the arm's joint grid puts the effector within the
@@ -532,6 +532,17 @@ codes! {
     /// is loaded, by every command, at the body; the message gives how far
     /// below. A body standing on the floor has its lowest point at z = 0.
     E4010 "body-below-floor" Error "a body reaches below the floor";
+
+    /// The position is within the arm's reach, but no configuration of the
+    /// joint grid puts the effector within the goal tolerance of it
+    /// (`motion.goal_tolerance`, by default what a grid of 1-degree steps
+    /// allows): the grid is too coarse for it. The message gives the
+    /// nearest grid configuration's distance, the help the tolerance that
+    /// would do. A move never ends farther from its position than the
+    /// tolerance, whatever the joint steps. Found when the cell is loaded
+    /// for the devices' and the parking position, by `torpl check` for the
+    /// positions the program names, else when a move goes there.
+    E4011 "goal-tolerance-too-fine" Error "no grid configuration reaches the position within the goal tolerance";
 
     // ---- E5xxx: dynamics ----------------------------------------------------------
     //

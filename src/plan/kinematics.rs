@@ -268,6 +268,22 @@ impl Arm {
             .sum()
     }
 
+    /// The terminal tolerance a grid of 1-degree steps would have (half of
+    /// [`Arm::step_sweep`] at steps of 1 degree): the default of the cell's
+    /// `motion.goal_tolerance`, whatever the cell's steps.
+    pub fn tolerance_at_one_degree(&self) -> f64 {
+        let levers: f64 = (0..self.n)
+            .map(|i| {
+                if i == 0 {
+                    self.reach()
+                } else {
+                    self.lengths[i - 1..].iter().sum()
+                }
+            })
+            .sum();
+        0.5 * 1f64.to_radians() * levers
+    }
+
     /// The terminal tolerance ε: half of [`Arm::step_sweep`] without a part.
     /// Every point the arm reaches at joint angles within its grid's range lies
     /// within ε of the effector of the nearest grid configuration (each joint

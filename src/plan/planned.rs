@@ -169,6 +169,9 @@ struct SceneKey<'a> {
     part_half: [u64; 3],
     payload: u64,
     node_budget: u64,
+    /// `motion.goal_tolerance` as stated (the default follows from the
+    /// joints and links above): the terminal set depends on it.
+    goal_tolerance: Option<u64>,
 }
 
 /// A joint in a cache key: its numbers, its speed limit, its motor.
@@ -266,6 +269,7 @@ pub fn scene_hash(cell: &Cell) -> String {
         cache_format: super::cache::FORMAT,
         base_height: bits(cell.robot.base_height),
         link_radius: bits(cell.robot.link_radius),
+        goal_tolerance: cell.motion.goal_tolerance.map(bits),
         joints: cell
             .robot
             .joints
@@ -364,7 +368,13 @@ impl Planner {
         let payload = payload_of(cell);
         let edge_empty = EdgeCheck::new(&arm, 0.0);
         let edge_holding = EdgeCheck::new(&arm, part_diag);
-        let tolerance = arm.tolerance();
+        // The goal tolerance the cell states, else a 1-degree grid's; the
+        // grid's own ε when finer than that, so that a finer grid ends a
+        // move nearer its position, as it always has.
+        let tolerance = cell
+            .motion
+            .goal_tolerance
+            .unwrap_or_else(|| arm.tolerance_at_one_degree().min(arm.tolerance()));
         let approach =
             tolerance + arm.link_radius + edge_empty.margin.max(edge_holding.margin) + part_diag;
         let parking = parking_of(cell);
@@ -779,6 +789,29 @@ impl Planner {
     /// The position's scan, or E4001 if it is out of reach.
     fn reachable(&self, to: usize) -> Result<Near, Box<Diagnostic>> {
         match self.near(to) {
+            // In the arm's reach (the grid's own ε covers it) but no grid
+            // configuration as near as the goal tolerance.
+            Some(near)
+                if near.within.is_empty() && near.nearest <= self.arm.tolerance() =>
+            {
+                Err(Box::new(
+                    Diagnostic::new(
+                        Code::E4011,
+                        self.file,
+                        self.spans[to],
+                        format!(
+                            "no configuration of the joint grid puts the effector within the goal tolerance of `{}`: the nearest is {:.4} m from it, the tolerance {:.4} m",
+                            self.names[to], near.nearest, self.tolerance
+                        ),
+                    )
+                    .primary(format!("{:.4} m from the nearest grid configuration", near.nearest))
+                    .help(format!(
+                        "state `motion.goal_tolerance` of at least {:.4} m, or make the joint steps finer (this grid reaches every point within {:.4} m)",
+                        near.nearest,
+                        self.arm.tolerance()
+                    )),
+                ))
+            }
             Some(near) if near.within.is_empty() => Err(Box::new(
                 Diagnostic::new(
                     Code::E4001,

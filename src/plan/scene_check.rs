@@ -57,7 +57,8 @@ const REMEMBERED: usize = 4096;
 
 /// Every position the line uses that the arm cannot stand at: the devices'
 /// positions in file order (E4001 out of reach, E4003 every configuration
-/// there collides), then the parking position (E4001, or E4002 when every
+/// there collides, E4011 no grid configuration within the goal tolerance),
+/// then the parking position (E4001 or E4011, or E4002 when every
 /// configuration there collides). `file` is the cell file's text, for the
 /// spans. Run once the scene can be built ([`check`] found nothing).
 pub fn reachable(cell: &Cell, file: FileId) -> Vec<Diagnostic> {
@@ -117,7 +118,7 @@ fn stand_at(cell: &Cell, file: FileId, which: &[usize], park: bool) -> Vec<Diagn
     // needs no c_park when every move is given a duration.
     if park
         && let Err(d) = planner.c_park()
-        && matches!(d.code, Code::E4001 | Code::E4002)
+        && matches!(d.code, Code::E4001 | Code::E4002 | Code::E4011)
     {
         out.push(*d);
     }

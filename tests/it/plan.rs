@@ -499,3 +499,41 @@ fn a_move_between_distinct_positions_in_one_configuration_is_e4007() {
     let (_, r) = plan(&cell, "parking", "parking", false);
     assert_eq!(r.map(|p| p.configs.len()).ok(), Some(1));
 }
+
+/// `motion.goal_tolerance` holds whatever the step: on a 5-degree grid (its
+/// own terminal tolerance 0.140 m) a move to E stated at 0.03 m ends within
+/// 0.03 m of it, and a tolerance finer than any grid configuration comes is
+/// E4011 with the nearest distance, not a wider ball.
+#[test]
+fn the_goal_tolerance_holds_at_a_coarse_step_or_is_e4011() {
+    let coarse = cell_text(5.0, "parking", "");
+    let stated = |t: f64| {
+        let line = coarse
+            .lines()
+            .find(|l| l.starts_with("goal_tolerance"))
+            .expect("cell_text states a tolerance");
+        coarse.replace(line, &format!("goal_tolerance = {t}"))
+    };
+    let cell = load(&stated(0.03));
+    let (planner, r) = plan(&cell, "parking", "E", false);
+    assert_eq!(planner.tolerance, 0.03);
+    let path = r.unwrap_or_else(|d| panic!("{}", d.message));
+    let end = planner.arm.effector(&path.c_final());
+    let miss = (end - planner.point(index(&cell, "E"))).norm();
+    assert!(miss <= 0.03, "{miss} m from E");
+    // Finer than any grid configuration comes to the positions (0.1 mm):
+    // E4011 with the nearest distance, where the 5-degree grid's own
+    // tolerance would have taken the move anywhere within 0.140 m.
+    let (d, _) = diagnostic(&stated(1e-4), "parking", "E");
+    assert_eq!(d.code, Code::E4011, "{}", d.message);
+    assert!(
+        d.message.contains("the tolerance 0.0001 m"),
+        "{}",
+        d.message
+    );
+    assert!(
+        d.help.iter().any(|h| h.contains("goal_tolerance")),
+        "{:?}",
+        d.help
+    );
+}

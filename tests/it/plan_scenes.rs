@@ -6,8 +6,11 @@
 /// shoulder 0.5 m up): I at yaw -90 deg, A at +90 deg, O at 180 deg, each
 /// 0.9 m out at 0.8 m high, with no bodies; `extra` is appended (obstacles,
 /// positions), `parking` is where the robot starts, `step` the joint step in
-/// degrees.
+/// degrees. The goal tolerance is the grid's own terminal tolerance (half a
+/// joint step's sweep, 1.6 m × the step in radians for these links), so that
+/// at every step a move ends where the grid's nearest configuration is.
 pub fn cell_text(step: f64, parking: &str, extra: &str) -> String {
+    let tolerance = 0.5 * step.to_radians() * (1.3 + 1.3 + 0.6);
     format!(
         r#"
 name = "plan-test"
@@ -34,6 +37,8 @@ position = [0.3, 0.0, 1.3]
 [[position]]
 name = "E"
 position = [0.9, 0.0, 0.8]
+[motion]
+goal_tolerance = {tolerance}
 {extra}
 [robot]
 base_height = 0.5
