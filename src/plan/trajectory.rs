@@ -786,7 +786,18 @@ impl<'a> Plane<'a> {
                 None => return self.time_optimal(),
             }
         }
-        Ok((x, worst(&checks)))
+        let ratios = worst(&checks);
+        if ratios.0.max(ratios.1) > 1.0 + LIMIT_TOLERANCE {
+            // The refinement gave up (a limit tightened below a quarter)
+            // and the energy optimum still breaks a limit: the time
+            // optimum, whose segments are split too, is the motion that
+            // keeps to them (the wall scene's energy move at 1 degree),
+            // refined from the cell's own limits.
+            self.scale.fill(1.0);
+            self.x_scale.fill(1.0);
+            return self.time_optimal();
+        }
+        Ok((x, ratios))
     }
 
     /// Energy-optimal x at every grid point: dynamic programming over μ;
