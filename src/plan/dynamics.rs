@@ -303,6 +303,18 @@ mod tests {
 
     /// A 3-joint arm whose joints 2 and 3 form the textbook two-link planar
     /// arm in the vertical plane.
+    /// Draws uniform in [-half, half) from a 64-bit LCG seeded with `seed`:
+    /// the same states on every run.
+    fn uniform(seed: u64, half: f64) -> impl FnMut() -> f64 {
+        let mut x = seed;
+        move || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 * half - half
+        }
+    }
+
     fn two_link(payload: f64) -> Arm {
         Arm {
             base_height: 0.5,
@@ -367,13 +379,7 @@ mod tests {
     fn the_mass_matrix_is_symmetric_positive_definite() {
         let mut arm = two_link(1.5);
         arm.rotor = vec![0.5, 0.0, 0.0];
-        let mut x: u64 = 12345;
-        let mut next = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 3.0
-        };
+        let mut next = uniform(12345, 3.0);
         for _ in 0..200 {
             let q = [next(), next(), next()];
             let m = arm.mass_matrix(&q);
@@ -428,13 +434,7 @@ mod tests {
     /// payload, for the 3-joint arm and a 4-joint one.
     #[test]
     fn the_closed_form_inverse_dynamics_agree_with_the_matrices() {
-        let mut x: u64 = 99;
-        let mut next = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
-        };
+        let mut next = uniform(99, 2.0);
         let mut three = two_link(1.5);
         three.rotor = vec![0.5, 0.1, 0.05];
         three.friction = vec![2.0, 3.0, 1.5];

@@ -82,3 +82,18 @@ box = [0.1, 0.8, 2.0]
 at = [0.53, 0.53, 1.0]
 rpy_deg = [0, 0, -45]
 "#;
+
+/// The mill-lathe example's cycle: parking -> I, then I -> A holding, A -> B
+/// empty and holding, B -> O holding, O -> A, A -> I, B -> I and O -> I empty
+/// (the last two the long swings back across the line).
+pub const EXAMPLE_MOVES: &[(&str, &str, bool)] = &[
+    ("parking", "I", false),
+    ("I", "A", true),
+    ("A", "B", false),
+    ("A", "B", true),
+    ("B", "O", true),
+    ("O", "A", false),
+    ("A", "I", false),
+    ("B", "I", false),
+    ("O", "I", false),
+];

@@ -345,16 +345,10 @@ fn keeps_to_the_limits(
 fn every_example_move_keeps_to_the_limits_at_every_dense_point() {
     let (cell, file) = cell();
     let planner = Planner::new(&cell, file);
-    for &(from, to, holding) in &[
-        ("parking", "I", false),
-        ("I", "A", true),
-        ("A", "B", false),
-        ("A", "B", true),
-        ("B", "O", true),
-        ("O", "A", false),
-        ("B", "I", false),
-        ("A", "I", false),
-    ] {
+    // Every move of the cycle but the last, the long swing O -> I; each is
+    // planned from its own start.
+    let cycle = super::plan_scenes::EXAMPLE_MOVES;
+    for &(from, to, holding) in &cycle[..cycle.len() - 1] {
         let (f, t) = (index(&cell, from), index(&cell, to));
         let c_init = planner.start_at(f).expect("a start configuration");
         let path = planner.plan(f, t, holding, &c_init).expect("a path").path;
