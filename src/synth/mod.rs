@@ -66,7 +66,36 @@ pub fn prepare(moves: &crate::plan::planned::PlannedMoves, cell: &Cell) {
     moves.prepare_from_starts(&kinds, cell.motion.criterion);
 }
 
+/// The parts each comparison run delivers.
 pub const MEASURE_PARTS: u64 = 400;
+
+/// The steady state's window is a multiple of this many delivery intervals:
+/// 60 = lcm(1, ..., 6), a whole number of periods of any pattern of
+/// intervals that repeats every 6 parts or fewer.
+pub const STEADY_PERIODS: usize = 60;
+
+/// How many of `intervals` delivery intervals [`steady_cycle_time`] averages.
+pub fn steady_window(intervals: usize) -> usize {
+    ((intervals / 2 / STEADY_PERIODS).max(1) * STEADY_PERIODS).min(intervals)
+}
+
+/// The mean delivery interval over the steady state: the last
+/// [`STEADY_PERIODS`]·k intervals, for the largest k that keeps the window
+/// in the second half of the run (at least [`STEADY_PERIODS`]). A line often
+/// settles into intervals that repeat every few parts (40.45, 40.45, 40.76,
+/// ... s), so the mean over the second half (`torpl run`'s cycle time) is off
+/// the long-run rate by up to the pattern's spread over the window's length,
+/// while a whole number of periods gives the rate itself. Infinite for fewer
+/// than two deliveries.
+pub fn steady_cycle_time(deliveries: &[f64]) -> f64 {
+    let intervals = deliveries.len().saturating_sub(1);
+    if intervals == 0 {
+        return f64::INFINITY;
+    }
+    let window = steady_window(intervals);
+    let last = deliveries.len() - 1;
+    (deliveries[last] - deliveries[last - window]) / window as f64
+}
 
 /// A synthesised program and the figures its header states.
 #[derive(Clone, Debug, PartialEq)]
@@ -78,7 +107,8 @@ pub struct Synthesis {
     /// exact steady state of its cycle (or, when a loop policy is faster,
     /// that policy's measured one), else the measured one.
     pub cycle_time: f64,
-    /// The scan and nearest policies' measured cycle times.
+    /// The scan and nearest policies' measured cycle times, in the steady
+    /// state ([`steady_cycle_time`] of a run of [`MEASURE_PARTS`] parts).
     pub scan: f64,
     pub nearest: f64,
     /// For `optimal`: the best 1-unit cycle, and the lower bound on every
@@ -156,6 +186,9 @@ pub struct Measured {
     /// The mean delivery interval over the second half (`torpl run`'s
     /// `cycle_time`).
     pub cycle_time: f64,
+    /// The mean interval over whole periods of the steady state
+    /// ([`steady_cycle_time`]).
+    pub steady_cycle_time: f64,
     /// Every delivery's time.
     pub deliveries: Vec<f64>,
 }
@@ -199,6 +232,7 @@ pub fn measure<M: MoveTimeSource>(
     }
     Ok(Measured {
         cycle_time: out.report.cycle_time.unwrap_or(f64::INFINITY),
+        steady_cycle_time: steady_cycle_time(&out.observer.times),
         deliveries: out.observer.times,
     })
 }
@@ -262,18 +296,19 @@ pub fn synthesise<M: MoveTimeSource>(
             by(Policy::Nearest)
         )
     };
+    let window = steady_window(MEASURE_PARTS as usize - 1);
     let measured = |t: f64| {
         format!(
-            "\nCycle time: {} per part (torpl run, {MEASURE_PARTS} parts, the mean over the \
-             second half).",
+            "\nCycle time: {} per part (measured by the interpreter: {MEASURE_PARTS} parts, \
+             the mean over the last {window} intervals, whole periods of the steady state).",
             seconds(t)
         )
     };
     let run = |text: &str| measure(file, text, cell, moves, criterion, MEASURE_PARTS);
     let scan_text = emit::scan(&scan_header(""), Policy::Scan.program_name(), &names);
-    let scan = run(&scan_text)?.cycle_time;
+    let scan = run(&scan_text)?.steady_cycle_time;
     let nearest_text = emit::nearest(&nearest_header(""), Policy::Nearest.program_name(), &names);
-    let nearest = run(&nearest_text)?.cycle_time;
+    let nearest = run(&nearest_text)?.steady_cycle_time;
     let done = |text: String, cycle_time, best, lower_bound| Synthesis {
         policy,
         text: emit::canonical(&text),
@@ -328,7 +363,7 @@ pub fn synthesise<M: MoveTimeSource>(
             };
             let compare = format!(
                 "For comparison, measured by the interpreter ({MEASURE_PARTS} parts, the mean \
-                 over the second half): scan {}, nearest {}.",
+                 over the last {window} intervals): scan {}, nearest {}.",
                 seconds(scan),
                 seconds(nearest)
             );
@@ -373,11 +408,13 @@ pub fn synthesise<M: MoveTimeSource>(
             // Planned move times depend a little on the configuration a move
             // starts in; the evaluation takes one time per kind of move, so
             // the header says what the run itself measures where they differ.
-            let measured = run(&text)?.cycle_time;
+            let measured = run(&text)?.steady_cycle_time;
             if (measured - t).abs() > 1e-6 * t {
                 let header = format!(
-                    "{header}
-Measured by the interpreter: {} per part. The steady state above                      takes one time per kind of move (planned from where the robot stands after                      a first move to its start); a planned move's time depends a little on the                      configuration it starts in.",
+                    "{header}\nMeasured by the interpreter: {} per part. The steady state above \
+                     takes one time per kind of move (planned from where the robot stands after \
+                     a first move to its start); a planned move's time depends a little on the \
+                     configuration it starts in.",
                     seconds(measured)
                 );
                 let text = emit::cycle_program(&header, policy.program_name(), &names, &best.cycle);
@@ -385,5 +422,28 @@ Measured by the interpreter: {} per part. The steady state above                
             }
             Ok(done(text, t, Some(best), Some(bound)))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Intervals of 1, 1, 4 s repeating: the long-run rate is 2 s per part.
+    /// The second half of 400 deliveries (199 intervals, not a multiple of
+    /// 3) averages to something else; whole periods give 2 exactly.
+    #[test]
+    fn the_steady_cycle_time_averages_whole_periods() {
+        let mut d = vec![0.0];
+        for k in 0..399 {
+            let last = d[d.len() - 1];
+            d.push(last + [1.0, 1.0, 4.0][k % 3]);
+        }
+        assert_eq!(steady_window(d.len() - 1), 180);
+        assert_eq!(steady_cycle_time(&d), 2.0);
+        let half = (d[399] - d[200]) / 199.0;
+        assert!((half - 2.0).abs() > 1e-3, "{half}");
+        assert_eq!(steady_cycle_time(&[5.0]), f64::INFINITY);
+        assert_eq!(steady_cycle_time(&[1.0, 3.0]), 2.0);
     }
 }

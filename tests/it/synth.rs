@@ -102,17 +102,17 @@ fn assert_nearest_is_the_generator<M: MoveTimeSource>(cell: &Cell, moves: &M, pa
 }
 
 /// The cycle time `optimal` states is what the interpreter measures for its
-/// program: the mean interval over the second half of 1,000 parts, and the
-/// last interval itself (the steady state's); and it is no longer than the
-/// scan and nearest programs' measured ones.
+/// program: the mean interval over whole periods of the steady state in
+/// 1,000 parts (the last 480 intervals), and the last intervals themselves;
+/// and it is no longer than the scan and nearest programs' measured ones.
 fn assert_optimal_claim<M: MoveTimeSource>(cell: &Cell, moves: &M, s: &Synthesis) {
     let run = measure(FileId(0), &s.text, cell, moves, cell.motion.criterion, 1000)
         .expect("the optimal program runs");
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
     assert!(
-        close(run.cycle_time, s.cycle_time),
+        close(run.steady_cycle_time, s.cycle_time),
         "measured {} claimed {}\n{}",
-        run.cycle_time,
+        run.steady_cycle_time,
         s.cycle_time,
         s.text
     );
@@ -168,7 +168,7 @@ fn brute_force_by_simulation<M: MoveTimeSource>(cell: &Cell, moves: &M) -> f64 {
         let text = emit::cycle_program("brute force", "cycle", &names, &Cycle { order });
         let run = measure(FileId(0), &text, cell, moves, cell.motion.criterion, 600)
             .expect("every cycle's program runs");
-        best = best.min(run.cycle_time);
+        best = best.min(run.steady_cycle_time);
     }
     best
 }
