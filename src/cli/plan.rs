@@ -8,8 +8,10 @@ use super::check::print_diagnostics;
 use super::{Format, Outcome};
 use crate::cell::{Cell, Criterion, Robot};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
+use crate::plan::kinematics::Arm;
 use crate::plan::planned::{Motion, PlannedMove, Planner};
-use crate::plan::trajectory::{ENERGY_GRID, ENERGY_TIME_WEIGHT, Sample, TIME_GRID};
+use crate::plan::smooth::effector_length;
+use crate::plan::trajectory::{ENERGY_GRID, ENERGY_TIME_WEIGHT, Sample, Spline, TIME_GRID};
 use crate::report::html::motion::MoveFigures;
 use crate::report::html::topview::TopView;
 use serde::Serialize;
@@ -73,8 +75,11 @@ pub struct TrajectoryJson<'a> {
     /// The largest |q̇_i| / q̇_max,i over the same points.
     pub max_velocity_ratio: f64,
     /// The configurations the spline q(s) passes through (rad): path*
-    /// shortcut.
+    /// shortcut and shortened.
     pub waypoints: &'a [Vec<f64>],
+    /// The length of the effector's path along the spline (m), 16 points per
+    /// waypoint interval.
+    pub effector_length: f64,
     /// Whether the whole spline passed the planner's collision check.
     pub verified: bool,
     /// The grid: `segments` of s (and `levels` of ṡ for `energy`).
@@ -213,7 +218,9 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
         holding: args.holding,
         criterion,
         path: path_json(&planner, &planned, args.timings),
-        trajectory: motion.as_ref().map(|m| trajectory_json(m, args.timings)),
+        trajectory: motion
+            .as_ref()
+            .map(|m| trajectory_json(&planner.arm, m, args.timings)),
         robot: &cell.robot,
         planner: planner_json(&planner, args.holding),
     };
@@ -312,9 +319,10 @@ fn copper_text(copper_j: Option<f64>) -> String {
     copper_j.map_or(String::new(), |c| format!(", copper losses {c:.1} J"))
 }
 
-fn trajectory_json(m: &Motion, timings: bool) -> TrajectoryJson<'_> {
+fn trajectory_json<'a>(arm: &Arm, m: &'a Motion, timings: bool) -> TrajectoryJson<'a> {
     let t = &m.trajectory;
     TrajectoryJson {
+        effector_length: Spline::through(&m.waypoints).map_or(0.0, |s| effector_length(arm, &s)),
         criterion: t.criterion,
         duration: t.duration,
         energy: t.energy,
@@ -416,7 +424,7 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
     if let Some(t) = &j.trajectory {
         let _ = writeln!(
             s,
-            "  trajectory     {:.3} s, effort {:.3}, work {:.1} J{} ({} optimal, through {} waypoints{}){}",
+            "  trajectory     {:.3} s, effort {:.3}, work {:.1} J{} ({} optimal, through {} waypoints{}, {:.3} m along the path){}",
             t.duration,
             t.energy,
             t.work_j,
@@ -431,6 +439,7 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
             } else {
                 ", spline not verified"
             },
+            t.effector_length,
             planned_in(t.plan_ms)
         );
         if let Some(peak) = peak_torques(t.samples) {

@@ -124,6 +124,11 @@ impl Arm {
         self.step[i]
     }
 
+    /// Joint i's range [q_i^min, q_i^max] on the grid (rad).
+    pub fn limits(&self, i: usize) -> (f64, f64) {
+        (self.min[i], self.angle(i, self.count[i]))
+    }
+
     /// q_i at grid index j (rad).
     pub fn angle(&self, i: usize, j: i32) -> f64 {
         self.min[i] + f64::from(j) * self.step[i]

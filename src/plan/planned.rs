@@ -579,6 +579,7 @@ impl Planner {
             &probe,
             self.edge(holding),
             &path.configs,
+            &arm.velocity_max,
         );
         let Some(smoothed) = smoothed else {
             // A path of one configuration: the robot is where the move goes.

@@ -25,6 +25,8 @@ use super::kinematics::{Arm, Grid};
 use super::path::EdgeCheck;
 use super::scene::{Probe, Workscene};
 use super::trajectory::Spline;
+use crate::cell::MAX_JOINTS;
+use nalgebra::Vector3;
 
 /// The path a trajectory follows.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,6 +48,7 @@ pub fn smooth(
     probe: &Probe,
     edge: EdgeCheck,
     path: &[Grid],
+    velocity_max: &[Option<f64>],
 ) -> Option<Smoothed> {
     let q: Vec<Vec<f64>> = path.iter().map(|c| arm.angles(c)).collect();
     if q.len() < 2 {
@@ -87,6 +90,11 @@ pub fn smooth(
         };
         match collision {
             None => {
+                let (points, spline) = if verified {
+                    shorten(arm, velocity_max, points, spline, &allowance, &mut free)
+                } else {
+                    (points, spline)
+                };
                 return Some(Smoothed {
                     waypoints: points,
                     spline,
@@ -168,4 +176,276 @@ fn spline_collision(
         }
     }
     None
+}
+
+/// Effector points sampled per knot interval of a spline for
+/// [`effector_length`].
+pub const EFFECTOR_SAMPLES: usize = 16;
+
+/// The length of the effector's path along `spline`: the polyline through
+/// the effector at [`EFFECTOR_SAMPLES`] points of every knot interval (a
+/// lower bound on the arc that tightens as the square of the spacing).
+pub fn effector_length(arm: &Arm, spline: &Spline) -> f64 {
+    let knots = spline.knots();
+    let n = arm.joints();
+    let mut out = [Vector3::zeros(); MAX_JOINTS + 1];
+    let (mut q, mut qs, mut qss) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut effector = |s: f64| {
+        spline.eval_into(s, &mut q, &mut qs, &mut qss);
+        arm.skeleton(&q, &mut out);
+        out[n]
+    };
+    let mut last = effector(0.0);
+    let mut length = 0.0;
+    for w in knots.windows(2) {
+        for k in 1..=EFFECTOR_SAMPLES {
+            let p = effector(w[0] + (w[1] - w[0]) * k as f64 / EFFECTOR_SAMPLES as f64);
+            length += (p - last).norm();
+            last = p;
+        }
+    }
+    length
+}
+
+/// The time the path takes at its joints' velocity limits alone (s): the
+/// sum over [`EFFECTOR_SAMPLES`] points of every knot interval of the
+/// largest |Δq_i| / q̇_max,i. A bound the trajectory's duration cannot beat
+/// (its accelerations only add to it), cheap enough to hold every step of
+/// [`shorten`] to: a shorter effector path that bends the joints more can
+/// take longer, and the time criterion would lose by it.
+pub fn pace(arm: &Arm, velocity_max: &[Option<f64>], spline: &Spline) -> f64 {
+    let n = arm.joints();
+    let (mut q, mut qs, mut qss) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut last = spline.eval(0.0).0;
+    let mut total = 0.0;
+    for w in spline.knots().windows(2) {
+        for k in 1..=EFFECTOR_SAMPLES {
+            spline.eval_into(
+                w[0] + (w[1] - w[0]) * k as f64 / EFFECTOR_SAMPLES as f64,
+                &mut q,
+                &mut qs,
+                &mut qss,
+            );
+            total += q
+                .iter()
+                .zip(&last)
+                .zip(velocity_max)
+                .filter_map(|((a, b), v)| v.map(|v| (a - b).abs() / v))
+                .fold(0.0, f64::max);
+            last.copy_from_slice(&q);
+        }
+    }
+    total
+}
+
+/// The fewest knot intervals the shortening works with: the spline's
+/// intervals are halved (at their mid-s, on the spline) until there are
+/// this many, so that even a straight joint-space segment has interior
+/// points to bend towards a shorter effector path.
+pub const SHORTEN_INTERVALS: usize = 4;
+/// Rounds of the descent; a constant, not a clock, keeps the planner
+/// deterministic.
+pub const SHORTEN_ROUNDS: usize = 30;
+/// Rounds of the one-waypoint-at-a-time descent that follows.
+pub const LOCAL_ROUNDS: usize = 6;
+/// The elastic band's stiffness (m per rad²): f = effector length + BAND ×
+/// Σ |w_k+1 - w_k|², so that the interior points keep their spacing along
+/// the path (the length alone does not change when a point slides along it).
+pub const BAND: f64 = 1e-3;
+
+/// Shortens the effector's path: gradient descent on the interior points of
+/// the spline (the end points stay) against [`effector_length`] plus the
+/// band, a step accepted only when it shortens f and the whole new spline
+/// passes the collision check and keeps within the joint limits. The first
+/// step moves a joint by at most 2 grid steps; an accepted step grows it by
+/// half, a rejected one halves it, until it falls below 1/16 of a step.
+/// Returns the points and spline it starts with when nothing shortens.
+fn shorten(
+    arm: &Arm,
+    velocity_max: &[Option<f64>],
+    points: Vec<Vec<f64>>,
+    spline: Spline,
+    allowance: &[f64],
+    free: &mut impl FnMut(&[f64]) -> bool,
+) -> (Vec<Vec<f64>>, Spline) {
+    let n = arm.joints();
+    let step = (0..n).map(|i| arm.step(i)).fold(f64::INFINITY, f64::min);
+    // How far a configuration lies outside the joint limits (rad, 0 within).
+    let excess = |q: &[f64]| {
+        q.iter().enumerate().fold(0.0f64, |e, (i, &v)| {
+            let (lo, hi) = arm.limits(i);
+            e.max(lo - v).max(v - hi)
+        })
+    };
+    // A spline through points on a joint's limit bulges past it between
+    // them (by 1e-4 rad along the mill-lathe's long swings, where joint 2
+    // stays at 110 degrees): the shortened path may not lie further outside
+    // the limits than the spline it starts from.
+    let mut started = 0.0f64;
+    spline_collision(&spline, allowance, &mut |q| {
+        started = started.max(excess(q));
+        true
+    });
+    let mut bound = started.max(0.0) + 1e-12;
+    let pace_bound = pace(arm, velocity_max, &spline) * (1.0 + 1e-9);
+    let mut check = |s: &Spline, bound: f64| {
+        spline_collision(s, allowance, &mut |q| excess(q) <= bound && free(q)).is_none()
+    };
+    let objective = |pts: &[Vec<f64>]| -> Option<(f64, Spline)> {
+        let s = Spline::through(pts)?;
+        let band: f64 = pts
+            .windows(2)
+            .map(|w| {
+                w[0].iter()
+                    .zip(&w[1])
+                    .map(|(a, b)| (b - a) * (b - a))
+                    .sum::<f64>()
+            })
+            .sum();
+        Some((effector_length(arm, &s) + BAND * band, s))
+    };
+    // Densify on the verified spline.
+    let mut x = points.clone();
+    while x.len() - 1 < SHORTEN_INTERVALS {
+        let s = Spline::through(&x).expect("x holds the distinct points of a spline");
+        let knots = s.knots().to_vec();
+        let mut dense = Vec::with_capacity(2 * x.len());
+        for (k, w) in knots.windows(2).enumerate() {
+            dense.push(x[k].clone());
+            dense.push(s.eval(0.5 * (w[0] + w[1])).0);
+        }
+        dense.push(x[x.len() - 1].clone());
+        x = dense;
+    }
+    // Pull the interior points that lie within δ of a limit inside by δ,
+    // δ from twice the bulge, doubled until the spline keeps to the limits
+    // (a bulge of 1e-4 rad moves them by about that much).
+    let mut pulled = false;
+    if started > 0.0 {
+        let mut delta = 2.0 * started;
+        while delta <= step {
+            let mut y = x.clone();
+            let last = y.len() - 1;
+            for w in &mut y[1..last] {
+                for (i, v) in w.iter_mut().enumerate() {
+                    let (lo, hi) = arm.limits(i);
+                    *v = v.clamp(lo + delta, hi - delta);
+                }
+            }
+            if let Some(s) = Spline::through(&y) {
+                let mut worst = 0.0f64;
+                spline_collision(&s, allowance, &mut |q| {
+                    worst = worst.max(excess(q));
+                    true
+                });
+                if worst <= 0.0 {
+                    if check(&s, 1e-12) {
+                        (x, bound, pulled) = (y, 1e-12, true);
+                    }
+                    break;
+                }
+            }
+            delta *= 2.0;
+        }
+    }
+    let Some((mut f, mut best)) = objective(&x) else {
+        return (points, spline);
+    };
+    if !pulled && x.len() != points.len() && !check(&best, bound) {
+        return (points, spline);
+    }
+    let interior = x.len() - 2;
+    let mut delta = 2.0 * step;
+    let h = 1e-6;
+    for _ in 0..SHORTEN_ROUNDS {
+        if delta < step / 16.0 {
+            break;
+        }
+        // Forward differences of f at x.
+        let mut grad = vec![vec![0.0; n]; interior];
+        for k in 0..interior {
+            for j in 0..n {
+                let mut y = x.clone();
+                y[k + 1][j] += h;
+                if let Some((fy, _)) = objective(&y) {
+                    grad[k][j] = (fy - f) / h;
+                }
+            }
+        }
+        let largest = grad.iter().flatten().fold(0.0f64, |m, g| m.max(g.abs()));
+        if largest == 0.0 {
+            break;
+        }
+        loop {
+            let mut y = x.clone();
+            for (k, g) in grad.iter().enumerate() {
+                for (j, gj) in g.iter().enumerate() {
+                    y[k + 1][j] -= delta * gj / largest;
+                }
+            }
+            match objective(&y) {
+                Some((fy, s))
+                    if fy < f && pace(arm, velocity_max, &s) <= pace_bound && check(&s, bound) =>
+                {
+                    (x, f, best) = (y, fy, s);
+                    delta *= 1.5;
+                    break;
+                }
+                _ => {
+                    delta *= 0.5;
+                    if delta < step / 16.0 {
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    // Then one waypoint at a time: where the path passes an obstacle, a step
+    // of every point at once is rejected for the one that would touch it,
+    // while the others could still shorten the path.
+    let mut deltas = vec![delta.max(step / 2.0); interior];
+    for _ in 0..LOCAL_ROUNDS {
+        let mut moved = false;
+        for k in 0..interior {
+            if deltas[k] < step / 16.0 {
+                continue;
+            }
+            let mut g = vec![0.0; n];
+            for (j, gj) in g.iter_mut().enumerate() {
+                let mut y = x.clone();
+                y[k + 1][j] += h;
+                if let Some((fy, _)) = objective(&y) {
+                    *gj = (fy - f) / h;
+                }
+            }
+            let largest = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if largest == 0.0 {
+                continue;
+            }
+            let mut y = x.clone();
+            for (v, gj) in y[k + 1].iter_mut().zip(&g) {
+                *v -= deltas[k] * gj / largest;
+            }
+            match objective(&y) {
+                Some((fy, s))
+                    if fy < f && pace(arm, velocity_max, &s) <= pace_bound && check(&s, bound) =>
+                {
+                    (x, f, best) = (y, fy, s);
+                    deltas[k] *= 1.5;
+                    moved = true;
+                }
+                _ => deltas[k] *= 0.5,
+            }
+        }
+        if !moved && deltas.iter().all(|d| *d < step / 16.0) {
+            break;
+        }
+    }
+    // The densified spline is verified but not always shorter than the one
+    // it came from: keep the shorter effector path.
+    if pulled || effector_length(arm, &best) < effector_length(arm, &spline) {
+        (x, best)
+    } else {
+        (points, spline)
+    }
 }

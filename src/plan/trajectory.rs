@@ -96,6 +96,11 @@ impl Spline {
         })
     }
 
+    /// The knots s_k, the cumulative joint-space distances of the points.
+    pub fn knots(&self) -> &[f64] {
+        &self.knots
+    }
+
     /// s_max, the path's length in joint space.
     pub fn length(&self) -> f64 {
         self.knots[self.knots.len() - 1]
