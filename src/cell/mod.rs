@@ -272,6 +272,10 @@ pub struct Robot {
     pub base_height: f64,
     /// Radius of the links for collision checks (m).
     pub link_radius: f64,
+    /// `clearance` (m, 0 by default): the least distance the planned motion
+    /// keeps between the arm (its links and the held part) and every body of
+    /// the scene, at every instant of an edge, not only at grid points.
+    pub clearance: f64,
     /// Default tau_u (s).
     pub pickup_time: f64,
     /// Default tau_p (s).

@@ -114,6 +114,7 @@ pub(super) struct RawObstacle {
 pub(super) struct RawRobot {
     pub base_height: Option<S<f64>>,
     pub link_radius: Option<S<f64>>,
+    pub clearance: Option<S<f64>>,
     pub pickup_time: Option<S<RawDuration>>,
     pub place_time: Option<S<RawDuration>>,
     pub parking: Option<S<String>>,

@@ -1447,6 +1447,7 @@ fn robot(
     let mut robot = Robot {
         base_height: 0.0,
         link_radius: 0.0,
+        clearance: 0.0,
         pickup_time: 0.0,
         place_time: 0.0,
         pickup_dist: None,
@@ -1475,6 +1476,9 @@ fn robot(
         .unwrap_or(0.0);
     robot.link_radius = v
         .req_number(&r.link_radius, table, "link_radius", what, Range::Length)
+        .unwrap_or(0.0);
+    robot.clearance = v
+        .opt_number(&r.clearance, 0.0, "clearance", what, Range::LengthOrZero)
         .unwrap_or(0.0);
     (robot.pickup_time, robot.pickup_dist) = v
         .req_duration(

@@ -459,7 +459,7 @@ codes! {
     // ---- E4xxx: geometry ----------------------------------------------------------
     //
     // The path planner (`torpl plan`, and `torpl run` for every MOVE) reports
-    // E4001-E4007 and E4011 at the position in the cell file; see the book's
+    // E4001-E4007, E4011 and E4012 at the position in the cell file; see the book's
     // planning chapter. E4008-E4010 are the scene's own problems, found when the cell
     // is loaded (src/plan/scene_check.rs).
 
@@ -543,6 +543,14 @@ codes! {
     /// for the devices' and the parking position, by `torpl check` for the
     /// positions the program names, else when a move goes there.
     E4011 "goal-tolerance-too-fine" Error "no grid configuration reaches the position within the goal tolerance";
+
+    /// A* found no path that keeps `robot.clearance` from every body of the
+    /// scene, and the same search without the clearance finds one: the move
+    /// must pass somewhere narrower than the links (or the held part) plus
+    /// twice the clearance. The note gives the path found without it. Make
+    /// the clearance smaller, or widen the passage. Where no path exists
+    /// even without the clearance, the verdict is E4004.
+    E4012 "clearance-blocks-path" Error "no path keeps the clearance";
 
     // ---- E5xxx: dynamics ----------------------------------------------------------
     //

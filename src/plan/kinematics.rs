@@ -447,6 +447,7 @@ pub(crate) mod tests {
         Robot {
             base_height: 0.5,
             link_radius: 0.04,
+            clearance: 0.0,
             pickup_time: 1.0,
             place_time: 1.0,
             pickup_dist: None,

@@ -87,6 +87,9 @@ pub struct Planner {
     pub edge_holding: EdgeCheck,
     /// ε, the terminal tolerance.
     pub tolerance: f64,
+    /// The cell's `robot.clearance` (m): kept from every body of the scene
+    /// on top of the edge margin ([`Probe::clearance`]).
+    pub clearance: f64,
     /// The approach radius: a start or target device's bodies are left out
     /// while the effector is this near its position.
     pub approach: f64,
@@ -157,6 +160,8 @@ struct SceneKey<'a> {
     cache_format: u32,
     base_height: u64,
     link_radius: u64,
+    /// `robot.clearance`: every collision test grows by it.
+    clearance: u64,
     /// min, max, step, torque_max, friction, rotor_inertia, velocity_max,
     /// and the motor's k_t and winding resistance (in the trajectories'
     /// copper losses).
@@ -276,6 +281,7 @@ pub fn scene_hash(cell: &Cell) -> String {
         cache_format: super::cache::FORMAT,
         base_height: bits(cell.robot.base_height),
         link_radius: bits(cell.robot.link_radius),
+        clearance: bits(cell.robot.clearance),
         goal_tolerance: cell.motion.goal_tolerance.map(bits),
         joints: cell
             .robot
@@ -383,8 +389,14 @@ impl Planner {
             .motion
             .goal_tolerance
             .unwrap_or_else(|| arm.tolerance_at_one_degree().min(arm.tolerance()));
-        let approach =
-            tolerance + arm.link_radius + edge_empty.margin.max(edge_holding.margin) + part_diag;
+        // The clearance grows the links as the margin does: the last link's
+        // end left out near a device is as far from it as without one.
+        let clearance = cell.robot.clearance;
+        let approach = tolerance
+            + arm.link_radius
+            + edge_empty.margin.max(edge_holding.margin)
+            + clearance
+            + part_diag;
         let parking = parking_of(cell);
         let budget = Budget::default();
         let scene_hash = scene_hash(cell);
@@ -406,6 +418,7 @@ impl Planner {
             edge_empty,
             edge_holding,
             tolerance,
+            clearance,
             approach,
             parking,
             budget,
@@ -674,6 +687,7 @@ impl Planner {
             approach: self.approach,
             part: holding.then_some(self.part_half),
             margin: edge.margin,
+            clearance: self.clearance,
         }
     }
 
@@ -972,20 +986,37 @@ impl Planner {
         let probe = self.probe(from, to, holding);
         let goal = self.points[to];
         self.goal_free(to, &probe)?;
-        let mut clear_probe = probe.clone();
-        clear_probe.margin = self.edge(holding).clear_margin();
-        let search = Search {
-            arm: &self.arm,
-            scene: &self.scene,
-            probe: &probe,
-            clear_probe,
-            edge: self.edge(holding),
-            goal,
-            tolerance: self.tolerance,
-            heuristic: true,
-            weight: self.weight,
+        let search = |probe: &Probe| {
+            let mut clear_probe = probe.clone();
+            clear_probe.margin = self.edge(holding).clear_margin();
+            Search {
+                arm: &self.arm,
+                scene: &self.scene,
+                probe,
+                clear_probe,
+                edge: self.edge(holding),
+                goal,
+                tolerance: self.tolerance,
+                heuristic: true,
+                weight: self.weight,
+            }
+            .run(c_init, self.budget)
         };
-        match search.run(c_init, self.budget) {
+        let found = search(&probe);
+        if let Err(Failure::NoPath { nodes_expanded, .. }) = found
+            && self.clearance > 0.0
+        {
+            // Is it the clearance that blocks the move? The same search
+            // without it says.
+            let bare = Probe {
+                clearance: 0.0,
+                ..probe.clone()
+            };
+            if let Ok(path) = search(&bare) {
+                return Err(self.clearance_blocks(from, to, holding, nodes_expanded, &path));
+            }
+        }
+        match found {
             Ok(path) if path.configs.len() == 1 && self.points[from] != self.points[to] => {
                 Err(self.indistinguishable(from, to))
             }
@@ -1068,6 +1099,39 @@ impl Planner {
                 ))
             }
         }
+    }
+
+    /// E4012: no path keeps the clearance, but `bare` (found without it) does
+    /// the move.
+    fn clearance_blocks(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        nodes_expanded: u64,
+        bare: &PathStar,
+    ) -> Box<Diagnostic> {
+        Box::new(
+            Diagnostic::new(
+                Code::E4012,
+                self.file,
+                self.spans[to],
+                format!(
+                    "no path from `{}` to `{}` {} keeps the clearance of {} m from every body of the scene",
+                    self.names[from],
+                    self.names[to],
+                    if holding { "holding a part" } else { "empty" },
+                    fmt_m(self.clearance)
+                ),
+            )
+            .label(self.spans[from], "the move starts here")
+            .note(format!(
+                "with the clearance the search expanded {nodes_expanded} configurations and found none; without it, a path of {} configurations ({} m for the effector) passes: somewhere on it the passage is narrower than the links' or the part's size plus twice the clearance",
+                bare.configs.len(),
+                fmt_m(bare.effector_length)
+            ))
+            .help("make `robot.clearance` smaller, or widen the passage"),
+        )
     }
 
     /// E4007: the move between two distinct positions is a path of one

@@ -253,7 +253,8 @@ fn scene_body(owner: Owner, name: &str, index: usize, b: &Body) -> SceneBody {
 
 /// The question asked of every configuration during one move: which devices'
 /// bodies are left out near their positions, the part held, and how much the
-/// robot's shapes are grown (the edge check's margin, see [`super::path`]).
+/// robot's shapes are grown (the edge check's margin, see [`super::path`],
+/// and the cell's clearance).
 #[derive(Clone, Debug)]
 pub struct Probe {
     /// Devices whose bodies are left out while the effector is within
@@ -262,8 +263,15 @@ pub struct Probe {
     pub approach: f64,
     /// Half extents of the held part's box, if HOLDING.
     pub part: Option<[f64; 3]>,
-    /// Added to the link radius and to the part's half extents.
+    /// Added to the link radius and to the part's half extents, in every
+    /// test: the edge check's cover of the motion between tested points.
     pub margin: f64,
+    /// The cell's `robot.clearance`: added on top of `margin` in the tests
+    /// against the scene's bodies only (the links and the held part among
+    /// themselves are tested with `margin` alone), so that when a tested
+    /// configuration passes, the arm at any point between two of them keeps
+    /// at least this far from every body.
+    pub clearance: f64,
 }
 
 impl Workscene {
@@ -284,7 +292,10 @@ impl Workscene {
     ) -> Option<Hit> {
         let n = arm.joints();
         let effector = p[n];
-        let r = arm.link_radius + probe.margin;
+        // The links' radius against the scene's bodies (r) and against each
+        // other (r_self): the clearance is kept from obstacles only.
+        let r = arm.link_radius + probe.margin + probe.clearance;
+        let r_self = arm.link_radius + probe.margin;
         // Near its position, a start or target device's bodies are left out
         // for the held part and for the last link's end within the approach
         // radius of the effector; the rest of the arm is still tested.
@@ -314,12 +325,9 @@ impl Workscene {
                 Aabb::of_segment(&la, &b, r),
             )
         });
+        let grown = probe.margin + probe.clearance;
         let part = probe.part.map(|h| {
-            let h = [
-                h[0] + probe.margin,
-                h[1] + probe.margin,
-                h[2] + probe.margin,
-            ];
+            let h = [h[0] + grown, h[1] + grown, h[2] + grown];
             let half_diagonal = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
             let pose = Pose::from_parts(to_glam(&effector), Rotation::from_rotation_z(q1));
             (
@@ -365,7 +373,7 @@ impl Workscene {
                 if let (Some((a, ba)), Some((b, bb))) = (&capsules[i], &capsules[j])
                     && ba.overlaps(bb)
                     && segment_distance(&a.segment.a, &a.segment.b, &b.segment.a, &b.segment.b)
-                        < 2.0 * r
+                        < 2.0 * r_self
                 {
                     return Some(Hit::Links(i + 1, j + 1));
                 }
@@ -373,12 +381,20 @@ impl Workscene {
         }
         // The part against every link but the one that holds it.
         if let Some((cuboid, pose, aabb)) = &part {
+            // Without a clearance the shapes of the scene's tests serve; with
+            // one, the part and the links grown by the margin alone.
+            let own = (probe.clearance > 0.0).then(|| {
+                let h = cuboid.half_extents - Vector::splat(probe.clearance);
+                Cuboid::new(h)
+            });
+            let cuboid = own.as_ref().unwrap_or(cuboid);
             for (k, (cap, caabb)) in capsules[..links.saturating_sub(1)]
                 .iter()
                 .flatten()
                 .enumerate()
             {
-                if caabb.overlaps(aabb) && self.exact_pair(pose, cuboid, cap) {
+                let cap = Capsule::new(cap.segment.a, cap.segment.b, r_self);
+                if caabb.overlaps(aabb) && self.exact_pair(pose, cuboid, &cap) {
                     return Some(Hit::PartLink(k + 1));
                 }
             }

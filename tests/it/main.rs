@@ -7,6 +7,7 @@
 mod book;
 mod browser;
 mod cell_files;
+mod clearance;
 mod delays;
 mod determinism;
 mod devs_kernel;
