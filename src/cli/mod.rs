@@ -137,6 +137,16 @@ enum Command {
         /// The robot holds a part (the largest of the cell's parts) during the move.
         #[arg(long)]
         holding: bool,
+        /// Start in this joint configuration, one angle in degrees per joint
+        /// (`-90,30,-60`), instead of the parking rule's: on the joint grid,
+        /// within the limits, free of collisions.
+        #[arg(long, value_name = "Q1,Q2,..", allow_hyphen_values = true)]
+        from_config: Option<String>,
+        /// End in this joint configuration (degrees, as `--from-config`)
+        /// instead of the first one within the goal tolerance of `--to`
+        /// that the search reaches.
+        #[arg(long, value_name = "Q1,Q2,..", allow_hyphen_values = true)]
+        to_config: Option<String>,
         /// What the move optimises; by default the cell's `motion.criterion`
         /// (the path is the shortest either way; the trajectory will differ).
         #[arg(long, value_enum)]
@@ -359,6 +369,8 @@ pub fn main() -> ExitCode {
             from,
             to,
             holding,
+            from_config,
+            to_config,
             criterion,
             format,
             no_cache,
@@ -370,6 +382,8 @@ pub fn main() -> ExitCode {
                 from: &from,
                 to: &to,
                 holding,
+                from_config: from_config.as_deref(),
+                to_config: to_config.as_deref(),
                 criterion: criterion.map(CriterionArg::criterion),
                 cache: cache_dir(no_cache),
                 timings,

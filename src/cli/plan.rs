@@ -6,8 +6,10 @@
 
 use super::check::print_diagnostics;
 use super::{Format, Outcome};
+use crate::cell::MAX_JOINTS;
 use crate::cell::{Cell, Criterion, Robot};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
+use crate::plan::kinematics::Grid;
 use crate::plan::planned::{Motion, PlannedMove, Planner};
 use crate::plan::trajectory::{ENERGY_GRID, ENERGY_TIME_WEIGHT, Sample, TIME_GRID};
 use crate::report::html::motion::MoveFigures;
@@ -22,6 +24,13 @@ pub struct PlanArgs<'a> {
     pub from: &'a str,
     pub to: &'a str,
     pub holding: bool,
+    /// `--from-config q1,q2,...` (degrees): the move starts in this grid
+    /// configuration instead of the one the parking rule gives.
+    pub from_config: Option<&'a str>,
+    /// `--to-config q1,q2,...` (degrees): the move ends in this grid
+    /// configuration instead of the first one within the goal tolerance of
+    /// the target that the search reaches.
+    pub to_config: Option<&'a str>,
     /// `--criterion`, else the cell's.
     pub criterion: Option<Criterion>,
     /// The plan cache's directory; none: the move is planned afresh.
@@ -186,9 +195,38 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
     };
     let cache = crate::driver::cache::open(args.cache.as_deref());
     let planner = Planner::new(&cell, file).with_cache(cache.clone());
-    let planned = planner
-        .start_at(from)
-        .and_then(|c_init| planner.plan(from, to, args.holding, &c_init));
+    let mut given = |flag: &str, text: Option<&str>| {
+        let text = text?;
+        match given_config(
+            &planner,
+            &cell.robot,
+            &mut files,
+            flag,
+            text,
+            (from, to, args.holding),
+        ) {
+            Ok(c) => Some(Ok(c)),
+            Err(d) => {
+                diagnostics.push(*d);
+                Some(Err(()))
+            }
+        }
+    };
+    let from_config = given("--from-config", args.from_config);
+    let to_config = given("--to-config", args.to_config);
+    if matches!(from_config, Some(Err(()))) || matches!(to_config, Some(Err(()))) {
+        return done(files, diagnostics, Outcome::BadInput);
+    }
+    let (from_config, to_config) = (
+        from_config.and_then(Result::ok),
+        to_config.and_then(Result::ok),
+    );
+    let start = match from_config {
+        Some(c) => Ok(c),
+        None => planner.start_at(from),
+    };
+    let planned = start
+        .and_then(|c_init| planner.plan_to(from, to, args.holding, &c_init, to_config.as_ref()));
     diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let planned = match planned {
         Ok(p) => p,
@@ -198,7 +236,14 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
         }
     };
     let criterion = args.criterion.unwrap_or(cell.motion.criterion);
-    let motion = planner.motion(from, to, args.holding, &planned.path, criterion);
+    let motion = planner.motion_to(
+        from,
+        to,
+        args.holding,
+        &planned.path,
+        criterion,
+        to_config.as_ref(),
+    );
     diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let (motion, outcome) = match motion {
         Ok(m) => (Some(m), Outcome::Ok),
@@ -484,4 +529,154 @@ fn unknown_position(cell: &Cell, files: &mut Files, name: &str, flag: &str) -> D
         d = d.help(format!("did you mean `{s}`?"));
     }
     d.note(format!("the cell's positions: {}", names.join(", ")))
+}
+
+/// The grid configuration of `--from-config` or `--to-config` (`flag`):
+/// `text` is one angle in degrees per joint, comma-separated, each within
+/// its joint's limits (E4013, E4014) and on its grid (E4015, with the
+/// nearest grid configuration in the help), the whole free of collisions
+/// as the move `(from, to, holding)` tests it (E4016). The diagnostics
+/// point at the argument, shown as a one-line "file" of the command line.
+fn given_config(
+    planner: &Planner,
+    robot: &Robot,
+    files: &mut Files,
+    flag: &str,
+    text: &str,
+    (from, to, holding): (usize, usize, bool),
+) -> Result<Grid, Box<Diagnostic>> {
+    let file = files.add("command line", format!("{flag} {text}"));
+    let at = flag.len() + 1;
+    let whole = Span::new(at, at + text.len());
+    let arm = &planner.arm;
+    let n = arm.joints();
+    // The items and their spans on the command line.
+    let mut items = Vec::new();
+    let mut start = 0;
+    for item in text.split(',') {
+        let lead = item.len() - item.trim_start().len();
+        let span = Span::new(
+            at + start + lead,
+            at + start + lead + item.trim().len().max(1),
+        );
+        items.push((item.trim(), span));
+        start += item.len() + 1;
+    }
+    if items.len() != n {
+        return Err(Box::new(
+            Diagnostic::new(
+                Code::E4013,
+                file,
+                whole,
+                format!(
+                    "`{flag}` gives {} angle{} for an arm of {n} joints",
+                    items.len(),
+                    if items.len() == 1 { "" } else { "s" }
+                ),
+            )
+            .primary(format!("{n} angles expected"))
+            .help(format!(
+                "give one angle in degrees per joint, separated by commas: `{flag} {}`",
+                vec!["0"; n].join(",")
+            )),
+        ));
+    }
+    let mut c: Grid = [0; MAX_JOINTS];
+    let mut off = Vec::new();
+    for (i, (item, span)) in items.iter().enumerate() {
+        let q = match item.parse::<f64>() {
+            Ok(q) if q.is_finite() => q,
+            _ => {
+                return Err(Box::new(
+                    Diagnostic::new(
+                        Code::E4013,
+                        file,
+                        *span,
+                        format!("`{flag}`: joint {}'s angle `{item}` is not a number", i + 1),
+                    )
+                    .primary("an angle in degrees expected"),
+                ));
+            }
+        };
+        let (lo, hi) = (robot.joints[i].min, robot.joints[i].max);
+        let rad = q.to_radians();
+        if rad < lo - 1e-9 || rad > hi + 1e-9 {
+            return Err(Box::new(
+                Diagnostic::new(
+                    Code::E4014,
+                    file,
+                    *span,
+                    format!(
+                        "`{flag}`: joint {}'s angle {q} deg is outside its limits, {} to {} deg",
+                        i + 1,
+                        fmt_deg(lo),
+                        fmt_deg(hi)
+                    ),
+                )
+                .primary("outside the joint's limits"),
+            ));
+        }
+        // The grid index, and whether the angle is on the grid.
+        let x = (rad - lo) / arm.step(i);
+        let j = (x.round() as i32).clamp(0, arm.grid_max(i));
+        if (x - f64::from(j)).abs() > 1e-6 {
+            off.push((i, *span));
+        }
+        c[i] = j;
+    }
+    if let Some(&(i, span)) = off.first() {
+        let nearest: Vec<String> = (0..n).map(|k| fmt_deg(arm.angle(k, c[k]))).collect();
+        return Err(Box::new(
+            Diagnostic::new(
+                Code::E4015,
+                file,
+                span,
+                format!(
+                    "`{flag}`: joint {}'s angle is not on its grid of {} deg steps from {} deg",
+                    i + 1,
+                    fmt_deg(arm.step(i)),
+                    fmt_deg(arm.angle(i, 0))
+                ),
+            )
+            .primary("between two grid angles")
+            .help(format!(
+                "the nearest grid configuration is `{flag} {}`",
+                nearest.join(",")
+            ))
+            .note("the planner moves between grid configurations only; a plan starts and ends exactly where it is asked to"),
+        ));
+    }
+    let probe = planner.probe(from, to, holding);
+    if let Some(hit) = planner.scene.collides_at(arm, &probe, &c) {
+        return Err(Box::new(
+            Diagnostic::new(
+                Code::E4016,
+                file,
+                whole,
+                format!(
+                    "`{flag}`: the arm in this configuration collides with {}",
+                    planner.scene.describe(hit)
+                ),
+            )
+            .primary("collides")
+            .note(format!(
+                "tested as the move tests every configuration: the links (radius {} m) and the held part grown by the edge margin ({} m) and the clearance ({} m)",
+                fmt_m(arm.link_radius),
+                fmt_m(probe.margin),
+                fmt_m(probe.clearance)
+            )),
+        ));
+    }
+    Ok(c)
+}
+
+/// Radians in degrees, without trailing zeros (`-90`, `1.5`).
+fn fmt_deg(rad: f64) -> String {
+    let d = (rad.to_degrees() * 1e6).round() / 1e6;
+    format!("{d}")
+}
+
+/// Metres to the millimetre.
+fn fmt_m(x: f64) -> String {
+    format!("{x:.3}")
 }

@@ -461,7 +461,8 @@ codes! {
     // The path planner (`torpl plan`, and `torpl run` for every MOVE) reports
     // E4001-E4007, E4011 and E4012 at the position in the cell file; see the book's
     // planning chapter. E4008-E4010 are the scene's own problems, found when the cell
-    // is loaded (src/plan/scene_check.rs).
+    // is loaded (src/plan/scene_check.rs). E4013-E4016 are `torpl plan`'s
+    // --from-config and --to-config, reported on the command line.
 
     /// No configuration of the arm's joint grid puts the effector within the
     /// terminal tolerance of the position: it is too far from the base, too
@@ -551,6 +552,32 @@ codes! {
     /// the clearance smaller, or widen the passage. Where no path exists
     /// even without the clearance, the verdict is E4004.
     E4012 "clearance-blocks-path" Error "no path keeps the clearance";
+
+    /// `torpl plan --from-config` or `--to-config` is not one angle in
+    /// degrees per joint, separated by commas (`--from-config -90,30,-60` for
+    /// a 3-joint arm): an item is not a finite number, or there are more or
+    /// fewer items than the arm has joints. Points at the item on the
+    /// command line.
+    E4013 "config-not-angles" Error "a joint configuration is not one angle per joint";
+
+    /// An angle of `torpl plan --from-config` or `--to-config` lies outside
+    /// its joint's limits (`min` to `max` of the `[[robot.joint]]`). The
+    /// message gives the limits in degrees.
+    E4014 "config-outside-limits" Error "a joint angle outside its limits";
+
+    /// An angle of `torpl plan --from-config` or `--to-config` is not on the
+    /// joint's grid (`min` plus a whole number of steps, within 1e-6 of a
+    /// step): the planner moves between grid configurations only, and a
+    /// plan starts and ends exactly where it is asked to. The help gives
+    /// the nearest grid configuration.
+    E4015 "config-off-grid" Error "a joint configuration off the joint grid";
+
+    /// The configuration of `torpl plan --from-config` or `--to-config`
+    /// collides, tested as the move tests every configuration (the edge
+    /// margin, the clearance and the held part included, the start and
+    /// target devices' bodies left out near their positions); the message
+    /// names the body.
+    E4016 "config-in-collision" Error "a given joint configuration collides";
 
     // ---- E5xxx: dynamics ----------------------------------------------------------
     //

@@ -478,6 +478,11 @@ pub struct Search<'a> {
     pub goal: Vector3<f64>,
     /// ε: the terminal tolerance.
     pub tolerance: f64,
+    /// A terminal configuration given (`torpl plan --to-config`): the
+    /// terminal set is this one configuration instead of the ball of ε
+    /// about `goal`, which should then be its effector (the heuristic
+    /// measures to `goal`, less ε).
+    pub target: Option<Grid>,
     /// Use the heuristic (A*); without it the search is Dijkstra's.
     pub heuristic: bool,
     /// w >= 1: nodes are expanded in order of g + w h. 1 is A*, whose path is
@@ -841,7 +846,11 @@ impl Search<'_> {
             store.set_meta(at, (store.meta(at) & !CODE) | CLOSED | code);
             store.set_g(at, e.g);
             expanded += 1;
-            if (effector - self.goal).norm() <= self.tolerance {
+            let terminal = match &self.target {
+                Some(t) => c[..n] == t[..n],
+                None => (effector - self.goal).norm() <= self.tolerance,
+            };
+            if terminal {
                 let lower_bound = if w > 1.0 {
                     // Less a rounding of g + w h's recovery of h.
                     let least = heap.least_unweighted(w).min(reached_closed);

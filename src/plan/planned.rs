@@ -227,12 +227,15 @@ struct EntryKey<'a> {
 enum Entry {
     /// c_park.
     Park,
-    /// The path of a move from its start configuration.
+    /// The path of a move from its start configuration (to the given end
+    /// configuration, `torpl plan --to-config`, if any).
     Path {
         from: usize,
         to: usize,
         holding: bool,
         c_init: Vec<i32>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        target: Option<Vec<i32>>,
     },
     /// The motion along that path under a criterion.
     Motion {
@@ -240,6 +243,8 @@ enum Entry {
         to: usize,
         holding: bool,
         c_init: Vec<i32>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        target: Option<Vec<i32>>,
         criterion: &'static str,
     },
 }
@@ -512,6 +517,20 @@ impl Planner {
         path: &PathStar,
         criterion: Criterion,
     ) -> Result<Motion, Box<Diagnostic>> {
+        self.motion_to(from, to, holding, path, criterion, None)
+    }
+
+    /// [`Planner::motion`] of a path planned to the end configuration
+    /// `target` ([`Planner::plan_to`]), if any.
+    pub fn motion_to(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        path: &PathStar,
+        criterion: Criterion,
+        target: Option<&Grid>,
+    ) -> Result<Motion, Box<Diagnostic>> {
         let started = Instant::now();
         let n = self.arm.joints();
         let key = self.key(Entry::Motion {
@@ -519,6 +538,7 @@ impl Planner {
             to,
             holding,
             c_init: path.configs[0][..n].to_vec(),
+            target: target.map(|t| t[..n].to_vec()),
             criterion: match criterion {
                 Criterion::Time => "time",
                 Criterion::Energy => "energy",
@@ -922,6 +942,21 @@ impl Planner {
         holding: bool,
         c_init: &Grid,
     ) -> Result<PlannedMove, Box<Diagnostic>> {
+        self.plan_to(from, to, holding, c_init, None)
+    }
+
+    /// [`Planner::plan`], ending in the configuration `target` if one is
+    /// given (`torpl plan --to-config`) instead of the first configuration
+    /// within the tolerance of `to` that the search reaches. The caller
+    /// checks that `target` is on the grid and free of collisions.
+    pub fn plan_to(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        c_init: &Grid,
+        target: Option<&Grid>,
+    ) -> Result<PlannedMove, Box<Diagnostic>> {
         let started = Instant::now();
         let n = self.arm.joints();
         let key = self.key(Entry::Path {
@@ -929,6 +964,7 @@ impl Planner {
             to,
             holding,
             c_init: c_init[..n].to_vec(),
+            target: target.map(|t| t[..n].to_vec()),
         });
         if let Some(cache) = &self.cache {
             let goal = self.points[to];
@@ -938,8 +974,9 @@ impl Planner {
                     && p.configs
                         .windows(2)
                         .all(|w| w[0].iter().zip(&w[1]).all(|(a, b)| (a - b).abs() <= 1))
-                    && p.configs.last().is_some_and(|c| {
-                        (self.arm.effector(&Self::grid(c)) - goal).norm() <= self.tolerance
+                    && p.configs.last().is_some_and(|c| match target {
+                        Some(t) => c[..] == t[..n],
+                        None => (self.arm.effector(&Self::grid(c)) - goal).norm() <= self.tolerance,
                     })
                     && p.effector_length.is_finite()
                     && (0.0..=p.effector_length).contains(&p.lower_bound)
@@ -958,7 +995,7 @@ impl Planner {
             }
         }
         self.searches.fetch_add(1, Ordering::Relaxed);
-        let planned = self.search_move(from, to, holding, c_init)?;
+        let planned = self.search_move(from, to, holding, c_init, target)?;
         if let Some(cache) = &self.cache {
             let p = &planned.path;
             cache.store(
@@ -981,11 +1018,20 @@ impl Planner {
         to: usize,
         holding: bool,
         c_init: &Grid,
+        target: Option<&Grid>,
     ) -> Result<PlannedMove, Box<Diagnostic>> {
         let started = Instant::now();
         let probe = self.probe(from, to, holding);
-        let goal = self.points[to];
-        self.goal_free(to, &probe)?;
+        // To a given configuration: the terminal set is that one, the
+        // heuristic measures to its effector (less a nanometre's slack for
+        // the rounding between the arm's two ways of computing it).
+        let (goal, tolerance) = match target {
+            Some(t) => (self.arm.effector(t), 1e-9),
+            None => {
+                self.goal_free(to, &probe)?;
+                (self.points[to], self.tolerance)
+            }
+        };
         let search = |probe: &Probe| {
             let mut clear_probe = probe.clone();
             clear_probe.margin = self.edge(holding).clear_margin();
@@ -996,7 +1042,8 @@ impl Planner {
                 clear_probe,
                 edge: self.edge(holding),
                 goal,
-                tolerance: self.tolerance,
+                tolerance,
+                target: target.copied(),
                 heuristic: true,
                 weight: self.weight,
             }
@@ -1017,7 +1064,11 @@ impl Planner {
             }
         }
         match found {
-            Ok(path) if path.configs.len() == 1 && self.points[from] != self.points[to] => {
+            Ok(path)
+                if target.is_none()
+                    && path.configs.len() == 1
+                    && self.points[from] != self.points[to] =>
+            {
                 Err(self.indistinguishable(from, to))
             }
             Ok(path) => Ok(PlannedMove {

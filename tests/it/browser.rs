@@ -182,6 +182,8 @@ fn chromium_renders_every_figure_of_the_plan_report() {
         from: "I",
         to: "A",
         holding: true,
+        from_config: None,
+        to_config: None,
         criterion: None,
         cache: None,
         timings: false,

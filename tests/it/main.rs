@@ -20,6 +20,7 @@ mod line_generator;
 mod lsp;
 mod plan;
 mod plan_cache;
+mod plan_config;
 mod plan_scenes;
 mod programs;
 mod reparse;

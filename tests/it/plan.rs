@@ -261,6 +261,7 @@ fn search_without_heuristic_agrees() {
         edge: planner.edge(false),
         goal: planner.point(to),
         tolerance: planner.tolerance,
+        target: None,
         heuristic,
         weight: 1.0,
     };

@@ -75,6 +75,8 @@ fn plan_json(from: &str, to: &str, holding: bool, cache: Option<&Path>) -> serde
         from,
         to,
         holding,
+        from_config: None,
+        to_config: None,
         criterion: None,
         cache: cache.map(Path::to_path_buf),
         timings: false,

@@ -260,6 +260,8 @@ fn the_plan_page_holds_the_moves_figures_and_the_search() {
         from: "I",
         to: "A",
         holding: true,
+        from_config: None,
+        to_config: None,
         criterion: None,
         cache: None,
         timings: false,
