@@ -105,6 +105,14 @@ pub struct PlannerJson {
     /// ε (m): the terminal set is every configuration whose effector lies this
     /// near the target.
     pub tolerance: f64,
+    /// Where ε comes from: `"goal_tolerance"` (the cell's
+    /// `motion.goal_tolerance`), `"one_degree_grid"` (not stated: what a
+    /// grid of 1-degree steps allows) or `"grid"` (not stated, and the
+    /// cell's finer grid's own ε is smaller).
+    pub tolerance_from: &'static str,
+    /// The cell's `robot.clearance` (m): kept from every body of the scene,
+    /// on top of `edge_margin`.
+    pub clearance: f64,
     /// The start and target devices' bodies are left out while the effector
     /// is this near their positions (m).
     pub approach_radius: f64,
@@ -121,6 +129,20 @@ pub struct PlannerJson {
     pub search_weight: f64,
 }
 
+/// A configuration the move starts or ends in, and how it was chosen.
+#[derive(Clone, Debug, Serialize)]
+pub struct ChosenJson {
+    /// The joint angles (degrees).
+    pub config_deg: Vec<f64>,
+    /// For the start: `"from_config"` (`--from-config`), `"parking_rule"`
+    /// (the move starts at the parking position: the parking configuration
+    /// c_park), or `"end_of_move_from_parking"` (where the EMPTY move from
+    /// parking to `from` ends). For the end: `"to_config"` (`--to-config`)
+    /// or `"first_within_tolerance"` (the first configuration within ε of
+    /// `to` that the search reached).
+    pub chosen_by: &'static str,
+}
+
 /// The JSON object of `torpl plan`.
 #[derive(Clone, Debug, Serialize)]
 pub struct PlanJson<'a> {
@@ -128,6 +150,10 @@ pub struct PlanJson<'a> {
     pub to: &'a str,
     pub holding: bool,
     pub criterion: Criterion,
+    /// The configuration the move starts in.
+    pub start: ChosenJson,
+    /// The configuration the move ends in.
+    pub goal: ChosenJson,
     pub path: PathJson,
     /// `null` when the arm cannot follow the path (E5001).
     pub trajectory: Option<TrajectoryJson<'a>>,
@@ -252,15 +278,44 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
             (None, Outcome::ProgramErrors)
         }
     };
+    let n = planner.arm.joints();
+    let chosen = |c: &Grid, chosen_by| ChosenJson {
+        // To 1e-9 deg: the grid's angles as the cell writes them, not
+        // their radians' rounding (-25.999999999999986).
+        config_deg: (0..n)
+            .map(|i| (planner.arm.angle(i, c[i]).to_degrees() * 1e9).round() / 1e9)
+            .collect(),
+        chosen_by,
+    };
+    let start = chosen(
+        &planned.path.configs[0],
+        if from_config.is_some() {
+            "from_config"
+        } else if from == planner.parking() {
+            "parking_rule"
+        } else {
+            "end_of_move_from_parking"
+        },
+    );
+    let goal = chosen(
+        &planned.path.c_final(),
+        if to_config.is_some() {
+            "to_config"
+        } else {
+            "first_within_tolerance"
+        },
+    );
     let json = PlanJson {
         from: args.from,
         to: args.to,
         holding: args.holding,
         criterion,
+        start,
+        goal,
         path: path_json(&planner, &planned, args.timings),
         trajectory: motion.as_ref().map(|m| trajectory_json(m, args.timings)),
         robot: &cell.robot,
-        planner: planner_json(&planner, args.holding),
+        planner: planner_json(&planner, &cell, args.holding),
     };
     let human = human(&planner, &json);
     if let Some(page_path) = args.report {
@@ -396,10 +451,20 @@ fn path_json(planner: &Planner, m: &PlannedMove, timings: bool) -> PathJson {
     }
 }
 
-fn planner_json(planner: &Planner, holding: bool) -> PlannerJson {
+fn planner_json(planner: &Planner, cell: &Cell, holding: bool) -> PlannerJson {
     let edge = planner.edge(holding);
+    let arm = &planner.arm;
     PlannerJson {
         tolerance: planner.tolerance,
+        // As the planner chooses it (Planner::new).
+        tolerance_from: if cell.motion.goal_tolerance.is_some() {
+            "goal_tolerance"
+        } else if arm.tolerance_at_one_degree() <= arm.tolerance() {
+            "one_degree_grid"
+        } else {
+            "grid"
+        },
+        clearance: planner.clearance,
         approach_radius: planner.approach,
         edge_checks: edge.steps,
         edge_margin: edge.margin,

@@ -11,9 +11,13 @@ use torpl::diag::Code;
 const CELL: &str = "programs/mill-lathe/mill-lathe.cell.toml";
 
 fn plan(from_config: Option<&str>, to_config: Option<&str>) -> PlanResult {
+    plan_from("A", from_config, to_config)
+}
+
+fn plan_from(from: &str, from_config: Option<&str>, to_config: Option<&str>) -> PlanResult {
     execute(&PlanArgs {
         cell: std::path::Path::new(CELL),
-        from: "A",
+        from,
         to: "B",
         holding: false,
         from_config,
@@ -59,6 +63,34 @@ fn a_move_starts_and_ends_in_the_configurations_given() {
     let (json, _) = given.output.expect("the move is planned");
     assert_eq!(degrees(&json, "first"), [-20, 61, -85]);
     assert_eq!(degrees(&json, "last"), [50, 60, -80]);
+    // The JSON says where the move starts and ends and how each was chosen.
+    let chosen = |json: &serde_json::Value, which: &str| {
+        let c = &json[which];
+        let deg: Vec<f64> = c["config_deg"]
+            .as_array()
+            .expect("config_deg")
+            .iter()
+            .map(|x| x.as_f64().expect("a number"))
+            .collect();
+        (deg, c["chosen_by"].as_str().expect("chosen_by").to_string())
+    };
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
+    let (start, by) = chosen(&json, "start");
+    assert!(close(&start, &[-20.0, 61.0, -85.0]), "{start:?}");
+    assert_eq!(by, "from_config");
+    let (goal, by) = chosen(&json, "goal");
+    assert!(close(&goal, &[50.0, 60.0, -80.0]), "{goal:?}");
+    assert_eq!(by, "to_config");
+    let (json, _) = plan(None, None).output.expect("the move is planned");
+    let (start, by) = chosen(&json, "start");
+    assert!(close(&start, &[-26.0, 61.0, -85.0]), "{start:?}");
+    assert_eq!(by, "end_of_move_from_parking");
+    let (goal, by) = chosen(&json, "goal");
+    assert!(close(&goal, &[54.0, 61.0, -85.0]), "{goal:?}");
+    assert_eq!(by, "first_within_tolerance");
+    // The cell states no clearance and no goal tolerance.
+    assert_eq!(json["planner"]["clearance"].as_f64(), Some(0.0));
+    assert_eq!(json["planner"]["tolerance_from"], "one_degree_grid");
     // The trajectory runs from the one to the other.
     let t = json["trajectory"]["waypoints"]
         .as_array()
@@ -129,4 +161,42 @@ fn a_configuration_in_collision_is_e4016_naming_the_body() {
     let (code, message) = refused(None, Some("15,0,0"));
     assert_eq!(code, Code::E4016);
     assert!(message.contains("the obstacle"), "{message}");
+}
+
+#[test]
+fn a_move_from_parking_starts_by_the_parking_rule_and_states_the_clearance() {
+    let (json, _) = plan_from("parking", None, None)
+        .output
+        .expect("the move is planned");
+    assert_eq!(json["start"]["chosen_by"], "parking_rule");
+    // A cell with a clearance and a goal tolerance says so.
+    let text = std::fs::read_to_string(CELL)
+        .expect("the example cell")
+        .replace(
+            "link_radius = 0.04 ",
+            "link_radius = 0.04\nclearance = 0.01 ",
+        )
+        .replace("[motion]\n", "[motion]\ngoal_tolerance = 0.02\n");
+    let dir = std::env::temp_dir().join(format!("torpl-plan-config-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let cell = dir.join("clearance.cell.toml");
+    std::fs::write(&cell, text).expect("the cell is written");
+    let r = execute(&PlanArgs {
+        cell: &cell,
+        from: "parking",
+        to: "B",
+        holding: false,
+        from_config: None,
+        to_config: None,
+        criterion: None,
+        cache: None,
+        timings: false,
+        report: None,
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    let (json, _) = r.output.unwrap_or_else(|| panic!("{:?}", r.diagnostics));
+    assert_eq!(json["planner"]["clearance"].as_f64(), Some(0.01));
+    assert_eq!(json["robot"]["clearance"].as_f64(), Some(0.01));
+    assert_eq!(json["planner"]["tolerance_from"], "goal_tolerance");
+    assert_eq!(json["planner"]["tolerance"].as_f64(), Some(0.02));
 }
