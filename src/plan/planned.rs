@@ -1211,6 +1211,12 @@ impl Planner {
 
     fn collision(&self, code: Code, at: usize, hit: Hit, message: String) -> Box<Diagnostic> {
         let mut d = Diagnostic::new(code, self.file, self.spans[at], message);
+        if self.clearance > 0.0 && matches!(hit, Hit::Body(_)) {
+            d = d.note(format!(
+                "the arm is tested {} m thicker for `robot.clearance`: a smaller clearance may let it stand here",
+                fmt_m(self.clearance)
+            ));
+        }
         if let Hit::Body(i) = hit {
             let span = match self.scene.bodies[i].owner {
                 Owner::Device(k) => self.device_spans.get(k),

@@ -183,3 +183,28 @@ fn the_clearance_is_in_the_scene_hash() {
     assert_ne!(h(&a), h(&c));
     assert_eq!(h(&a), h(&load(SLOT)));
 }
+
+#[test]
+fn a_clearance_that_leaves_no_room_to_park_is_e4002_saying_so() {
+    // I's configurations hold the link along -y, 0.55 m from the wall's
+    // face at x = 0.6 beyond its radius: a clearance of 0.6 m leaves none
+    // of them free, 0.5 m leaves them free.
+    let gap = critical_gap() + EPSILON;
+    let park = |clearance: f64| {
+        let text = slot(gap).replace("clearance = 0.02", &format!("clearance = {clearance}"));
+        Planner::new(&load(&text), FileId(0)).c_park()
+    };
+    let d = park(0.6).expect_err("no room to park");
+    assert_eq!(d.code, Code::E4002, "{d:?}");
+    assert!(
+        d.notes
+            .iter()
+            .any(|n| n.contains("0.600 m thicker for `robot.clearance`")),
+        "{:?}",
+        d.notes
+    );
+    assert!(park(0.5).is_ok());
+    // Without a clearance the arm parks too.
+    let cell = load(&slot(gap).replace("clearance = 0.02", "clearance = 0"));
+    assert!(Planner::new(&cell, FileId(0)).c_park().is_ok());
+}
