@@ -6,9 +6,10 @@
 
 use super::check::print_diagnostics;
 use super::{Format, Outcome};
+use crate::cell::MAX_JOINTS;
 use crate::cell::{Cell, Criterion, Robot};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
-use crate::plan::kinematics::Arm;
+use crate::plan::kinematics::{Arm, Grid};
 use crate::plan::planned::{Motion, PlannedMove, Planner};
 use crate::plan::smooth::effector_length;
 use crate::plan::trajectory::{ENERGY_GRID, ENERGY_TIME_WEIGHT, Sample, Spline, TIME_GRID};
@@ -24,6 +25,13 @@ pub struct PlanArgs<'a> {
     pub from: &'a str,
     pub to: &'a str,
     pub holding: bool,
+    /// `--from-config q1,q2,...` (degrees): the move starts in this grid
+    /// configuration instead of the one the parking rule gives.
+    pub from_config: Option<&'a str>,
+    /// `--to-config q1,q2,...` (degrees): the move ends in this grid
+    /// configuration instead of the first one within the goal tolerance of
+    /// the target that the search reaches.
+    pub to_config: Option<&'a str>,
     /// `--criterion`, else the cell's.
     pub criterion: Option<Criterion>,
     /// The plan cache's directory; none: the move is planned afresh.
@@ -101,6 +109,14 @@ pub struct PlannerJson {
     /// ε (m): the terminal set is every configuration whose effector lies this
     /// near the target.
     pub tolerance: f64,
+    /// Where ε comes from: `"goal_tolerance"` (the cell's
+    /// `motion.goal_tolerance`), `"one_degree_grid"` (not stated: what a
+    /// grid of 1-degree steps allows) or `"grid"` (not stated, and the
+    /// cell's finer grid's own ε is smaller).
+    pub tolerance_from: &'static str,
+    /// The cell's `robot.clearance` (m): kept from every body of the scene,
+    /// on top of `edge_margin`.
+    pub clearance: f64,
     /// The start and target devices' bodies are left out while the effector
     /// is this near their positions (m).
     pub approach_radius: f64,
@@ -117,6 +133,20 @@ pub struct PlannerJson {
     pub search_weight: f64,
 }
 
+/// A configuration the move starts or ends in, and how it was chosen.
+#[derive(Clone, Debug, Serialize)]
+pub struct ChosenJson {
+    /// The joint angles (degrees).
+    pub config_deg: Vec<f64>,
+    /// For the start: `"from_config"` (`--from-config`), `"parking_rule"`
+    /// (the move starts at the parking position: the parking configuration
+    /// c_park), or `"end_of_move_from_parking"` (where the EMPTY move from
+    /// parking to `from` ends). For the end: `"to_config"` (`--to-config`)
+    /// or `"first_within_tolerance"` (the first configuration within ε of
+    /// `to` that the search reached).
+    pub chosen_by: &'static str,
+}
+
 /// The JSON object of `torpl plan`.
 #[derive(Clone, Debug, Serialize)]
 pub struct PlanJson<'a> {
@@ -124,6 +154,10 @@ pub struct PlanJson<'a> {
     pub to: &'a str,
     pub holding: bool,
     pub criterion: Criterion,
+    /// The configuration the move starts in.
+    pub start: ChosenJson,
+    /// The configuration the move ends in.
+    pub goal: ChosenJson,
     pub path: PathJson,
     /// `null` when the arm cannot follow the path (E5001).
     pub trajectory: Option<TrajectoryJson<'a>>,
@@ -191,9 +225,38 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
     };
     let cache = crate::driver::cache::open(args.cache.as_deref());
     let planner = Planner::new(&cell, file).with_cache(cache.clone());
-    let planned = planner
-        .start_at(from)
-        .and_then(|c_init| planner.plan(from, to, args.holding, &c_init));
+    let mut given = |flag: &str, text: Option<&str>| {
+        let text = text?;
+        match given_config(
+            &planner,
+            &cell.robot,
+            &mut files,
+            flag,
+            text,
+            (from, to, args.holding),
+        ) {
+            Ok(c) => Some(Ok(c)),
+            Err(d) => {
+                diagnostics.push(*d);
+                Some(Err(()))
+            }
+        }
+    };
+    let from_config = given("--from-config", args.from_config);
+    let to_config = given("--to-config", args.to_config);
+    if matches!(from_config, Some(Err(()))) || matches!(to_config, Some(Err(()))) {
+        return done(files, diagnostics, Outcome::BadInput);
+    }
+    let (from_config, to_config) = (
+        from_config.and_then(Result::ok),
+        to_config.and_then(Result::ok),
+    );
+    let start = match from_config {
+        Some(c) => Ok(c),
+        None => planner.start_at(from),
+    };
+    let planned = start
+        .and_then(|c_init| planner.plan_to(from, to, args.holding, &c_init, to_config.as_ref()));
     diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let planned = match planned {
         Ok(p) => p,
@@ -203,7 +266,14 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
         }
     };
     let criterion = args.criterion.unwrap_or(cell.motion.criterion);
-    let motion = planner.motion(from, to, args.holding, &planned.path, criterion);
+    let motion = planner.motion_to(
+        from,
+        to,
+        args.holding,
+        &planned.path,
+        criterion,
+        to_config.as_ref(),
+    );
     diagnostics.extend(crate::driver::cache::warnings(&mut files, cache.as_deref()));
     let (motion, outcome) = match motion {
         Ok(m) => (Some(m), Outcome::Ok),
@@ -212,17 +282,46 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
             (None, Outcome::ProgramErrors)
         }
     };
+    let n = planner.arm.joints();
+    let chosen = |c: &Grid, chosen_by| ChosenJson {
+        // To 1e-9 deg: the grid's angles as the cell writes them, not
+        // their radians' rounding (-25.999999999999986).
+        config_deg: (0..n)
+            .map(|i| (planner.arm.angle(i, c[i]).to_degrees() * 1e9).round() / 1e9)
+            .collect(),
+        chosen_by,
+    };
+    let start = chosen(
+        &planned.path.configs[0],
+        if from_config.is_some() {
+            "from_config"
+        } else if from == planner.parking() {
+            "parking_rule"
+        } else {
+            "end_of_move_from_parking"
+        },
+    );
+    let goal = chosen(
+        &planned.path.c_final(),
+        if to_config.is_some() {
+            "to_config"
+        } else {
+            "first_within_tolerance"
+        },
+    );
     let json = PlanJson {
         from: args.from,
         to: args.to,
         holding: args.holding,
         criterion,
+        start,
+        goal,
         path: path_json(&planner, &planned, args.timings),
         trajectory: motion
             .as_ref()
             .map(|m| trajectory_json(&planner.arm, m, args.timings)),
         robot: &cell.robot,
-        planner: planner_json(&planner, args.holding),
+        planner: planner_json(&planner, &cell, args.holding),
     };
     let human = human(&planner, &json);
     if let Some(page_path) = args.report {
@@ -359,10 +458,20 @@ fn path_json(planner: &Planner, m: &PlannedMove, timings: bool) -> PathJson {
     }
 }
 
-fn planner_json(planner: &Planner, holding: bool) -> PlannerJson {
+fn planner_json(planner: &Planner, cell: &Cell, holding: bool) -> PlannerJson {
     let edge = planner.edge(holding);
+    let arm = &planner.arm;
     PlannerJson {
         tolerance: planner.tolerance,
+        // As the planner chooses it (Planner::new).
+        tolerance_from: if cell.motion.goal_tolerance.is_some() {
+            "goal_tolerance"
+        } else if arm.tolerance_at_one_degree() <= arm.tolerance() {
+            "one_degree_grid"
+        } else {
+            "grid"
+        },
+        clearance: planner.clearance,
         approach_radius: planner.approach,
         edge_checks: edge.steps,
         edge_margin: edge.margin,
@@ -493,4 +602,154 @@ fn unknown_position(cell: &Cell, files: &mut Files, name: &str, flag: &str) -> D
         d = d.help(format!("did you mean `{s}`?"));
     }
     d.note(format!("the cell's positions: {}", names.join(", ")))
+}
+
+/// The grid configuration of `--from-config` or `--to-config` (`flag`):
+/// `text` is one angle in degrees per joint, comma-separated, each within
+/// its joint's limits (E4013, E4014) and on its grid (E4015, with the
+/// nearest grid configuration in the help), the whole free of collisions
+/// as the move `(from, to, holding)` tests it (E4016). The diagnostics
+/// point at the argument, shown as a one-line "file" of the command line.
+fn given_config(
+    planner: &Planner,
+    robot: &Robot,
+    files: &mut Files,
+    flag: &str,
+    text: &str,
+    (from, to, holding): (usize, usize, bool),
+) -> Result<Grid, Box<Diagnostic>> {
+    let file = files.add("command line", format!("{flag} {text}"));
+    let at = flag.len() + 1;
+    let whole = Span::new(at, at + text.len());
+    let arm = &planner.arm;
+    let n = arm.joints();
+    // The items and their spans on the command line.
+    let mut items = Vec::new();
+    let mut start = 0;
+    for item in text.split(',') {
+        let lead = item.len() - item.trim_start().len();
+        let span = Span::new(
+            at + start + lead,
+            at + start + lead + item.trim().len().max(1),
+        );
+        items.push((item.trim(), span));
+        start += item.len() + 1;
+    }
+    if items.len() != n {
+        return Err(Box::new(
+            Diagnostic::new(
+                Code::E4013,
+                file,
+                whole,
+                format!(
+                    "`{flag}` gives {} angle{} for an arm of {n} joints",
+                    items.len(),
+                    if items.len() == 1 { "" } else { "s" }
+                ),
+            )
+            .primary(format!("{n} angles expected"))
+            .help(format!(
+                "give one angle in degrees per joint, separated by commas: `{flag} {}`",
+                vec!["0"; n].join(",")
+            )),
+        ));
+    }
+    let mut c: Grid = [0; MAX_JOINTS];
+    let mut off = Vec::new();
+    for (i, (item, span)) in items.iter().enumerate() {
+        let q = match item.parse::<f64>() {
+            Ok(q) if q.is_finite() => q,
+            _ => {
+                return Err(Box::new(
+                    Diagnostic::new(
+                        Code::E4013,
+                        file,
+                        *span,
+                        format!("`{flag}`: joint {}'s angle `{item}` is not a number", i + 1),
+                    )
+                    .primary("an angle in degrees expected"),
+                ));
+            }
+        };
+        let (lo, hi) = (robot.joints[i].min, robot.joints[i].max);
+        let rad = q.to_radians();
+        if rad < lo - 1e-9 || rad > hi + 1e-9 {
+            return Err(Box::new(
+                Diagnostic::new(
+                    Code::E4014,
+                    file,
+                    *span,
+                    format!(
+                        "`{flag}`: joint {}'s angle {q} deg is outside its limits, {} to {} deg",
+                        i + 1,
+                        fmt_deg(lo),
+                        fmt_deg(hi)
+                    ),
+                )
+                .primary("outside the joint's limits"),
+            ));
+        }
+        // The grid index, and whether the angle is on the grid.
+        let x = (rad - lo) / arm.step(i);
+        let j = (x.round() as i32).clamp(0, arm.grid_max(i));
+        if (x - f64::from(j)).abs() > 1e-6 {
+            off.push((i, *span));
+        }
+        c[i] = j;
+    }
+    if let Some(&(i, span)) = off.first() {
+        let nearest: Vec<String> = (0..n).map(|k| fmt_deg(arm.angle(k, c[k]))).collect();
+        return Err(Box::new(
+            Diagnostic::new(
+                Code::E4015,
+                file,
+                span,
+                format!(
+                    "`{flag}`: joint {}'s angle is not on its grid of {} deg steps from {} deg",
+                    i + 1,
+                    fmt_deg(arm.step(i)),
+                    fmt_deg(arm.angle(i, 0))
+                ),
+            )
+            .primary("between two grid angles")
+            .help(format!(
+                "the nearest grid configuration is `{flag} {}`",
+                nearest.join(",")
+            ))
+            .note("the planner moves between grid configurations only; a plan starts and ends exactly where it is asked to"),
+        ));
+    }
+    let probe = planner.probe(from, to, holding);
+    if let Some(hit) = planner.scene.collides_at(arm, &probe, &c) {
+        return Err(Box::new(
+            Diagnostic::new(
+                Code::E4016,
+                file,
+                whole,
+                format!(
+                    "`{flag}`: the arm in this configuration collides with {}",
+                    planner.scene.describe(hit)
+                ),
+            )
+            .primary("collides")
+            .note(format!(
+                "tested as the move tests every configuration: the links (radius {} m) and the held part grown by the edge margin ({} m) and the clearance ({} m)",
+                fmt_m(arm.link_radius),
+                fmt_m(probe.margin),
+                fmt_m(probe.clearance)
+            )),
+        ));
+    }
+    Ok(c)
+}
+
+/// Radians in degrees, without trailing zeros (`-90`, `1.5`).
+fn fmt_deg(rad: f64) -> String {
+    let d = (rad.to_degrees() * 1e6).round() / 1e6;
+    format!("{d}")
+}
+
+/// Metres to the millimetre.
+fn fmt_m(x: f64) -> String {
+    format!("{x:.3}")
 }

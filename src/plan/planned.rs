@@ -87,6 +87,9 @@ pub struct Planner {
     pub edge_holding: EdgeCheck,
     /// ε, the terminal tolerance.
     pub tolerance: f64,
+    /// The cell's `robot.clearance` (m): kept from every body of the scene
+    /// on top of the edge margin ([`Probe::clearance`]).
+    pub clearance: f64,
     /// The approach radius: a start or target device's bodies are left out
     /// while the effector is this near its position.
     pub approach: f64,
@@ -157,6 +160,8 @@ struct SceneKey<'a> {
     cache_format: u32,
     base_height: u64,
     link_radius: u64,
+    /// `robot.clearance`: every collision test grows by it.
+    clearance: u64,
     /// min, max, step, torque_max, friction, rotor_inertia, velocity_max,
     /// and the motor's k_t and winding resistance (in the trajectories'
     /// copper losses).
@@ -222,12 +227,15 @@ struct EntryKey<'a> {
 enum Entry {
     /// c_park.
     Park,
-    /// The path of a move from its start configuration.
+    /// The path of a move from its start configuration (to the given end
+    /// configuration, `torpl plan --to-config`, if any).
     Path {
         from: usize,
         to: usize,
         holding: bool,
         c_init: Vec<i32>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        target: Option<Vec<i32>>,
     },
     /// The motion along that path under a criterion.
     Motion {
@@ -235,6 +243,8 @@ enum Entry {
         to: usize,
         holding: bool,
         c_init: Vec<i32>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        target: Option<Vec<i32>>,
         criterion: &'static str,
     },
 }
@@ -276,6 +286,7 @@ pub fn scene_hash(cell: &Cell) -> String {
         cache_format: super::cache::FORMAT,
         base_height: bits(cell.robot.base_height),
         link_radius: bits(cell.robot.link_radius),
+        clearance: bits(cell.robot.clearance),
         goal_tolerance: cell.motion.goal_tolerance.map(bits),
         joints: cell
             .robot
@@ -383,8 +394,14 @@ impl Planner {
             .motion
             .goal_tolerance
             .unwrap_or_else(|| arm.tolerance_at_one_degree().min(arm.tolerance()));
-        let approach =
-            tolerance + arm.link_radius + edge_empty.margin.max(edge_holding.margin) + part_diag;
+        // The clearance grows the links as the margin does: the last link's
+        // end left out near a device is as far from it as without one.
+        let clearance = cell.robot.clearance;
+        let approach = tolerance
+            + arm.link_radius
+            + edge_empty.margin.max(edge_holding.margin)
+            + clearance
+            + part_diag;
         let parking = parking_of(cell);
         let budget = Budget::default();
         let scene_hash = scene_hash(cell);
@@ -406,6 +423,7 @@ impl Planner {
             edge_empty,
             edge_holding,
             tolerance,
+            clearance,
             approach,
             parking,
             budget,
@@ -499,6 +517,20 @@ impl Planner {
         path: &PathStar,
         criterion: Criterion,
     ) -> Result<Motion, Box<Diagnostic>> {
+        self.motion_to(from, to, holding, path, criterion, None)
+    }
+
+    /// [`Planner::motion`] of a path planned to the end configuration
+    /// `target` ([`Planner::plan_to`]), if any.
+    pub fn motion_to(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        path: &PathStar,
+        criterion: Criterion,
+        target: Option<&Grid>,
+    ) -> Result<Motion, Box<Diagnostic>> {
         let started = Instant::now();
         let n = self.arm.joints();
         let key = self.key(Entry::Motion {
@@ -506,6 +538,7 @@ impl Planner {
             to,
             holding,
             c_init: path.configs[0][..n].to_vec(),
+            target: target.map(|t| t[..n].to_vec()),
             criterion: match criterion {
                 Criterion::Time => "time",
                 Criterion::Energy => "energy",
@@ -675,6 +708,7 @@ impl Planner {
             approach: self.approach,
             part: holding.then_some(self.part_half),
             margin: edge.margin,
+            clearance: self.clearance,
         }
     }
 
@@ -909,6 +943,21 @@ impl Planner {
         holding: bool,
         c_init: &Grid,
     ) -> Result<PlannedMove, Box<Diagnostic>> {
+        self.plan_to(from, to, holding, c_init, None)
+    }
+
+    /// [`Planner::plan`], ending in the configuration `target` if one is
+    /// given (`torpl plan --to-config`) instead of the first configuration
+    /// within the tolerance of `to` that the search reaches. The caller
+    /// checks that `target` is on the grid and free of collisions.
+    pub fn plan_to(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        c_init: &Grid,
+        target: Option<&Grid>,
+    ) -> Result<PlannedMove, Box<Diagnostic>> {
         let started = Instant::now();
         let n = self.arm.joints();
         let key = self.key(Entry::Path {
@@ -916,6 +965,7 @@ impl Planner {
             to,
             holding,
             c_init: c_init[..n].to_vec(),
+            target: target.map(|t| t[..n].to_vec()),
         });
         if let Some(cache) = &self.cache {
             let goal = self.points[to];
@@ -925,8 +975,9 @@ impl Planner {
                     && p.configs
                         .windows(2)
                         .all(|w| w[0].iter().zip(&w[1]).all(|(a, b)| (a - b).abs() <= 1))
-                    && p.configs.last().is_some_and(|c| {
-                        (self.arm.effector(&Self::grid(c)) - goal).norm() <= self.tolerance
+                    && p.configs.last().is_some_and(|c| match target {
+                        Some(t) => c[..] == t[..n],
+                        None => (self.arm.effector(&Self::grid(c)) - goal).norm() <= self.tolerance,
                     })
                     && p.effector_length.is_finite()
                     && (0.0..=p.effector_length).contains(&p.lower_bound)
@@ -945,7 +996,7 @@ impl Planner {
             }
         }
         self.searches.fetch_add(1, Ordering::Relaxed);
-        let planned = self.search_move(from, to, holding, c_init)?;
+        let planned = self.search_move(from, to, holding, c_init, target)?;
         if let Some(cache) = &self.cache {
             let p = &planned.path;
             cache.store(
@@ -968,26 +1019,57 @@ impl Planner {
         to: usize,
         holding: bool,
         c_init: &Grid,
+        target: Option<&Grid>,
     ) -> Result<PlannedMove, Box<Diagnostic>> {
         let started = Instant::now();
         let probe = self.probe(from, to, holding);
-        let goal = self.points[to];
-        self.goal_free(to, &probe)?;
-        let mut clear_probe = probe.clone();
-        clear_probe.margin = self.edge(holding).clear_margin();
-        let search = Search {
-            arm: &self.arm,
-            scene: &self.scene,
-            probe: &probe,
-            clear_probe,
-            edge: self.edge(holding),
-            goal,
-            tolerance: self.tolerance,
-            heuristic: true,
-            weight: self.weight,
+        // To a given configuration: the terminal set is that one, the
+        // heuristic measures to its effector (less a nanometre's slack for
+        // the rounding between the arm's two ways of computing it).
+        let (goal, tolerance) = match target {
+            Some(t) => (self.arm.effector(t), 1e-9),
+            None => {
+                self.goal_free(to, &probe)?;
+                (self.points[to], self.tolerance)
+            }
         };
-        match search.run(c_init, self.budget) {
-            Ok(path) if path.configs.len() == 1 && self.points[from] != self.points[to] => {
+        let search = |probe: &Probe| {
+            let mut clear_probe = probe.clone();
+            clear_probe.margin = self.edge(holding).clear_margin();
+            Search {
+                arm: &self.arm,
+                scene: &self.scene,
+                probe,
+                clear_probe,
+                edge: self.edge(holding),
+                goal,
+                tolerance,
+                target: target.copied(),
+                heuristic: true,
+                weight: self.weight,
+            }
+            .run(c_init, self.budget)
+        };
+        let found = search(&probe);
+        if let Err(Failure::NoPath { nodes_expanded, .. }) = found
+            && self.clearance > 0.0
+        {
+            // Is it the clearance that blocks the move? The same search
+            // without it says.
+            let bare = Probe {
+                clearance: 0.0,
+                ..probe.clone()
+            };
+            if let Ok(path) = search(&bare) {
+                return Err(self.clearance_blocks(from, to, holding, nodes_expanded, &path));
+            }
+        }
+        match found {
+            Ok(path)
+                if target.is_none()
+                    && path.configs.len() == 1
+                    && self.points[from] != self.points[to] =>
+            {
                 Err(self.indistinguishable(from, to))
             }
             Ok(path) => Ok(PlannedMove {
@@ -1071,6 +1153,39 @@ impl Planner {
         }
     }
 
+    /// E4012: no path keeps the clearance, but `bare` (found without it) does
+    /// the move.
+    fn clearance_blocks(
+        &self,
+        from: usize,
+        to: usize,
+        holding: bool,
+        nodes_expanded: u64,
+        bare: &PathStar,
+    ) -> Box<Diagnostic> {
+        Box::new(
+            Diagnostic::new(
+                Code::E4012,
+                self.file,
+                self.spans[to],
+                format!(
+                    "no path from `{}` to `{}` {} keeps the clearance of {} m from every body of the scene",
+                    self.names[from],
+                    self.names[to],
+                    if holding { "holding a part" } else { "empty" },
+                    fmt_m(self.clearance)
+                ),
+            )
+            .label(self.spans[from], "the move starts here")
+            .note(format!(
+                "with the clearance the search expanded {nodes_expanded} configurations and found none; without it, a path of {} configurations ({} m for the effector) passes: somewhere on it the passage is narrower than the links' or the part's size plus twice the clearance",
+                bare.configs.len(),
+                fmt_m(bare.effector_length)
+            ))
+            .help("make `robot.clearance` smaller, or widen the passage"),
+        )
+    }
+
     /// E4007: the move between two distinct positions is a path of one
     /// configuration, because the start configuration already lies within
     /// the terminal tolerance ε of the target.
@@ -1097,6 +1212,12 @@ impl Planner {
 
     fn collision(&self, code: Code, at: usize, hit: Hit, message: String) -> Box<Diagnostic> {
         let mut d = Diagnostic::new(code, self.file, self.spans[at], message);
+        if self.clearance > 0.0 && matches!(hit, Hit::Body(_)) {
+            d = d.note(format!(
+                "the arm is tested {} m thicker for `robot.clearance`: a smaller clearance may let it stand here",
+                fmt_m(self.clearance)
+            ));
+        }
         if let Hit::Body(i) = hit {
             let span = match self.scene.bodies[i].owner {
                 Owner::Device(k) => self.device_spans.get(k),

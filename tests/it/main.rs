@@ -7,6 +7,7 @@
 mod book;
 mod browser;
 mod cell_files;
+mod clearance;
 mod delays;
 mod determinism;
 mod devs_kernel;
@@ -19,6 +20,7 @@ mod line_generator;
 mod lsp;
 mod plan;
 mod plan_cache;
+mod plan_config;
 mod plan_scenes;
 mod programs;
 mod reparse;
