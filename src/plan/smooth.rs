@@ -270,26 +270,27 @@ fn shorten(
 ) -> (Vec<Vec<f64>>, Spline) {
     let n = arm.joints();
     let step = (0..n).map(|i| arm.step(i)).fold(f64::INFINITY, f64::min);
-    // How far a configuration lies outside the joint limits (rad, 0 within).
-    let excess = |q: &[f64]| {
-        q.iter().enumerate().fold(0.0f64, |e, (i, &v)| {
+    // How far the spline leaves the joint limits (rad, 0 within), exactly.
+    let excess = |s: &Spline| {
+        (0..n).fold(0.0f64, |e, i| {
             let (lo, hi) = arm.limits(i);
-            e.max(lo - v).max(v - hi)
+            let (a, b) = s.range(i);
+            e.max(lo - a).max(b - hi)
         })
     };
-    // A spline through points on a joint's limit bulges past it between
-    // them (by 1e-4 rad along the mill-lathe's long swings, where joint 2
-    // stays at 110 degrees): the shortened path may not lie further outside
-    // the limits than the spline it starts from.
-    let mut started = 0.0f64;
-    spline_collision(&spline, allowance, &mut |q| {
-        started = started.max(excess(q));
-        true
-    });
+    // A natural spline through points on a joint's limit bulges past it
+    // between them (by 2.6 degrees where the path around the wall at a
+    // 2-degree step keeps joint 3 at 160 degrees, by 1e-4 rad along the
+    // mill-lathe's long swings). The interior points within δ of a limit are
+    // pulled inside by δ, δ from twice the bulge, doubled until the spline
+    // keeps to the limits and passes the collision check; failing that, the
+    // shortened path lies no further outside them than the spline it starts
+    // from.
+    let started = excess(&spline);
     let mut bound = started.max(0.0) + 1e-12;
     let pace_bound = pace(arm, velocity_max, &spline) * (1.0 + 1e-9);
     let mut check = |s: &Spline, bound: f64| {
-        spline_collision(s, allowance, &mut |q| excess(q) <= bound && free(q)).is_none()
+        excess(s) <= bound && spline_collision(s, allowance, &mut *free).is_none()
     };
     let objective = |pts: &[Vec<f64>]| -> Option<(f64, Spline)> {
         let s = Spline::through(pts)?;
@@ -317,13 +318,13 @@ fn shorten(
         dense.push(x[x.len() - 1].clone());
         x = dense;
     }
-    // Pull the interior points that lie within δ of a limit inside by δ,
-    // δ from twice the bulge, doubled until the spline keeps to the limits
-    // (a bulge of 1e-4 rad moves them by about that much).
     let mut pulled = false;
     if started > 0.0 {
+        let room = (0..n)
+            .map(|i| 0.5 * (arm.limits(i).1 - arm.limits(i).0))
+            .fold(f64::INFINITY, f64::min);
         let mut delta = 2.0 * started;
-        while delta <= step {
+        while delta < room {
             let mut y = x.clone();
             let last = y.len() - 1;
             for w in &mut y[1..last] {
@@ -332,18 +333,13 @@ fn shorten(
                     *v = v.clamp(lo + delta, hi - delta);
                 }
             }
-            if let Some(s) = Spline::through(&y) {
-                let mut worst = 0.0f64;
-                spline_collision(&s, allowance, &mut |q| {
-                    worst = worst.max(excess(q));
-                    true
-                });
-                if worst <= 0.0 {
-                    if check(&s, 1e-12) {
-                        (x, bound, pulled) = (y, 1e-12, true);
-                    }
-                    break;
+            if let Some(s) = Spline::through(&y)
+                && excess(&s) <= 0.0
+            {
+                if check(&s, 1e-12) {
+                    (x, bound, pulled) = (y, 1e-12, true);
                 }
+                break;
             }
             delta *= 2.0;
         }

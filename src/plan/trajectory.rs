@@ -101,6 +101,51 @@ impl Spline {
         &self.knots
     }
 
+    /// The exact least and greatest q_j(s) over the whole spline.
+    pub fn range(&self, j: usize) -> (f64, f64) {
+        (0..self.knots.len() - 1)
+            .map(|k| self.interval_range(j, k))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (a, b)| {
+                (lo.min(a), hi.max(b))
+            })
+    }
+
+    /// The exact least and greatest q_j(s) on knot interval k: at its ends
+    /// and where q_j' = 0 (the roots of a quadratic in b = (s - s_k) / h).
+    pub fn interval_range(&self, j: usize, k: usize) -> (f64, f64) {
+        let (v, m) = (&self.values[j], &self.second[j]);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let h = self.knots[k + 1] - self.knots[k];
+        let (m0, m1) = (m[k], m[k + 1]);
+        // q_j'(b) = A b² + B b + C (eval_into's q_s with a = 1 - b).
+        let qa = 0.5 * h * (m1 - m0);
+        let qb = h * m0;
+        let qc = (v[k + 1] - v[k]) / h - h * (2.0 * m0 + m1) / 6.0;
+        let mut at = |b: f64| {
+            if (0.0..=1.0).contains(&b) {
+                let (a, b) = (1.0 - b, b);
+                let q = a * v[k]
+                    + b * v[k + 1]
+                    + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
+                lo = lo.min(q);
+                hi = hi.max(q);
+            }
+        };
+        at(0.0);
+        at(1.0);
+        if qa.abs() > 1e-300 {
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc >= 0.0 {
+                let r = disc.sqrt();
+                at((-qb + r) / (2.0 * qa));
+                at((-qb - r) / (2.0 * qa));
+            }
+        } else if qb.abs() > 1e-300 {
+            at(-qc / qb);
+        }
+        (lo, hi)
+    }
+
     /// s_max, the path's length in joint space.
     pub fn length(&self) -> f64 {
         self.knots[self.knots.len() - 1]
@@ -984,6 +1029,29 @@ pub fn energy_optimal(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Through points on a limit and off it, a natural spline bulges past
+    /// the largest value: `range` finds the bulge that 100,000 samples find,
+    /// to their resolution, and never less.
+    #[test]
+    fn the_splines_range_is_its_cubics_extremes() {
+        let points: Vec<Vec<f64>> = [0.0, 1.0, 1.0, 1.0, 0.2, -0.5]
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| vec![k as f64 * 0.3, v])
+            .collect();
+        let s = Spline::through(&points).expect("distinct points");
+        let (lo, hi) = s.range(1);
+        let (mut slo, mut shi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for k in 0..=100_000 {
+            let q = s.eval(s.length() * f64::from(k) / 100_000.0).0[1];
+            slo = slo.min(q);
+            shi = shi.max(q);
+        }
+        assert!(hi > 1.0 + 1e-3, "the bulge: {hi}");
+        assert!(hi >= shi && hi - shi < 1e-9, "{hi} {shi}");
+        assert!(lo <= slo && slo - lo < 1e-9, "{lo} {slo}");
+    }
 
     fn arm() -> Arm {
         Arm {

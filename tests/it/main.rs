@@ -28,6 +28,7 @@ mod run_json;
 mod run_report;
 mod run_trace;
 mod runtime;
+mod smooth;
 mod syntax_props;
 mod synth;
 mod tidy;
