@@ -321,7 +321,7 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
             .as_ref()
             .map(|m| trajectory_json(&planner.arm, m, args.timings)),
         robot: &cell.robot,
-        planner: planner_json(&planner, &cell, args.holding),
+        planner: planner_json(&planner, args.holding),
     };
     let human = human(&planner, &json);
     if let Some(page_path) = args.report {
@@ -458,19 +458,11 @@ fn path_json(planner: &Planner, m: &PlannedMove, timings: bool) -> PathJson {
     }
 }
 
-fn planner_json(planner: &Planner, cell: &Cell, holding: bool) -> PlannerJson {
+fn planner_json(planner: &Planner, holding: bool) -> PlannerJson {
     let edge = planner.edge(holding);
-    let arm = &planner.arm;
     PlannerJson {
         tolerance: planner.tolerance,
-        // As the planner chooses it (Planner::new).
-        tolerance_from: if cell.motion.goal_tolerance.is_some() {
-            "goal_tolerance"
-        } else if arm.tolerance_at_one_degree() <= arm.tolerance() {
-            "one_degree_grid"
-        } else {
-            "grid"
-        },
+        tolerance_from: planner.tolerance_from,
         clearance: planner.clearance,
         approach_radius: planner.approach,
         edge_checks: edge.steps,

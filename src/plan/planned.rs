@@ -87,6 +87,10 @@ pub struct Planner {
     pub edge_holding: EdgeCheck,
     /// ε, the terminal tolerance.
     pub tolerance: f64,
+    /// Where ε comes from: `"goal_tolerance"` (the cell's), `"one_degree_grid"`
+    /// (not stated: a 1-degree grid's) or `"grid"` (not stated, and the
+    /// cell's finer grid's own ε is smaller).
+    pub tolerance_from: &'static str,
     /// The cell's `robot.clearance` (m): kept from every body of the scene
     /// on top of the edge margin ([`Probe::clearance`]).
     pub clearance: f64,
@@ -390,10 +394,13 @@ impl Planner {
         // The goal tolerance the cell states, else a 1-degree grid's; the
         // grid's own ε when finer than that, so that a finer grid ends a
         // move nearer its position, as it always has.
-        let tolerance = cell
-            .motion
-            .goal_tolerance
-            .unwrap_or_else(|| arm.tolerance_at_one_degree().min(arm.tolerance()));
+        let (tolerance, tolerance_from) = match cell.motion.goal_tolerance {
+            Some(t) => (t, "goal_tolerance"),
+            None if arm.tolerance_at_one_degree() <= arm.tolerance() => {
+                (arm.tolerance_at_one_degree(), "one_degree_grid")
+            }
+            None => (arm.tolerance(), "grid"),
+        };
         // The clearance grows the links as the margin does: the last link's
         // end left out near a device is as far from it as without one.
         let clearance = cell.robot.clearance;
@@ -423,6 +430,7 @@ impl Planner {
             edge_empty,
             edge_holding,
             tolerance,
+            tolerance_from,
             clearance,
             approach,
             parking,

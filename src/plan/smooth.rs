@@ -182,28 +182,37 @@ fn spline_collision(
 /// [`effector_length`].
 pub const EFFECTOR_SAMPLES: usize = 16;
 
+/// Calls `visit` with q(s) at [`EFFECTOR_SAMPLES`] points of every knot
+/// interval of `spline`, s = 0 first (the walk [`effector_length`] and
+/// [`pace`] sum over).
+fn walk(spline: &Spline, joints: usize, mut visit: impl FnMut(&[f64])) {
+    let (mut q, mut qs, mut qss) = (vec![0.0; joints], vec![0.0; joints], vec![0.0; joints]);
+    spline.eval_into(0.0, &mut q, &mut qs, &mut qss);
+    visit(&q);
+    for w in spline.knots().windows(2) {
+        for k in 1..=EFFECTOR_SAMPLES {
+            let s = w[0] + (w[1] - w[0]) * k as f64 / EFFECTOR_SAMPLES as f64;
+            spline.eval_into(s, &mut q, &mut qs, &mut qss);
+            visit(&q);
+        }
+    }
+}
+
 /// The length of the effector's path along `spline`: the polyline through
 /// the effector at [`EFFECTOR_SAMPLES`] points of every knot interval (a
 /// lower bound on the arc that tightens as the square of the spacing).
 pub fn effector_length(arm: &Arm, spline: &Spline) -> f64 {
-    let knots = spline.knots();
     let n = arm.joints();
     let mut out = [Vector3::zeros(); MAX_JOINTS + 1];
-    let (mut q, mut qs, mut qss) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut effector = |s: f64| {
-        spline.eval_into(s, &mut q, &mut qs, &mut qss);
-        arm.skeleton(&q, &mut out);
-        out[n]
-    };
-    let mut last = effector(0.0);
+    let mut last: Option<Vector3<f64>> = None;
     let mut length = 0.0;
-    for w in knots.windows(2) {
-        for k in 1..=EFFECTOR_SAMPLES {
-            let p = effector(w[0] + (w[1] - w[0]) * k as f64 / EFFECTOR_SAMPLES as f64);
-            length += (p - last).norm();
-            last = p;
+    walk(spline, n, |q| {
+        arm.skeleton(q, &mut out);
+        if let Some(l) = last {
+            length += (out[n] - l).norm();
         }
-    }
+        last = Some(out[n]);
+    });
     length
 }
 
@@ -214,27 +223,19 @@ pub fn effector_length(arm: &Arm, spline: &Spline) -> f64 {
 /// [`shorten`] to: a shorter effector path that bends the joints more can
 /// take longer, and the time criterion would lose by it.
 pub fn pace(arm: &Arm, velocity_max: &[Option<f64>], spline: &Spline) -> f64 {
-    let n = arm.joints();
-    let (mut q, mut qs, mut qss) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut last = spline.eval(0.0).0;
+    let mut last: Option<Vec<f64>> = None;
     let mut total = 0.0;
-    for w in spline.knots().windows(2) {
-        for k in 1..=EFFECTOR_SAMPLES {
-            spline.eval_into(
-                w[0] + (w[1] - w[0]) * k as f64 / EFFECTOR_SAMPLES as f64,
-                &mut q,
-                &mut qs,
-                &mut qss,
-            );
+    walk(spline, arm.joints(), |q| {
+        if let Some(l) = &last {
             total += q
                 .iter()
-                .zip(&last)
+                .zip(l)
                 .zip(velocity_max)
                 .filter_map(|((a, b), v)| v.map(|v| (a - b).abs() / v))
                 .fold(0.0, f64::max);
-            last.copy_from_slice(&q);
         }
-    }
+        last = Some(q.to_vec());
+    });
     total
 }
 
@@ -352,22 +353,29 @@ fn shorten(
     }
     let interior = x.len() - 2;
     let mut delta = 2.0 * step;
-    let h = 1e-6;
+    // ∂f/∂ (interior point k), by forward differences of f at x (f = f(x)).
+    let gradient = |x: &[Vec<f64>], f: f64, k: usize| -> Vec<f64> {
+        let h = 1e-6;
+        (0..n)
+            .map(|j| {
+                let mut y = x.to_vec();
+                y[k + 1][j] += h;
+                objective(&y).map_or(0.0, |(fy, _)| (fy - f) / h)
+            })
+            .collect()
+    };
+    // A step to y is taken when it shortens f and its spline is no slower
+    // at the velocity limits and passes the check.
+    let mut accepts = |y: &[Vec<f64>], f: f64| -> Option<(f64, Spline)> {
+        objective(y).filter(|(fy, s)| {
+            *fy < f && pace(arm, velocity_max, s) <= pace_bound && check(s, bound)
+        })
+    };
     for _ in 0..SHORTEN_ROUNDS {
         if delta < step / 16.0 {
             break;
         }
-        // Forward differences of f at x.
-        let mut grad = vec![vec![0.0; n]; interior];
-        for k in 0..interior {
-            for j in 0..n {
-                let mut y = x.clone();
-                y[k + 1][j] += h;
-                if let Some((fy, _)) = objective(&y) {
-                    grad[k][j] = (fy - f) / h;
-                }
-            }
-        }
+        let grad: Vec<Vec<f64>> = (0..interior).map(|k| gradient(&x, f, k)).collect();
         let largest = grad.iter().flatten().fold(0.0f64, |m, g| m.max(g.abs()));
         if largest == 0.0 {
             break;
@@ -379,20 +387,14 @@ fn shorten(
                     y[k + 1][j] -= delta * gj / largest;
                 }
             }
-            match objective(&y) {
-                Some((fy, s))
-                    if fy < f && pace(arm, velocity_max, &s) <= pace_bound && check(&s, bound) =>
-                {
-                    (x, f, best) = (y, fy, s);
-                    delta *= 1.5;
-                    break;
-                }
-                _ => {
-                    delta *= 0.5;
-                    if delta < step / 16.0 {
-                        break;
-                    }
-                }
+            if let Some((fy, s)) = accepts(&y, f) {
+                (x, f, best) = (y, fy, s);
+                delta *= 1.5;
+                break;
+            }
+            delta *= 0.5;
+            if delta < step / 16.0 {
+                break;
             }
         }
     }
@@ -406,14 +408,7 @@ fn shorten(
             if deltas[k] < step / 16.0 {
                 continue;
             }
-            let mut g = vec![0.0; n];
-            for (j, gj) in g.iter_mut().enumerate() {
-                let mut y = x.clone();
-                y[k + 1][j] += h;
-                if let Some((fy, _)) = objective(&y) {
-                    *gj = (fy - f) / h;
-                }
-            }
+            let g = gradient(&x, f, k);
             let largest = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if largest == 0.0 {
                 continue;
@@ -422,15 +417,12 @@ fn shorten(
             for (v, gj) in y[k + 1].iter_mut().zip(&g) {
                 *v -= deltas[k] * gj / largest;
             }
-            match objective(&y) {
-                Some((fy, s))
-                    if fy < f && pace(arm, velocity_max, &s) <= pace_bound && check(&s, bound) =>
-                {
-                    (x, f, best) = (y, fy, s);
-                    deltas[k] *= 1.5;
-                    moved = true;
-                }
-                _ => deltas[k] *= 0.5,
+            if let Some((fy, s)) = accepts(&y, f) {
+                (x, f, best) = (y, fy, s);
+                deltas[k] *= 1.5;
+                moved = true;
+            } else {
+                deltas[k] *= 0.5;
             }
         }
         if !moved && deltas.iter().all(|d| *d < step / 16.0) {
