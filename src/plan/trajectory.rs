@@ -34,6 +34,9 @@ use crate::cell::Criterion;
 
 /// Segments of s in the time-optimal grid.
 pub const TIME_GRID: usize = 400;
+/// The time-optimal grid has at least this many segments per knot interval
+/// of the spline ([`time_segments`]).
+pub const SEGMENTS_PER_INTERVAL: usize = 40;
 /// Segments of s and levels of μ in the energy-optimal grid.
 pub const ENERGY_GRID: (usize, usize) = (100, 60);
 /// The time weight w of the energy criterion: a second of motion costs as
@@ -985,9 +988,20 @@ pub fn max_velocity_curve(
 /// to rest, on the default grids.
 pub fn optimal(arm: &Arm, spline: &Spline, criterion: Criterion) -> Result<Trajectory, Infeasible> {
     match criterion {
-        Criterion::Time => time_optimal(arm, spline, TIME_GRID),
+        Criterion::Time => time_optimal(arm, spline, time_segments(spline)),
         Criterion::Energy => energy_optimal(arm, spline, ENERGY_GRID.0, ENERGY_GRID.1),
     }
+}
+
+/// The segments of the time-optimal grid along `spline`: [`TIME_GRID`], or
+/// [`SEGMENTS_PER_INTERVAL`] per knot interval where that is more. A path
+/// that bends through many waypoints (around the wall, 20 to 35) has
+/// coefficients a, b, r, g that vary within an interval, and a constant s̈
+/// per segment follows the limits less closely there: 400 segments over 34
+/// intervals left the duration 1.4 % above the brute force's, 40 per
+/// interval 0.5 %.
+pub fn time_segments(spline: &Spline) -> usize {
+    TIME_GRID.max(SEGMENTS_PER_INTERVAL * (spline.knots().len() - 1))
 }
 
 /// The time-optimal motion on a grid of `segments` segments of s, refined
