@@ -15,8 +15,18 @@
 //!   neighbours on path*, nothing is left to add, and the path stays as A*
 //!   found it there (its spline through every step is within a step of the
 //!   checked edges; [`Smoothed::verified`] is then `false`).
+//! - Shortening ([`shorten`]): the verified spline's interior points descend
+//!   on the effector's path length, every step checked again, within the
+//!   joint limits and no slower at the velocity limits.
+//! - Where the result is longer than path*'s own effector path (eq. 53's
+//!   cost, which A* minimised: around an obstacle path* runs along it and
+//!   the joint-space shortcuts swing the effector out), a second candidate:
+//!   shortcuts no longer than path* between their ends ([`shortcut`]),
+//!   refined until the spline keeps to the limits and to path*'s length
+//!   ([`fit_no_longer`]), thinned ([`decimate`]) and shortened; the shorter
+//!   of the two is kept.
 //!
-//! Both checks test the arm as the edge check does ([`EdgeCheck`]): every
+//! Every check tests the arm as the edge check does ([`EdgeCheck`]): every
 //! shape grown by its margin, at points so close that no joint moves more than
 //! dq_i / steps between two of them, so no point of the arm moves farther than
 //! twice the margin and the swept volume is covered.
@@ -64,55 +74,271 @@ pub fn smooth(
         scene.collides(arm, probe, a).is_none()
     };
 
-    // Shortcutting.
+    // The first candidate: the longest free joint-space shortcuts, fitted
+    // and shortened.
     let last = q.len() - 1;
+    let mut kept = shortcut(&q, None, &allowance, &mut free);
+    let (points, spline) = match fit(&q, &mut kept, &allowance, &mut free)? {
+        Fitted::Verified(points, spline) => (points, spline),
+        Fitted::Unverified(points, spline) => {
+            return Some(Smoothed {
+                waypoints: points,
+                spline,
+                collision_tests: tests.get(),
+                verified: false,
+            });
+        }
+    };
+    let (mut points, mut spline) =
+        shorten(arm, velocity_max, points, spline, &allowance, &mut free);
+    // A straight joint-space segment swings the effector along an arc:
+    // where path* runs along an obstacle (around the wall), the first
+    // candidate's effector path can come out longer than path*'s. The second
+    // keeps only shortcuts that are no longer than path* between their ends,
+    // and is taken when it is shorter.
+    let along = path_star_lengths(arm, &q);
+    let length = effector_length(arm, &spline);
+    if length > along[last] {
+        let kept = shortcut(&q, Some((arm, &along)), &allowance, &mut free);
+        if let Some((p, s)) = fit_no_longer(arm, &q, &along, kept, &allowance, &mut free) {
+            let (p, s) = shorten(arm, velocity_max, p, s, &allowance, &mut free);
+            if effector_length(arm, &s) < length {
+                (points, spline) = (p, s);
+            }
+        }
+    }
+    Some(Smoothed {
+        waypoints: points,
+        spline,
+        collision_tests: tests.get(),
+        verified: true,
+    })
+}
+
+/// The configurations of path* (indices into `q`) that shortcutting keeps:
+/// from each kept c_i, the farthest c_j such that the straight joint-space
+/// segment c_i -> c_j is free and, given `along` (the arm and
+/// [`path_star_lengths`]), swings the effector no farther than path* does
+/// between them; when it is not, j is halved towards i (the segment to the
+/// next configuration is an edge A* checked already, so this ends).
+fn shortcut(
+    q: &[Vec<f64>],
+    along: Option<(&Arm, &[f64])>,
+    allowance: &[f64],
+    free: &mut impl FnMut(&[f64]) -> bool,
+) -> Vec<usize> {
+    let last = q.len() - 1;
+    let longer = |i: usize, j: usize| {
+        along.is_some_and(|(arm, l)| segment_effector_length(arm, &q[i], &q[j]) > l[j] - l[i])
+    };
     let mut kept = vec![0usize];
     let mut i = 0;
     while i < last {
         let mut j = last;
-        while j > i + 1 && !segment_free(&q[i], &q[j], &allowance, &mut free) {
+        while j > i + 1 && (longer(i, j) || !segment_free(&q[i], &q[j], allowance, free)) {
             j = i + (j - i) / 2;
         }
         kept.push(j);
         i = j;
     }
+    kept
+}
 
-    // The spline, refined where it collides; once it comes down to path*
-    // neighbours, every configuration is kept and the check ends.
-    let mut verified = true;
+/// A spline through configurations of path*, and whether it passed the
+/// collision check.
+enum Fitted {
+    Verified(Vec<Vec<f64>>, Spline),
+    /// Through every configuration of path*: refined down to neighbours on
+    /// it, the spline still collided.
+    Unverified(Vec<Vec<f64>>, Spline),
+}
+
+/// The spline through the configurations `kept` of path* (indices into
+/// `q`, which it refines), refined where it collides: the configuration of
+/// path* halfway between the two kept ones around the collision is kept
+/// too. Once that comes down to path* neighbours, every configuration is
+/// kept and the spline is not verified.
+fn fit(
+    q: &[Vec<f64>],
+    kept: &mut Vec<usize>,
+    allowance: &[f64],
+    free: &mut impl FnMut(&[f64]) -> bool,
+) -> Option<Fitted> {
     loop {
         let points: Vec<Vec<f64>> = kept.iter().map(|&k| q[k].clone()).collect();
         let spline = Spline::through(&points)?;
-        let collision = if verified {
-            spline_collision(&spline, &allowance, &mut free)
-        } else {
-            None
+        let Some(knot) = spline_collision(&spline, allowance, free) else {
+            return Some(Fitted::Verified(points, spline));
         };
-        match collision {
-            None => {
-                let (points, spline) = if verified {
-                    shorten(arm, velocity_max, points, spline, &allowance, &mut free)
-                } else {
-                    (points, spline)
-                };
-                return Some(Smoothed {
-                    waypoints: points,
-                    spline,
-                    collision_tests: tests.get(),
-                    verified,
-                });
-            }
-            Some(knot) => {
-                let (a, b) = (kept[knot], kept[knot + 1]);
-                if b - a > 1 {
-                    kept.insert(knot + 1, a + (b - a) / 2);
-                } else {
-                    verified = false;
-                    kept = (0..=last).collect();
-                }
-            }
+        let (a, b) = (kept[knot], kept[knot + 1]);
+        if b - a > 1 {
+            kept.insert(knot + 1, a + (b - a) / 2);
+        } else {
+            *kept = (0..q.len()).collect();
+            let points = q.to_vec();
+            let spline = Spline::through(&points)?;
+            return Some(Fitted::Unverified(points, spline));
         }
     }
+}
+
+/// [`fit`], then refined as it refines collisions where the spline leaves
+/// the joint limits (the interval furthest outside first: a natural spline
+/// overshoots points on a limit), and then, while the whole effector path
+/// is longer than path*'s, where it is longest against path* (it overshoots
+/// the corners of the kept configurations' polyline). Then [`decimate`]d.
+/// A refinement that comes down to an unverified spline gives the last
+/// verified one; `None` if there was none.
+fn fit_no_longer(
+    arm: &Arm,
+    q: &[Vec<f64>],
+    along: &[f64],
+    mut kept: Vec<usize>,
+    allowance: &[f64],
+    free: &mut impl FnMut(&[f64]) -> bool,
+) -> Option<(Vec<Vec<f64>>, Spline)> {
+    let mut best = None;
+    loop {
+        let (points, spline) = match fit(q, &mut kept, allowance, free)? {
+            Fitted::Verified(points, spline) => (points, spline),
+            Fitted::Unverified(..) => return best,
+        };
+        best = Some((points.clone(), spline.clone()));
+        let refinable = |k: usize| kept[k + 1] - kept[k] > 1;
+        let outside: Vec<f64> = (0..kept.len() - 1)
+            .map(|k| {
+                (0..arm.joints()).fold(0.0f64, |e, i| {
+                    let (lo, hi) = arm.limits(i);
+                    let (a, b) = spline.interval_range(i, k);
+                    e.max(lo - a).max(b - hi)
+                })
+            })
+            .collect();
+        let furthest = (0..outside.len())
+            .filter(|&k| outside[k] > 0.0 && refinable(k))
+            .max_by(|&a, &b| outside[a].total_cmp(&outside[b]));
+        let at = if let Some(k) = furthest {
+            k
+        } else {
+            let excess: Vec<f64> = kept
+                .windows(2)
+                .zip(interval_effector_lengths(arm, &spline))
+                .map(|(w, l)| l - (along[w[1]] - along[w[0]]))
+                .collect();
+            let longest = (0..excess.len())
+                .filter(|&k| refinable(k))
+                .max_by(|&a, &b| excess[a].total_cmp(&excess[b]));
+            match longest {
+                Some(k) if excess.iter().sum::<f64>() > 0.0 => k,
+                _ => {
+                    let bound = along[along.len() - 1];
+                    return Some(decimate(arm, points, spline, bound, allowance, free));
+                }
+            }
+        };
+        kept.insert(at + 1, kept[at] + (kept[at + 1] - kept[at]) / 2);
+    }
+}
+
+/// Drops, first to last, each interior point without which the spline is
+/// still free, no further outside the joint limits than before, and no
+/// longer than `bound` (the refinements leave more points than the path
+/// needs, and every point is a turn the trajectory slows down for).
+fn decimate(
+    arm: &Arm,
+    mut points: Vec<Vec<f64>>,
+    mut spline: Spline,
+    bound: f64,
+    allowance: &[f64],
+    free: &mut impl FnMut(&[f64]) -> bool,
+) -> (Vec<Vec<f64>>, Spline) {
+    let outside = |s: &Spline| {
+        (0..arm.joints()).fold(0.0f64, |e, i| {
+            let (lo, hi) = arm.limits(i);
+            let (a, b) = s.range(i);
+            e.max(lo - a).max(b - hi)
+        })
+    };
+    let room = outside(&spline);
+    let mut k = 1;
+    while k + 1 < points.len() {
+        let mut y = points.clone();
+        y.remove(k);
+        if let Some(s) = Spline::through(&y)
+            && outside(&s) <= room
+            && effector_length(arm, &s) <= bound
+            && spline_collision(&s, allowance, free).is_none()
+        {
+            (points, spline) = (y, s);
+        } else {
+            k += 1;
+        }
+    }
+    (points, spline)
+}
+
+/// The effector's path length over each knot interval of `spline`, as
+/// [`effector_length`] measures it (their sum).
+fn interval_effector_lengths(arm: &Arm, spline: &Spline) -> Vec<f64> {
+    let n = arm.joints();
+    let mut out = [Vector3::zeros(); MAX_JOINTS + 1];
+    let mut last: Option<Vector3<f64>> = None;
+    let mut lengths = Vec::with_capacity(spline.knots().len());
+    let mut k = 0usize;
+    walk(spline, n, |q| {
+        arm.skeleton(q, &mut out);
+        if let Some(l) = last {
+            if k.is_multiple_of(EFFECTOR_SAMPLES) {
+                lengths.push(0.0);
+            }
+            *lengths.last_mut().expect("pushed above") += (out[n] - l).norm();
+            k += 1;
+        }
+        last = Some(out[n]);
+    });
+    lengths
+}
+
+/// The effector's path length along path* from its start to each of its
+/// configurations: the sums of the chords between consecutive effector
+/// positions (eq. 53's k, what A* minimises).
+fn path_star_lengths(arm: &Arm, q: &[Vec<f64>]) -> Vec<f64> {
+    let n = arm.joints();
+    let mut out = [Vector3::zeros(); MAX_JOINTS + 1];
+    let mut last: Option<Vector3<f64>> = None;
+    let mut total = 0.0;
+    q.iter()
+        .map(|c| {
+            arm.skeleton(c, &mut out);
+            if let Some(l) = last {
+                total += (out[n] - l).norm();
+            }
+            last = Some(out[n]);
+            total
+        })
+        .collect()
+}
+
+/// The effector's path length along the straight joint-space segment a -> b,
+/// as [`effector_length`] measures one knot interval: the polyline through
+/// [`EFFECTOR_SAMPLES`] points.
+fn segment_effector_length(arm: &Arm, a: &[f64], b: &[f64]) -> f64 {
+    let n = arm.joints();
+    let mut out = [Vector3::zeros(); MAX_JOINTS + 1];
+    let mut p = a.to_vec();
+    arm.skeleton(&p, &mut out);
+    let mut last = out[n];
+    let mut length = 0.0;
+    for k in 1..=EFFECTOR_SAMPLES {
+        let t = k as f64 / EFFECTOR_SAMPLES as f64;
+        for ((o, x), y) in p.iter_mut().zip(a).zip(b) {
+            *o = x + t * (y - x);
+        }
+        arm.skeleton(&p, &mut out);
+        length += (out[n] - last).norm();
+        last = out[n];
+    }
+    length
 }
 
 /// Whether the straight joint-space segment a -> b is free, b included (a is

@@ -21,7 +21,7 @@ const WALL_TOP: f64 = 1.2;
 const SHOULDER: f64 = 0.3;
 const EPSILON: f64 = 1e-4;
 
-fn load(text: &str) -> Cell {
+pub(crate) fn load(text: &str) -> Cell {
     let mut files = Files::new();
     let file = files.add("slot.cell.toml", text);
     match cell::parse(file, text) {
@@ -40,7 +40,7 @@ fn boxes(gap: f64) -> [([f64; 3], [f64; 3]); 2] {
 }
 
 /// The slot cell with its wall, the slot `gap` high.
-fn slot(gap: f64) -> String {
+pub(crate) fn slot(gap: f64) -> String {
     let mut text = SLOT.to_string();
     for (k, (lo, hi)) in boxes(gap).iter().enumerate() {
         let size: Vec<String> = (0..3).map(|i| format!("{}", hi[i] - lo[i])).collect();
@@ -59,7 +59,7 @@ fn slot(gap: f64) -> String {
 /// The slot height at which the level link just passes: twice the
 /// clearance, the link radius and the edge margin of the planner of the
 /// cell without its wall (the margin depends on the arm alone).
-fn critical_gap() -> f64 {
+pub(crate) fn critical_gap() -> f64 {
     let cell = load(SLOT);
     let planner = Planner::new(&cell, FileId(0));
     let margin = planner.edge_empty.margin;

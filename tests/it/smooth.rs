@@ -1,9 +1,10 @@
 //! The smoothed path (issue 18): shortcut, then shortened against the
-//! effector's path length. On every move of the example it is no longer
-//! than the A* path; on those and around the wall it is collision-free by a
+//! effector's path length. On every move of the example, around the wall of
+//! the planning tests at 1, 2 and 3 degree steps and through the clearance
+//! test's slot, it is no longer than the A* path and collision-free by a
 //! check of its own (the shapes at their true size, at points no joint moves
-//! more than 0.1 degree apart), keeps to the joint limits, and is the same
-//! every time.
+//! more than 0.1 degree apart); it keeps to the joint limits, and is the
+//! same every time.
 
 use super::plan_scenes::{EXAMPLE_MOVES, WALL, cell_text};
 use torpl::cell::{Cell, Criterion};
@@ -45,35 +46,45 @@ fn motion(cell: &Cell, planner: &Planner, from: &str, to: &str, holding: bool) -
 /// A scene's name, its cell and the moves tested on it.
 type Scene = (String, Cell, Vec<(&'static str, &'static str, bool)>);
 
+/// The example's moves, the wall's at three steps, and the slot's move
+/// (empty: the part does not pass) through a slot 1 mm higher than the
+/// link needs.
 fn scenes() -> Vec<Scene> {
     let mut s = vec![(
         "mill-lathe".to_string(),
         mill_lathe(),
         EXAMPLE_MOVES.to_vec(),
     )];
-    for step in [2.0, 3.0] {
+    for step in [1.0, 2.0, 3.0] {
         s.push((
             format!("wall at {step} deg"),
             wall(step),
             vec![("A", "E", false), ("A", "E", true)],
         ));
     }
+    let gap = super::clearance::critical_gap() + 1e-3;
+    s.push((
+        "slot".to_string(),
+        super::clearance::load(&super::clearance::slot(gap)),
+        vec![("I", "O", false)],
+    ));
     s
 }
 
 #[test]
-fn the_smoothed_effector_path_is_no_longer_than_the_a_star_path_on_the_example_moves() {
-    let cell = mill_lathe();
-    let planner = Planner::new(&cell, FileId(0));
-    for &(from, to, holding) in EXAMPLE_MOVES {
-        let (astar, m) = motion(&cell, &planner, from, to, holding);
-        let spline = Spline::through(&m.waypoints).expect("a path");
-        let smoothed = effector_length(&planner.arm, &spline);
-        assert!(
-            smoothed <= astar,
-            "{from} -> {to} holding {holding}: {smoothed} against A*'s {astar}"
-        );
-        assert!(m.verified, "{from} -> {to}");
+fn the_smoothed_effector_path_is_never_longer_than_the_a_star_path() {
+    for (scene, cell, moves) in scenes() {
+        let planner = Planner::new(&cell, FileId(0));
+        for (from, to, holding) in moves {
+            let (astar, m) = motion(&cell, &planner, from, to, holding);
+            let spline = Spline::through(&m.waypoints).expect("a path");
+            let smoothed = effector_length(&planner.arm, &spline);
+            assert!(
+                smoothed <= astar,
+                "{scene} {from} -> {to} holding {holding}: {smoothed} against A*'s {astar}"
+            );
+            assert!(m.verified, "{scene} {from} -> {to} holding {holding}");
+        }
     }
 }
 

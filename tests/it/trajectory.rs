@@ -385,9 +385,9 @@ fn the_moves_around_the_wall_keep_to_the_limits_at_every_dense_point() {
             let what = format!("wall at {step} deg holding={holding}");
             let (_, excess) = keeps_to_the_limits(&planner, f, t, holding, &path, &what);
             // Slower than the brute force by more than on the example's
-            // moves (0.73 % at 1 degree: the long path's coefficients vary
-            // fast, and a constant s̈ per segment follows the limits less
-            // closely), never faster.
+            // moves (0.34 to 0.50 %: the path bends through 20 to 35
+            // waypoints, its coefficients vary fast, and a constant s̈ per
+            // segment follows the limits less closely), never faster.
             assert!((0.0..1e-2).contains(&excess), "{what}: {excess}");
         }
     }
