@@ -206,13 +206,7 @@ fn fit_no_longer(
         best = Some((points.clone(), spline.clone()));
         let refinable = |k: usize| kept[k + 1] - kept[k] > 1;
         let outside: Vec<f64> = (0..kept.len() - 1)
-            .map(|k| {
-                (0..arm.joints()).fold(0.0f64, |e, i| {
-                    let (lo, hi) = arm.limits(i);
-                    let (a, b) = spline.interval_range(i, k);
-                    e.max(lo - a).max(b - hi)
-                })
-            })
+            .map(|k| outside_limits(arm, |i| spline.interval_range(i, k)))
             .collect();
         let furthest = (0..outside.len())
             .filter(|&k| outside[k] > 0.0 && refinable(k))
@@ -240,6 +234,16 @@ fn fit_no_longer(
     }
 }
 
+/// How far (rad, 0 within) the ranges `range(i)` of the joints leave their
+/// limits: the most any joint is outside.
+fn outside_limits(arm: &Arm, range: impl Fn(usize) -> (f64, f64)) -> f64 {
+    (0..arm.joints()).fold(0.0f64, |e, i| {
+        let (lo, hi) = arm.limits(i);
+        let (a, b) = range(i);
+        e.max(lo - a).max(b - hi)
+    })
+}
+
 /// Drops, first to last, each interior point without which the spline is
 /// still free, no further outside the joint limits than before, and no
 /// longer than `bound` (the refinements leave more points than the path
@@ -252,13 +256,7 @@ fn decimate(
     allowance: &[f64],
     free: &mut impl FnMut(&[f64]) -> bool,
 ) -> (Vec<Vec<f64>>, Spline) {
-    let outside = |s: &Spline| {
-        (0..arm.joints()).fold(0.0f64, |e, i| {
-            let (lo, hi) = arm.limits(i);
-            let (a, b) = s.range(i);
-            e.max(lo - a).max(b - hi)
-        })
-    };
+    let outside = |s: &Spline| outside_limits(arm, |i| s.range(i));
     let room = outside(&spline);
     let mut k = 1;
     while k + 1 < points.len() {
@@ -498,13 +496,7 @@ fn shorten(
     let n = arm.joints();
     let step = (0..n).map(|i| arm.step(i)).fold(f64::INFINITY, f64::min);
     // How far the spline leaves the joint limits (rad, 0 within), exactly.
-    let excess = |s: &Spline| {
-        (0..n).fold(0.0f64, |e, i| {
-            let (lo, hi) = arm.limits(i);
-            let (a, b) = s.range(i);
-            e.max(lo - a).max(b - hi)
-        })
-    };
+    let excess = |s: &Spline| outside_limits(arm, |i| s.range(i));
     // A natural spline through points on a joint's limit bulges past it
     // between them (by 2.6 degrees where the path around the wall at a
     // 2-degree step keeps joint 3 at 160 degrees, by 1e-4 rad along the
