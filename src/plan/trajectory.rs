@@ -1342,6 +1342,37 @@ mod tests {
         }
     }
 
+    /// The two-link planar arm in the vertical plane (joints 2 and 3, the
+    /// base still: the textbook elbow arm of the dynamics' tests, gravity
+    /// and the coupling terms acting), shoulder and elbow swinging together
+    /// through a bend, against the brute force. Here 400 segments are
+    /// 0.133 % slower, over the 0.1 % the example's paths keep: the loss of
+    /// holding s̈ constant on a segment while meeting the limits at both its
+    /// ends is first order in the segment's length (0.067 % at 800, 0.034 %
+    /// at 1,600), and meeting them at the start only, with the dense check
+    /// after, gives 0.120 %. The test holds the refined motion to 0.2 %, to
+    /// under 0.6 of that at twice the segments, and never faster.
+    #[test]
+    fn the_two_link_arm_is_within_two_thousandths_of_the_brute_force() {
+        let mut a = arm();
+        a.velocity_max = vec![None; 3];
+        let sp = Spline::through(&[
+            vec![0.4, 0.1, -1.2],
+            vec![0.4, 0.8, -0.4],
+            vec![0.4, 1.2, 0.6],
+        ])
+        .expect("a path");
+        let brute = time_collocated(&a, &sp, 40_000).expect("feasible").duration;
+        let excess = |segments| {
+            let t = time_optimal(&a, &sp, segments).expect("feasible");
+            assert!(t.max_limit_ratio <= 1.0 + 1e-6, "{}", t.max_limit_ratio);
+            t.duration / brute - 1.0
+        };
+        let (coarse, fine) = (excess(TIME_GRID), excess(2 * TIME_GRID));
+        assert!((0.0..2e-3).contains(&coarse), "{coarse}");
+        assert!((0.0..0.6 * coarse).contains(&fine), "{fine} vs {coarse}");
+    }
+
     /// The time-optimal profile stays under the maximum-velocity curve at
     /// every grid point, and touches it somewhere (else it could go faster).
     #[test]
