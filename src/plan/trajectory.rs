@@ -1083,6 +1083,15 @@ mod tests {
         }
     }
 
+    /// The test arm without joint velocity limits: only the torques bound
+    /// its motion.
+    fn torque_limited() -> Arm {
+        Arm {
+            velocity_max: vec![None; 3],
+            ..arm()
+        }
+    }
+
     #[test]
     fn the_spline_passes_through_its_points_with_continuous_slopes() {
         let pts = vec![
@@ -1106,9 +1115,8 @@ mod tests {
     /// at u/I for half the way and brake for the other: t = 2 √(θ I / u).
     #[test]
     fn a_single_joint_meets_the_bang_bang_time() {
-        let mut a = arm();
+        let mut a = torque_limited();
         a.friction = vec![0.0; 3];
-        a.velocity_max = vec![None; 3];
         // The base turns alone: M_00 is constant and nothing else moves.
         let (q2, q3) = (0.3, -0.6);
         let theta = 1.5;
@@ -1144,9 +1152,8 @@ mod tests {
     /// the duration, since |u| = u_max throughout) goes down.
     #[test]
     fn a_single_joint_swing_does_the_work_of_its_torque_over_the_angle() {
-        let mut a = arm();
+        let mut a = torque_limited();
         a.friction = vec![0.0; 3];
-        a.velocity_max = vec![None; 3];
         let (q2, q3, theta) = (0.3, -0.6, 1.5);
         let sp = Spline::through(&[vec![0.0, q2, q3], vec![theta, q2, q3]]).expect("a path");
         let work = |a: &Arm| time_optimal(a, &sp, TIME_GRID).expect("feasible").work;
@@ -1175,9 +1182,8 @@ mod tests {
     /// A joint without constants adds nothing, and none at all is `None`.
     #[test]
     fn a_single_joint_swing_loses_r_i_squared_in_its_copper() {
-        let mut a = arm();
+        let mut a = torque_limited();
         a.friction = vec![0.0; 3];
-        a.velocity_max = vec![None; 3];
         let (q2, q3, theta) = (0.3, -0.6, 1.5);
         let sp = Spline::through(&[vec![0.0, q2, q3], vec![theta, q2, q3]]).expect("a path");
         let none = time_optimal(&a, &sp, TIME_GRID).expect("feasible");
@@ -1288,8 +1294,7 @@ mod tests {
     /// refined one keeps to every limit within 1e-6, and costs little time.
     #[test]
     fn a_sharp_corner_near_the_torque_limit_keeps_to_it_between_the_grid_points() {
-        let mut a = arm();
-        a.velocity_max = vec![None; 3];
+        let a = torque_limited();
         let sp = Spline::through(&[
             vec![0.0, 0.3, -0.6],
             vec![1.2, 0.3, -0.6],
@@ -1323,8 +1328,7 @@ mod tests {
     /// path and on the sharp corner.
     #[test]
     fn the_refined_duration_is_the_brute_force_one_within_a_thousandth() {
-        let mut a = arm();
-        a.velocity_max = vec![None; 3];
+        let a = torque_limited();
         let corner = Spline::through(&[
             vec![0.0, 0.3, -0.6],
             vec![1.2, 0.3, -0.6],
@@ -1354,8 +1358,7 @@ mod tests {
     /// under 0.6 of that at twice the segments, and never faster.
     #[test]
     fn the_two_link_arm_is_within_two_thousandths_of_the_brute_force() {
-        let mut a = arm();
-        a.velocity_max = vec![None; 3];
+        let a = torque_limited();
         let sp = Spline::through(&[
             vec![0.4, 0.1, -1.2],
             vec![0.4, 0.8, -0.4],
