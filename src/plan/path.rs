@@ -572,11 +572,84 @@ impl RadixHeap {
     }
 }
 
+/// An entry of [`BucketHeap`] as a binary heap orders it (the greatest
+/// first): the least f, then the greatest g, then the greatest node and
+/// parent, a total order, so that the search takes the same entries in the
+/// same order whatever the heap's layout.
+type Keyed = (Reverse<u64>, u64, u32, u32);
+
+/// The open list of weighted A*, whose keys g + w h may fall below the last
+/// one taken (w h is not consistent), so that a radix heap does not apply.
+/// The keys are split by f into buckets of [`BUCKET_WIDTH`], each a binary
+/// heap; the first non-empty bucket holds the least f, and its heap the
+/// greatest entry of the order above among them: the entries come out in
+/// exactly the order of one binary heap over all. What it gains is memory
+/// traffic: a search pushes millions of entries, whose one heap sifts through
+/// levels scattered in memory (45 % of the wall scene's search at 1°); a
+/// bucket's heap is a few thousand entries, in cache.
+struct BucketHeap {
+    /// Bucket b holds the f in [b, b + 1) times the width; the last one every
+    /// f above.
+    buckets: Vec<BinaryHeap<Keyed>>,
+    /// No bucket below this one holds an entry.
+    lowest: usize,
+    len: usize,
+}
+
+/// The width of [`BucketHeap`]'s buckets, in metres of effector path (the
+/// cost of eq. 53): about a tenth of an edge at a 1 deg step, so that a
+/// bucket holds the entries of a thin band of f.
+const BUCKET_WIDTH: f64 = 1e-3;
+
+/// The most buckets: f up to 65 m apart; the last holds every f above.
+const MAX_BUCKETS: usize = 1 << 16;
+
+impl BucketHeap {
+    fn new() -> BucketHeap {
+        BucketHeap {
+            buckets: Vec::new(),
+            lowest: 0,
+            len: 0,
+        }
+    }
+
+    fn push(&mut self, f: f64, e: Entry) {
+        // f >= 0; a NaN (none arises) would go to bucket 0.
+        let b = ((f / BUCKET_WIDTH) as usize).min(MAX_BUCKETS - 1);
+        if b >= self.buckets.len() {
+            self.buckets.resize_with(b + 1, BinaryHeap::new);
+        }
+        self.buckets[b].push((Reverse(f.to_bits()), e.g.to_bits(), e.node, e.parent));
+        self.lowest = self.lowest.min(b);
+        self.len += 1;
+    }
+
+    fn pop(&mut self) -> Option<Entry> {
+        if self.len == 0 {
+            return None;
+        }
+        while self.buckets[self.lowest].is_empty() {
+            self.lowest += 1;
+        }
+        let (_, g, node, parent) = self.buckets[self.lowest].pop()?;
+        self.len -= 1;
+        Some(Entry {
+            g: f64::from_bits(g),
+            node,
+            parent,
+        })
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &Keyed> {
+        self.buckets.iter().flatten()
+    }
+}
+
 /// The open list of a search: the radix heap for A* (keys never decrease),
-/// a binary heap for weighted A*, whose keys g + w h may.
+/// the bucket heap for weighted A*, whose keys g + w h may.
 enum Open {
     Radix(RadixHeap),
-    Binary(BinaryHeap<(Reverse<u64>, u64, u32, u32)>),
+    Buckets(BucketHeap),
 }
 
 impl Open {
@@ -584,7 +657,7 @@ impl Open {
         match self {
             Open::Radix(r) => r.push(f, e),
             // Among equal f the larger g first.
-            Open::Binary(b) => b.push((Reverse(f.to_bits()), e.g.to_bits(), e.node, e.parent)),
+            Open::Buckets(b) => b.push(f, e),
         }
     }
 
@@ -598,7 +671,7 @@ impl Open {
                 .flatten()
                 .map(|(k, _)| f64::from_bits(*k))
                 .fold(f64::INFINITY, f64::min),
-            Open::Binary(b) => b
+            Open::Buckets(b) => b
                 .iter()
                 .map(|(Reverse(k), g, _, _)| {
                     let (f, g) = (f64::from_bits(*k), f64::from_bits(*g));
@@ -611,11 +684,7 @@ impl Open {
     fn pop(&mut self) -> Option<Entry> {
         match self {
             Open::Radix(r) => r.pop(),
-            Open::Binary(b) => b.pop().map(|(_, g, node, parent)| Entry {
-                g: f64::from_bits(g),
-                node,
-                parent,
-            }),
+            Open::Buckets(b) => b.pop(),
         }
     }
 }
@@ -740,7 +809,7 @@ impl Search<'_> {
         let mut failed_edges: FxHashSet<(u32, u32)> = FxHashSet::default();
         let w = self.weight.max(1.0);
         let mut heap = if w > 1.0 {
-            Open::Binary(BinaryHeap::new())
+            Open::Buckets(BucketHeap::new())
         } else {
             Open::Radix(RadixHeap::new())
         };
@@ -1114,5 +1183,38 @@ mod tests {
             }
         }
         assert!(stronger, "the swing bound adds nothing from O to I");
+    }
+
+    proptest::proptest! {
+        /// The bucket heap takes its entries in exactly the order of one
+        /// binary heap over all, with keys falling below the last taken, ties
+        /// in f (broken by g, node, parent), keys in the same bucket and past
+        /// the last bucket.
+        #[test]
+        fn the_bucket_heap_takes_entries_in_a_binary_heaps_order(
+            ops in proptest::collection::vec((0u32..4, 0u32..200_000, 0u32..4, 0u32..8), 1..400)
+        ) {
+            let mut buckets = BucketHeap::new();
+            let mut one: BinaryHeap<Keyed> = BinaryHeap::new();
+            for (op, f, g, node) in ops {
+                if op == 0 {
+                    let taken = buckets.pop().map(|e| (e.g.to_bits(), e.node, e.parent));
+                    let want = one.pop().map(|(_, g, node, parent)| (g, node, parent));
+                    proptest::prop_assert_eq!(taken, want);
+                } else {
+                    // f from 0 to 100 m in 0.5 mm: some share a bucket, some
+                    // pass the last one.
+                    let f = f64::from(f) * 5e-4;
+                    let e = Entry { g: f64::from(g) * 0.25, node, parent: op };
+                    buckets.push(f, e);
+                    one.push((Reverse(f.to_bits()), e.g.to_bits(), e.node, e.parent));
+                }
+            }
+            while let Some(want) = one.pop() {
+                let e = buckets.pop().map(|e| (e.g.to_bits(), e.node, e.parent));
+                proptest::prop_assert_eq!(e, Some((want.1, want.2, want.3)));
+            }
+            proptest::prop_assert!(buckets.pop().is_none());
+        }
     }
 }
