@@ -373,29 +373,42 @@ fn spline_collision(
     free: &mut impl FnMut(&[f64]) -> bool,
 ) -> Option<usize> {
     let end = spline.length();
-    let (mut s, mut q) = (0.0, spline.eval(0.0).0);
+    let n = allowance.len();
+    // q at the last tested point, q_s there, and the candidate next point
+    // (q_s and q_ss of the candidate are not needed).
+    let mut q = [0.0; MAX_JOINTS];
+    let mut qs = [0.0; MAX_JOINTS];
+    let (mut next, mut ns, mut nss) = ([0.0; MAX_JOINTS], [0.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
+    spline.eval_into(0.0, &mut q[..n], &mut qs[..n], &mut nss[..n]);
+    let mut s = 0.0;
     while s < end {
-        let (_, qs, _) = spline.eval(s);
         let mut h = allowance
             .iter()
-            .zip(&qs)
+            .zip(&qs[..n])
             .map(|(al, v)| 0.5 * al / v.abs().max(1e-9))
             .fold(end - s, f64::min);
-        let next = loop {
-            let next = spline.eval((s + h).min(end)).0;
-            let within = next
+        loop {
+            spline.eval_into(
+                (s + h).min(end),
+                &mut next[..n],
+                &mut ns[..n],
+                &mut nss[..n],
+            );
+            let within = next[..n]
                 .iter()
-                .zip(&q)
+                .zip(&q[..n])
                 .zip(allowance)
                 .all(|((x, y), al)| (x - y).abs() <= *al);
             if within || h < 1e-12 {
-                break next;
+                break;
             }
             h *= 0.5;
-        };
+        }
         s = (s + h).min(end);
         q = next;
-        if !free(&q) {
+        // q_s at the new point: the same s as the accepted candidate's.
+        qs = ns;
+        if !free(&q[..n]) {
             return Some(spline.interval(s));
         }
     }
