@@ -1,9 +1,21 @@
-//! Front-end throughput: lexing, parsing and `torpl check` without a cell on a
-//! generated 100,000-line program built from the example's statements.
+//! Front-end throughput: lexing, parsing and `torpl check` on a generated
+//! 100,000-line program (about 3 MB) built from the example's statements.
+//!
+//! - `lex`: the tokens, comments included;
+//! - `parse`: lexing, balancing and parsing into the tree;
+//! - `check_without_cell`: what `torpl check` does with a file that names no
+//!   cell, reading aside: parse, then names, lints and the effector's dataflow
+//!   ([`torpl::verify::check_file`] without a cell, which verifies nothing);
+//! - `check_with_cell`: the same with the example cell (`programs/mill-lathe/`),
+//!   everything but verification, which is separate (`benches/verify.rs`):
+//!   parse, names and index bounds against the line, the lints that need the
+//!   cell, the effector's dataflow. The cell is loaded once, as `torpl check`
+//!   loads it once for all its files: its cost does not grow with the program.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
-use torpl::diag::FileId;
+use torpl::check::LineNames;
+use torpl::diag::{Code, Diagnostic, FileId, Files};
 
 /// The paper's loop body repeated inside macros and loops until the program has
 /// `lines` lines.
@@ -22,7 +34,8 @@ fn generated_program(lines: usize) -> String {
 fn frontend(c: &mut Criterion) {
     let text = generated_program(100_000);
     let mut group = c.benchmark_group("frontend_100k_lines");
-    group.throughput(Throughput::Bytes(text.len() as u64));
+    // In MB/s (10^6 bytes), the unit of the targets (issue 19).
+    group.throughput(Throughput::BytesDecimal(text.len() as u64));
     group.sample_size(10);
     group.bench_function("lex", |b| {
         b.iter(|| {
@@ -36,12 +49,47 @@ fn frontend(c: &mut Criterion) {
     group.bench_function("check_without_cell", |b| {
         b.iter(|| {
             let parsed = torpl::syntax::parse(FileId(0), black_box(&text));
-            let diags = torpl::check::check(FileId(0), &parsed.program, None);
-            assert!(parsed.diagnostics.is_empty() && diags.is_empty());
+            let diags = torpl::verify::check_file(
+                FileId(0),
+                &text,
+                &parsed,
+                None,
+                torpl::verify::Budget::default(),
+            );
+            assert!(parsed.diagnostics.is_empty());
+            assert_only_unreachable_loops(&diags);
+            black_box(diags)
+        })
+    });
+    let mut files = Files::new();
+    let cell_path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/programs/mill-lathe/mill-lathe.cell.toml"
+    );
+    let (cell, _) = torpl::driver::input::load_cell(&mut files, cell_path)
+        .unwrap_or_else(|e| panic!("the example cell loads: {e:?}"));
+    group.bench_function("check_with_cell", |b| {
+        b.iter(|| {
+            let parsed = torpl::syntax::parse(FileId(0), black_box(&text));
+            let program = &parsed.program;
+            let names = LineNames::from(&cell);
+            let mut diags = torpl::check::check(FileId(0), program, Some(&names));
+            diags.extend(torpl::check::lints::lint(FileId(0), program, Some(&cell)));
+            diags.extend(torpl::check::effector::check_effector(FileId(0), program));
+            assert!(parsed.diagnostics.is_empty());
+            assert_only_unreachable_loops(&diags);
             black_box(diags)
         })
     });
     group.finish();
+}
+
+/// The program's one finding, with or without the cell: every LOOP after the
+/// first is unreachable (W0003, once for the whole run of them). Anything else
+/// would mean the bench measures a different check.
+fn assert_only_unreachable_loops(diags: &[Diagnostic]) {
+    let codes: Vec<Code> = diags.iter().map(|d| d.code).collect();
+    assert_eq!(codes, [Code::W0003], "{diags:?}");
 }
 
 criterion_group!(benches, frontend);
