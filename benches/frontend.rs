@@ -11,9 +11,15 @@
 //!   parse, names and index bounds against the line, the lints that need the
 //!   cell, the effector's dataflow. The cell is loaded once, as `torpl check`
 //!   loads it once for all its files: its cost does not grow with the program.
+//!
+//! Times are the benchmark thread's time on a CPU ([`CpuTime`]), not the wall
+//! clock: the project's machine is shared, and a figure taken while another
+//! build runs would otherwise measure the other build.
 
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
+use std::time::Instant;
 use torpl::check::LineNames;
 use torpl::diag::{Code, Diagnostic, FileId, Files};
 
@@ -31,7 +37,53 @@ fn generated_program(lines: usize) -> String {
     s
 }
 
-fn frontend(c: &mut Criterion) {
+/// The calling thread's time on a CPU in nanoseconds, user and system
+/// together (the first field of Linux's `/proc/thread-self/schedstat`, which
+/// advances in scheduler ticks of a few milliseconds: a sample of 10 to 20
+/// runs of the program is off by 1 % at most), or the wall clock where that
+/// file cannot be read.
+struct CpuTime;
+
+fn thread_cpu_ns() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    stat.split_whitespace().next()?.parse().ok()
+}
+
+impl Measurement for CpuTime {
+    type Intermediate = (Option<u64>, Instant);
+    type Value = u64;
+
+    fn start(&self) -> Self::Intermediate {
+        (thread_cpu_ns(), Instant::now())
+    }
+
+    fn end(&self, (cpu, wall): Self::Intermediate) -> u64 {
+        match (cpu, thread_cpu_ns()) {
+            (Some(start), Some(end)) => end.saturating_sub(start),
+            _ => wall.elapsed().as_nanos() as u64,
+        }
+    }
+
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+
+    fn zero(&self) -> u64 {
+        0
+    }
+
+    fn to_f64(&self, value: &u64) -> f64 {
+        *value as f64
+    }
+
+    /// Nanoseconds, shown as the wall clock's are.
+    fn formatter(&self) -> &dyn ValueFormatter {
+        static WALL: WallTime = WallTime;
+        WALL.formatter()
+    }
+}
+
+fn frontend(c: &mut Criterion<CpuTime>) {
     let text = generated_program(100_000);
     let mut group = c.benchmark_group("frontend_100k_lines");
     // In MB/s (10^6 bytes), the unit of the targets (issue 19).
@@ -92,5 +144,9 @@ fn assert_only_unreachable_loops(diags: &[Diagnostic]) {
     assert_eq!(codes, [Code::W0003], "{diags:?}");
 }
 
-criterion_group!(benches, frontend);
+criterion_group! {
+    name = benches;
+    config = Criterion::default().with_measurement(CpuTime);
+    targets = frontend
+}
 criterion_main!(benches);
