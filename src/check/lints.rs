@@ -55,7 +55,7 @@ fn unused_macros(file: FileId, program: &Program, bodies: &[&[Stmt]], out: &mut 
 /// W0003: what follows a HALT or a LOOP in the same block.
 fn unreachable(file: FileId, body: &[Stmt], out: &mut Vec<Diagnostic>) {
     for (i, s) in body.iter().enumerate() {
-        for b in s.blocks() {
+        for b in s.each_block() {
             unreachable(file, b, out);
         }
         let ends = match &s.kind {
@@ -80,15 +80,27 @@ fn unreachable(file: FileId, body: &[Stmt], out: &mut Vec<Diagnostic>) {
 }
 
 /// Which device a place names, as far as the lints can tell.
-#[derive(Clone, Debug, PartialEq)]
-enum Device {
+#[derive(Clone, Debug)]
+enum Device<'a> {
     /// Its index in the line.
     At(i64),
     /// Not known without running the program (a variable's value, or no
-    /// cell): the place's text.
-    Text(String),
+    /// cell): the place, the same device as another whose text is the same.
+    Text(&'a Place),
     /// A name that is no device of the cell (E1001 reports it).
     Unknown,
+}
+
+impl PartialEq for Device<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (Device::At(a), Device::At(b)) => a == b,
+            // The texts are written out only here, where both are unknown.
+            (Device::Text(a), Device::Text(b)) => place_text(a) == place_text(b),
+            (Device::Unknown, Device::Unknown) => true,
+            _ => false,
+        }
+    }
 }
 
 /// What the lints know of the line's devices, and the program's macros.
@@ -107,7 +119,7 @@ impl<'a> Devices<'a> {
 
     /// The device `p` names where the variables have the values `env`
     /// (`None`: unknown).
-    fn of(&self, p: &Place, env: &[(&str, Option<i64>)]) -> Device {
+    fn of(&self, p: &'a Place, env: &[(&str, Option<i64>)]) -> Device<'a> {
         let var = |name: &str| -> Option<Option<i64>> {
             if let Some((_, v)) = env.iter().rev().find(|(n, _)| *n == name) {
                 return Some(*v);
@@ -119,14 +131,14 @@ impl<'a> Devices<'a> {
                 _ => None,
             }
         };
-        let known = |v: Option<i64>| v.map_or_else(|| Device::Text(place_text(p)), Device::At);
+        let known = |v: Option<i64>| v.map_or(Device::Text(p), Device::At);
         match p {
             Place::Named(n) => match (var(&n.text), self.cell) {
                 (Some(v), _) => known(v),
                 (None, Some(cell)) => cell
                     .device_index(&n.text)
                     .map_or(Device::Unknown, |i| Device::At(i as i64)),
-                (None, None) => Device::Text(place_text(p)),
+                (None, None) => Device::Text(p),
             },
             Place::Indexed { index, .. } => known(index.eval(&|name| var(name).flatten())),
         }
@@ -136,7 +148,7 @@ impl<'a> Devices<'a> {
     /// PLACE (or a PICK-AND-PLACE), or a call of a macro whose body ends in
     /// one (followed through the arguments' values). `depth` bounds the calls
     /// followed, so that a recursive macro (E1010) ends the search.
-    fn placed(&self, s: &Stmt, env: &[(&str, Option<i64>)], depth: usize) -> Option<Device> {
+    fn placed(&self, s: &'a Stmt, env: &[(&str, Option<i64>)], depth: usize) -> Option<Device<'a>> {
         match &s.kind {
             StmtKind::Place { on: p, .. } | StmtKind::PickAndPlace { to: p, .. } => {
                 Some(self.of(p, env))
@@ -168,11 +180,11 @@ impl<'a> Devices<'a> {
 /// looking into the macro a call before it runs (the PLACE may end its body).
 /// `params` are the variables of the body (a macro's parameters), whose
 /// values are not known here.
-fn starts(
+fn starts<'a>(
     file: FileId,
-    body: &[Stmt],
+    body: &'a [Stmt],
     params: &[&str],
-    devices: &Devices,
+    devices: &Devices<'a>,
     out: &mut Vec<Diagnostic>,
 ) {
     let env: Vec<(&str, Option<i64>)> = params.iter().map(|p| (*p, None)).collect();
@@ -219,7 +231,7 @@ fn starts(
 fn walk_blocks<'a>(body: &'a [Stmt], f: &mut impl FnMut(&'a [Stmt])) {
     f(body);
     for s in body {
-        for b in s.blocks() {
+        for b in s.each_block() {
             walk_blocks(b, f);
         }
     }
@@ -247,7 +259,7 @@ fn spends_time<'a>(
             Some(b) if seen.insert(&*name.text) => spends_time(b, macros, seen),
             _ => false,
         },
-        _ => s.blocks().into_iter().any(|b| spends_time(b, macros, seen)),
+        _ => s.each_block().any(|b| spends_time(b, macros, seen)),
     })
 }
 

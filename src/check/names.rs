@@ -22,14 +22,39 @@ pub const MAX_EXPANSIONS: usize = 10_000;
 struct Scope<'a> {
     vars: Vec<&'a str>,
     /// Each row gives one value per variable; `None` when unknown or too many.
-    rows: Option<Vec<Vec<i64>>>,
+    rows: Option<Rows>,
+}
+
+/// Rows of `width` values, one after the other in one vector: a FOR binds
+/// its variable for every row of the scope around it, and a vector per row
+/// would be an allocation per row and per block.
+#[derive(Clone, Debug)]
+struct Rows {
+    width: usize,
+    count: usize,
+    values: Vec<i64>,
+}
+
+impl Rows {
+    /// One row of no values: the scope of no variables.
+    fn one_empty() -> Rows {
+        Rows {
+            width: 0,
+            count: 1,
+            values: Vec::new(),
+        }
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &[i64]> {
+        (0..self.count).map(|k| &self.values[k * self.width..(k + 1) * self.width])
+    }
 }
 
 impl<'a> Scope<'a> {
     fn empty() -> Scope<'a> {
         Scope {
             vars: Vec::new(),
-            rows: Some(vec![Vec::new()]),
+            rows: Some(Rows::one_empty()),
         }
     }
 
@@ -262,8 +287,12 @@ impl<'a> Checker<'a> {
         vars.extend_from_slice(&scope.vars);
         vars.push(var.text.as_str());
         let rows = scope.rows.as_ref().and_then(|rows| {
-            let mut out = Vec::new();
-            for row in rows {
+            let mut out = Rows {
+                width: rows.width + 1,
+                count: 0,
+                values: Vec::new(),
+            };
+            for row in rows.iter() {
                 let (a, b) = (
                     self.eval(from, &scope.vars, row)?,
                     self.eval(to, &scope.vars, row)?,
@@ -273,14 +302,15 @@ impl<'a> Checker<'a> {
                 } else {
                     0
                 };
-                if out.len() + count > MAX_ASSIGNMENTS {
+                if out.count + count > MAX_ASSIGNMENTS {
                     return None;
                 }
+                out.values.reserve(count * out.width);
                 for v in a..=b {
-                    let mut r = row.clone();
-                    r.push(v);
-                    out.push(r);
+                    out.values.extend_from_slice(row);
+                    out.values.push(v);
                 }
+                out.count += count;
             }
             Some(out)
         });
@@ -339,18 +369,31 @@ impl<'a> Checker<'a> {
     /// scope: a property of the expression, found with or without a cell
     /// (N and F need one).
     fn overflow(&mut self, e: &Expr, scope: &Scope) {
-        let single = [Vec::new()];
-        let rows = scope.rows.as_deref().unwrap_or(&single);
-        let operands_fit = |row: &[i64]| match &e.kind {
-            ExprKind::Neg(a) => self.eval(a, &scope.vars, row).is_some(),
-            ExprKind::Binary(_, a, b) => {
-                self.eval(a, &scope.vars, row).is_some() && self.eval(b, &scope.vars, row).is_some()
+        let single = Rows::one_empty();
+        let rows = scope.rows.as_ref().unwrap_or(&single);
+        // The operands are evaluated once, and the expression's own operation
+        // applied to them, as [`Expr::eval`] would after evaluating them.
+        let overflows_at = |row: &[i64]| match &e.kind {
+            ExprKind::Neg(a) => self
+                .eval(a, &scope.vars, row)
+                .is_some_and(|a| a.checked_neg().is_none()),
+            ExprKind::Binary(op, a, b) => {
+                match (
+                    self.eval(a, &scope.vars, row),
+                    self.eval(b, &scope.vars, row),
+                ) {
+                    (Some(a), Some(b)) => match op {
+                        BinOp::Add => a.checked_add(b),
+                        BinOp::Sub => a.checked_sub(b),
+                        BinOp::Mul => a.checked_mul(b),
+                    }
+                    .is_none(),
+                    _ => false,
+                }
             }
             _ => false,
         };
-        let overflows = rows
-            .iter()
-            .any(|row| operands_fit(row) && self.eval(e, &scope.vars, row).is_none());
+        let overflows = rows.iter().any(overflows_at);
         if overflows {
             self.push(Diagnostic::new(
                 Code::E1012,
@@ -462,7 +505,7 @@ impl<'a> Checker<'a> {
         let mut bad: Option<i64> = None;
         let mut lo = i64::MAX;
         let mut hi = i64::MIN;
-        for row in rows {
+        for row in rows.iter() {
             let value = match index {
                 Index::Expr(e) => self.eval(e, &scope.vars, row),
                 Index::Var(name) => self.eval_var(name, &scope.vars, row),
@@ -554,8 +597,8 @@ impl<'a> Checker<'a> {
         self.expansions += 1;
         // The macro body sees its parameters only, bound to the arguments' values.
         let rows = scope.rows.as_ref().and_then(|rows| {
-            let mut out: Vec<Vec<i64>> = Vec::with_capacity(rows.len());
-            for row in rows {
+            let mut out: Vec<Vec<i64>> = Vec::with_capacity(rows.count);
+            for row in rows.iter() {
                 let values: Option<Vec<i64>> = args
                     .iter()
                     .map(|a| self.eval(a, &scope.vars, row))
@@ -564,7 +607,11 @@ impl<'a> Checker<'a> {
             }
             out.sort_unstable();
             out.dedup();
-            Some(out)
+            Some(Rows {
+                width: args.len(),
+                count: out.len(),
+                values: out.concat(),
+            })
         });
         let inner = Scope {
             vars: m.params.iter().map(|p| p.text.as_str()).collect(),

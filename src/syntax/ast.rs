@@ -126,20 +126,27 @@ impl Stmt {
     /// The blocks directly inside this statement: an IF's arms and ELSE, a
     /// LOOP's, FOR's or SELECT's body and a SELECT's ELSE.
     pub fn blocks(&self) -> Vec<&[Stmt]> {
-        match &self.kind {
-            StmtKind::If { arms, otherwise } => arms
-                .iter()
-                .map(|(_, b)| b.as_slice())
-                .chain(otherwise.iter().map(Vec::as_slice))
-                .collect(),
-            StmtKind::Loop { body } | StmtKind::For { body, .. } => vec![body.as_slice()],
+        self.each_block().collect()
+    }
+
+    /// [`Stmt::blocks`] without the vector: the tree walks ask every
+    /// statement for its blocks, and most have none.
+    pub fn each_block(&self) -> impl Iterator<Item = &[Stmt]> {
+        let no_arms: &[(Cond, Vec<Stmt>)] = &[];
+        let (first, arms, otherwise) = match &self.kind {
+            StmtKind::If { arms, otherwise } => (None, arms.as_slice(), otherwise.as_deref()),
+            StmtKind::Loop { body } | StmtKind::For { body, .. } => {
+                (Some(body.as_slice()), no_arms, None)
+            }
             StmtKind::Select {
                 body, otherwise, ..
-            } => std::iter::once(body.as_slice())
-                .chain(otherwise.iter().map(Vec::as_slice))
-                .collect(),
-            _ => Vec::new(),
-        }
+            } => (Some(body.as_slice()), no_arms, otherwise.as_deref()),
+            _ => (None, no_arms, None),
+        };
+        first
+            .into_iter()
+            .chain(arms.iter().map(|(_, b)| b.as_slice()))
+            .chain(otherwise)
     }
 }
 
@@ -147,7 +154,7 @@ impl Stmt {
 pub fn walk<'a>(body: &'a [Stmt], f: &mut impl FnMut(&'a Stmt)) {
     for s in body {
         f(s);
-        for b in s.blocks() {
+        for b in s.each_block() {
             walk(b, f);
         }
     }
