@@ -271,7 +271,9 @@ pub fn keyword(word: &str) -> Option<Token<'_>> {
 /// Lexes `text` into tokens with their spans, comments included. Problems are
 /// pushed to `diags`; the token stream is complete either way.
 pub fn lex<'a>(file: FileId, text: &'a str, diags: &mut Vec<Diagnostic>) -> Vec<(Token<'a>, Span)> {
-    let mut tokens = Vec::with_capacity(text.len() / 4);
+    // About three bytes a token in dense code, as `super::parse` reckons:
+    // one allocation, where a quarter would grow (and copy) the vector once.
+    let mut tokens = Vec::with_capacity(text.len() / 3 + 16);
     tokens.extend(Lexer::new(file, text, diags));
     tokens
 }
