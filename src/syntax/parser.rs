@@ -332,17 +332,22 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
     let place = place_parser(expr.clone()).boxed();
     let cond = cond_parser(place.clone());
     // A condition that does not parse is skipped up to its THEN or line end.
-    let cond_recovering = cond
-        .clone()
-        .recover_with(via_parser(
-            none_of([Token::Then, Token::Newline, Token::Semi, Token::Timeout])
-                .repeated()
-                .map_with(|_, e| Cond {
-                    kind: CondKind::Error,
-                    span: e.span(),
-                }),
-        ))
-        .boxed();
+    // The first pass recovers from nothing: any error sends the file to the
+    // second, so its recovery would only be work.
+    let cond_recovering = if E::FAST {
+        cond.clone().boxed()
+    } else {
+        cond.clone()
+            .recover_with(via_parser(
+                none_of([Token::Then, Token::Newline, Token::Semi, Token::Timeout])
+                    .repeated()
+                    .map_with(|_, e| Cond {
+                        kind: CondKind::Error,
+                        span: e.span(),
+                    }),
+            ))
+            .boxed()
+    };
     let end_of_stmt = choice((
         sep.repeated().at_least(1).ignored(),
         one_of([Token::End, Token::Else, Token::Elsif])
@@ -574,13 +579,17 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             ))
             .boxed()
         };
-        let stmt = kinds
-            .map_with(|kind, e| Stmt {
-                kind,
-                span: e.span(),
-            })
-            .labelled("statement")
-            .boxed();
+        let stmt = kinds.map_with(|kind, e| Stmt {
+            kind,
+            span: e.span(),
+        });
+        // Labels name what was expected in the second pass's messages; the
+        // first builds none.
+        let stmt = if E::FAST {
+            stmt.boxed()
+        } else {
+            stmt.labelled("statement").boxed()
+        };
 
         let macro_def = just(Token::Macro)
             .ignore_then(name.clone())
@@ -616,9 +625,12 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             .then(just(Token::Program))
             .map_with(|_, e| Item::EndProgram(e.span()));
 
-        choice((stmt.map(Item::Stmt), macro_def, program, cell, end_program))
-            .then_ignore(end_of_stmt)
-            .recover_with(via_parser(
+        let item = choice((stmt.map(Item::Stmt), macro_def, program, cell, end_program))
+            .then_ignore(end_of_stmt);
+        if E::FAST {
+            item.boxed()
+        } else {
+            item.recover_with(via_parser(
                 skip_statement()
                     .map_with(|_, e| {
                         Item::Stmt(Stmt {
@@ -629,6 +641,7 @@ fn item_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                     .then_ignore(end_of_stmt),
             ))
             .boxed()
+        }
     });
     // At the top level, a token that starts no item (a stray ELSE, an END of
     // nothing) is reported and its line skipped.
