@@ -355,9 +355,9 @@ impl<'a> Checker<'a> {
                 self.expr(a, scope, report);
                 self.overflow(e, scope);
             }
-            ExprKind::Binary(_, a, b) => {
-                self.expr(a, scope, report);
-                self.expr(b, scope, report);
+            ExprKind::Binary(_, ab) => {
+                self.expr(&ab.0, scope, report);
+                self.expr(&ab.1, scope, report);
                 self.overflow(e, scope);
             }
             ExprKind::Int(_) | ExprKind::Error => {}
@@ -377,10 +377,10 @@ impl<'a> Checker<'a> {
             ExprKind::Neg(a) => self
                 .eval(a, &scope.vars, row)
                 .is_some_and(|a| a.checked_neg().is_none()),
-            ExprKind::Binary(op, a, b) => {
+            ExprKind::Binary(op, ab) => {
                 match (
-                    self.eval(a, &scope.vars, row),
-                    self.eval(b, &scope.vars, row),
+                    self.eval(&ab.0, &scope.vars, row),
+                    self.eval(&ab.1, &scope.vars, row),
                 ) {
                     (Some(a), Some(b)) => match op {
                         BinOp::Add => a.checked_add(b),
@@ -540,9 +540,9 @@ impl<'a> Checker<'a> {
 
     fn cond(&mut self, c: &Cond, scope: &Scope, report: bool, call: Option<Span>) {
         match &c.kind {
-            CondKind::Or(a, b) | CondKind::And(a, b) => {
-                self.cond(a, scope, report, call);
-                self.cond(b, scope, report, call);
+            CondKind::Or(ab) | CondKind::And(ab) => {
+                self.cond(&ab.0, scope, report, call);
+                self.cond(&ab.1, scope, report, call);
             }
             CondKind::Not(a) | CondKind::Paren(a) => self.cond(a, scope, report, call),
             CondKind::Is { device, .. } => self.place(device, scope, report, call, true),

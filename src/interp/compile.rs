@@ -560,8 +560,8 @@ impl<'a> Compiler<'a> {
             },
             ExprKind::Neg(a) => Expr::Neg(self.expr(a)?),
             ExprKind::Paren(a) => return self.expr(a),
-            ExprKind::Binary(op, a, b) => {
-                let (a, b) = (self.expr(a)?, self.expr(b)?);
+            ExprKind::Binary(op, ab) => {
+                let (a, b) = (self.expr(&ab.0)?, self.expr(&ab.1)?);
                 let exprs = &self.code.exprs;
                 match (op, &exprs[a as usize].0, &exprs[b as usize].0) {
                     (BinOp::Add, &Expr::Slot(v), &Expr::Const(c))
@@ -587,12 +587,12 @@ impl<'a> Compiler<'a> {
 
     fn cond(&mut self, c: &ast::Cond) -> Result<CondId, Box<Diagnostic>> {
         let compiled = match &c.kind {
-            CondKind::Or(a, b) => {
-                let (a, b) = (self.cond(a)?, self.cond(b)?);
+            CondKind::Or(ab) => {
+                let (a, b) = (self.cond(&ab.0)?, self.cond(&ab.1)?);
                 Cond::Or(a, b)
             }
-            CondKind::And(a, b) => {
-                let (a, b) = (self.cond(a)?, self.cond(b)?);
+            CondKind::And(ab) => {
+                let (a, b) = (self.cond(&ab.0)?, self.cond(&ab.1)?);
                 Cond::And(a, b)
             }
             CondKind::Not(a) => Cond::Not(self.cond(a)?),

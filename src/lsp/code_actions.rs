@@ -208,7 +208,7 @@ fn candidate(program: &crate::syntax::Program, text: &str, at: Span) -> Option<G
 /// Whether `c` tests `place EQ FREE` (as written) in an AND chain.
 fn tests_free(c: &Cond, text: &str, place: &str) -> bool {
     match &c.kind {
-        CondKind::And(a, b) => tests_free(a, text, place) || tests_free(b, text, place),
+        CondKind::And(ab) => tests_free(&ab.0, text, place) || tests_free(&ab.1, text, place),
         CondKind::Paren(a) => tests_free(a, text, place),
         CondKind::Is {
             device,

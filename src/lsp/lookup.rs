@@ -91,7 +91,7 @@ fn cond(c: &Cond, at: u32) -> Option<Item<'_>> {
         return None;
     }
     match &c.kind {
-        CondKind::Or(a, b) | CondKind::And(a, b) => cond(a, at).or_else(|| cond(b, at)),
+        CondKind::Or(ab) | CondKind::And(ab) => cond(&ab.0, at).or_else(|| cond(&ab.1, at)),
         CondKind::Not(a) | CondKind::Paren(a) => cond(a, at),
         CondKind::Is { device, .. } => hit(device.span(), at).then_some(Item::Place(device)),
         CondKind::Holding | CondKind::Empty | CondKind::Error => None,

@@ -257,9 +257,9 @@ impl<'a> Resolver<'a> {
 
     fn cond(&mut self, c: &'a Cond) {
         match &c.kind {
-            CondKind::Or(a, b) | CondKind::And(a, b) => {
-                self.cond(a);
-                self.cond(b);
+            CondKind::Or(ab) | CondKind::And(ab) => {
+                self.cond(&ab.0);
+                self.cond(&ab.1);
             }
             CondKind::Not(a) | CondKind::Paren(a) => self.cond(a),
             CondKind::Is { device, .. } => self.place(device),
@@ -275,9 +275,9 @@ impl<'a> Resolver<'a> {
                 None => {}
             },
             ExprKind::Neg(a) | ExprKind::Paren(a) => self.expr(a),
-            ExprKind::Binary(_, a, b) => {
-                self.expr(a);
-                self.expr(b);
+            ExprKind::Binary(_, ab) => {
+                self.expr(&ab.0);
+                self.expr(&ab.1);
             }
             ExprKind::Int(_) | ExprKind::Error => {}
         }

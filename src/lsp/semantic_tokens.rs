@@ -208,9 +208,9 @@ fn conditions(p: &crate::syntax::Program, f: &mut impl FnMut(&crate::syntax::ast
     fn visit(c: &Cond, f: &mut impl FnMut(&Cond)) {
         f(c);
         match &c.kind {
-            CondKind::Or(a, b) | CondKind::And(a, b) => {
-                visit(a, f);
-                visit(b, f);
+            CondKind::Or(ab) | CondKind::And(ab) => {
+                visit(&ab.0, f);
+                visit(&ab.1, f);
             }
             CondKind::Not(a) | CondKind::Paren(a) => visit(a, f),
             _ => {}

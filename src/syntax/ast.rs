@@ -220,8 +220,9 @@ pub struct Cond {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum CondKind {
-    Or(Box<Cond>, Box<Cond>),
-    And(Box<Cond>, Box<Cond>),
+    /// Both operands in one box: one allocation, not two.
+    Or(Box<(Cond, Cond)>),
+    And(Box<(Cond, Cond)>),
     Not(Box<Cond>),
     Paren(Box<Cond>),
     /// `dev EQ state` (`equal`) or `dev NE state`; `quoted` keeps the paper's spelling.
@@ -255,7 +256,9 @@ pub enum ExprKind {
     /// A loop, SELECT or macro variable, or `N` / `F`.
     Var(SmolStr),
     Neg(Box<Expr>),
-    Binary(BinOp, Box<Expr>, Box<Expr>),
+    /// Both operands in one box: one allocation, not two (`M[i+1]` is one
+    /// on nearly every line of a program).
+    Binary(BinOp, Box<(Expr, Expr)>),
     Paren(Box<Expr>),
     Error,
 }
@@ -270,8 +273,8 @@ impl Expr {
             ExprKind::Var(name) => var(name),
             ExprKind::Neg(a) => a.eval(var)?.checked_neg(),
             ExprKind::Paren(a) => a.eval(var),
-            ExprKind::Binary(op, a, b) => {
-                let (a, b) = (a.eval(var)?, b.eval(var)?);
+            ExprKind::Binary(op, ab) => {
+                let (a, b) = (ab.0.eval(var)?, ab.1.eval(var)?);
                 match op {
                     BinOp::Add => a.checked_add(b),
                     BinOp::Sub => a.checked_sub(b),
@@ -322,7 +325,8 @@ pub fn stmt_spans_mut(s: &mut Stmt, f: &mut impl FnMut(&mut Span)) {
         f(&mut e.span);
         match &mut e.kind {
             ExprKind::Neg(a) | ExprKind::Paren(a) => expr(a, f),
-            ExprKind::Binary(_, a, b) => {
+            ExprKind::Binary(_, ab) => {
+                let (a, b) = &mut **ab;
                 expr(a, f);
                 expr(b, f);
             }
@@ -332,7 +336,8 @@ pub fn stmt_spans_mut(s: &mut Stmt, f: &mut impl FnMut(&mut Span)) {
     fn cond(c: &mut Cond, f: &mut impl FnMut(&mut Span)) {
         f(&mut c.span);
         match &mut c.kind {
-            CondKind::Or(a, b) | CondKind::And(a, b) => {
+            CondKind::Or(ab) | CondKind::And(ab) => {
+                let (a, b) = &mut **ab;
                 cond(a, f);
                 cond(b, f);
             }

@@ -384,7 +384,8 @@ pub fn expr_text(e: &Expr, compact: bool) -> String {
         ExprKind::Var(v) => v.to_string(),
         ExprKind::Neg(a) => format!("-{}", expr_text(a, compact)),
         ExprKind::Paren(a) => format!("({})", expr_text(a, compact)),
-        ExprKind::Binary(op, a, b) => {
+        ExprKind::Binary(op, ab) => {
+            let (a, b) = &**ab;
             let op = match op {
                 BinOp::Add => "+",
                 BinOp::Sub => "-",
@@ -403,8 +404,8 @@ pub fn expr_text(e: &Expr, compact: bool) -> String {
 
 pub fn cond_text(c: &Cond) -> String {
     match &c.kind {
-        CondKind::Or(a, b) => format!("{} OR {}", cond_text(a), cond_text(b)),
-        CondKind::And(a, b) => format!("{} AND {}", cond_text(a), cond_text(b)),
+        CondKind::Or(ab) => format!("{} OR {}", cond_text(&ab.0), cond_text(&ab.1)),
+        CondKind::And(ab) => format!("{} AND {}", cond_text(&ab.0), cond_text(&ab.1)),
         CondKind::Not(a) => format!("NOT {}", cond_text(a)),
         CondKind::Paren(a) => format!("({})", cond_text(a)),
         CondKind::Is {

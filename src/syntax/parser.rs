@@ -158,7 +158,7 @@ fn expr_parser<'t, 's: 't, E: ParseError<'t, 's>>()
                 .foldl(just(Token::Star).ignore_then(unary).repeated(), |a, b| {
                     Expr {
                         span: a.span.cover(b.span),
-                        kind: ExprKind::Binary(BinOp::Mul, Box::new(a), Box::new(b)),
+                        kind: ExprKind::Binary(BinOp::Mul, Box::new((a, b))),
                     }
                 });
         // One token test for both operators; the expected tokens are the same.
@@ -173,7 +173,7 @@ fn expr_parser<'t, 's: 't, E: ParseError<'t, 's>>()
             .clone()
             .foldl(op.then(product).repeated(), |a, (op, b)| Expr {
                 span: a.span.cover(b.span),
-                kind: ExprKind::Binary(op, Box::new(a), Box::new(b)),
+                kind: ExprKind::Binary(op, Box::new((a, b))),
             })
     })
     .boxed()
@@ -266,12 +266,12 @@ fn cond_parser<'t, 's: 't, E: ParseError<'t, 's>>(
             .clone()
             .foldl(just(Token::And).ignore_then(not).repeated(), |a, b| Cond {
                 span: a.span.cover(b.span),
-                kind: CondKind::And(Box::new(a), Box::new(b)),
+                kind: CondKind::And(Box::new((a, b))),
             });
         and.clone()
             .foldl(just(Token::Or).ignore_then(and).repeated(), |a, b| Cond {
                 span: a.span.cover(b.span),
-                kind: CondKind::Or(Box::new(a), Box::new(b)),
+                kind: CondKind::Or(Box::new((a, b))),
             })
     })
     .boxed()

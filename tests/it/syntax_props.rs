@@ -78,7 +78,10 @@ fn expr() -> impl Strategy<Value = Expr> {
                 .prop_map(|(op, a, b)| {
                     let p = if op == BinOp::Mul { 1 } else { 0 };
                     let (na, nb) = (expr_prec(&a) < p, expr_prec(&b) <= p);
-                    e(ExprKind::Binary(op, paren_if(a, na), paren_if(b, nb)))
+                    e(ExprKind::Binary(
+                        op,
+                        Box::new((*paren_if(a, na), *paren_if(b, nb))),
+                    ))
                 }),
         ]
     })
@@ -140,11 +143,11 @@ fn cond() -> impl Strategy<Value = Cond> {
             (any::<bool>(), inner.clone(), inner).prop_map(|(or, a, b)| {
                 let p = if or { 0 } else { 1 };
                 let (na, nb) = (cond_prec(&a) < p, cond_prec(&b) <= p);
-                let (a, b) = (cparen_if(a, na), cparen_if(b, nb));
+                let ab = Box::new((*cparen_if(a, na), *cparen_if(b, nb)));
                 c(if or {
-                    CondKind::Or(a, b)
+                    CondKind::Or(ab)
                 } else {
-                    CondKind::And(a, b)
+                    CondKind::And(ab)
                 })
             }),
         ]
