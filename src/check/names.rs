@@ -382,12 +382,7 @@ impl<'a> Checker<'a> {
                     self.eval(&ab.0, &scope.vars, row),
                     self.eval(&ab.1, &scope.vars, row),
                 ) {
-                    (Some(a), Some(b)) => match op {
-                        BinOp::Add => a.checked_add(b),
-                        BinOp::Sub => a.checked_sub(b),
-                        BinOp::Mul => a.checked_mul(b),
-                    }
-                    .is_none(),
+                    (Some(a), Some(b)) => op.apply(a, b).is_none(),
                     _ => false,
                 }
             }

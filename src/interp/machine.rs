@@ -30,7 +30,6 @@ use crate::line::{
     RobotOutput, RobotTimes, Stream, Variation, device_start,
 };
 use crate::plan::{MoveQuery, MoveTimeSource};
-use crate::syntax::ast::BinOp;
 
 /// How many statements the program may run at one instant of simulated
 /// time before it is stopped (E3006). The count goes on across operations
@@ -211,15 +210,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
             Expr::Slot(slot) => Ok(s.slots[(s.base + slot) as usize]),
             Expr::SlotPlus(slot, c) => s.slots[(s.base + slot) as usize].checked_add(c).ok_or(e),
             Expr::Neg(a) => self.value(s, a)?.checked_neg().ok_or(e),
-            Expr::Bin(op, a, b) => {
-                let (a, b) = (self.value(s, a)?, self.value(s, b)?);
-                match op {
-                    BinOp::Add => a.checked_add(b),
-                    BinOp::Sub => a.checked_sub(b),
-                    BinOp::Mul => a.checked_mul(b),
-                }
-                .ok_or(e)
-            }
+            Expr::Bin(op, a, b) => op.apply(self.value(s, a)?, self.value(s, b)?).ok_or(e),
         }
     }
 

@@ -593,7 +593,6 @@ struct BucketHeap {
     buckets: Vec<BinaryHeap<Keyed>>,
     /// No bucket below this one holds an entry.
     lowest: usize,
-    len: usize,
 }
 
 /// The width of [`BucketHeap`]'s buckets, in metres of effector path (the
@@ -609,7 +608,6 @@ impl BucketHeap {
         BucketHeap {
             buckets: Vec::new(),
             lowest: 0,
-            len: 0,
         }
     }
 
@@ -621,18 +619,14 @@ impl BucketHeap {
         }
         self.buckets[b].push((Reverse(f.to_bits()), e.g.to_bits(), e.node, e.parent));
         self.lowest = self.lowest.min(b);
-        self.len += 1;
     }
 
     fn pop(&mut self) -> Option<Entry> {
-        if self.len == 0 {
-            return None;
-        }
-        while self.buckets[self.lowest].is_empty() {
+        // Past the last bucket when empty; a push brings it back.
+        while self.buckets.get(self.lowest)?.is_empty() {
             self.lowest += 1;
         }
         let (_, g, node, parent) = self.buckets[self.lowest].pop()?;
-        self.len -= 1;
         Some(Entry {
             g: f64::from_bits(g),
             node,

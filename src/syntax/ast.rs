@@ -250,6 +250,19 @@ pub enum BinOp {
     Mul,
 }
 
+impl BinOp {
+    /// `a op b`, or `None` where it overflows 64 bits: the one definition of
+    /// TORPL's arithmetic, for the checks, the tree and the interpreter.
+    #[inline]
+    pub fn apply(self, a: i64, b: i64) -> Option<i64> {
+        match self {
+            BinOp::Add => a.checked_add(b),
+            BinOp::Sub => a.checked_sub(b),
+            BinOp::Mul => a.checked_mul(b),
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExprKind {
     Int(i64),
@@ -273,14 +286,7 @@ impl Expr {
             ExprKind::Var(name) => var(name),
             ExprKind::Neg(a) => a.eval(var)?.checked_neg(),
             ExprKind::Paren(a) => a.eval(var),
-            ExprKind::Binary(op, ab) => {
-                let (a, b) = (ab.0.eval(var)?, ab.1.eval(var)?);
-                match op {
-                    BinOp::Add => a.checked_add(b),
-                    BinOp::Sub => a.checked_sub(b),
-                    BinOp::Mul => a.checked_mul(b),
-                }
-            }
+            ExprKind::Binary(op, ab) => op.apply(ab.0.eval(var)?, ab.1.eval(var)?),
             ExprKind::Error => None,
         }
     }

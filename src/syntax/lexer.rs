@@ -268,12 +268,18 @@ pub fn keyword(word: &str) -> Option<Token<'_>> {
     }
 }
 
+/// Room for the tokens of `bytes` bytes of text: code has about four bytes a
+/// token, three in dense code (the front-end bench's program 3.07), so room
+/// for three is one allocation, whose untouched end costs nothing, where a
+/// quarter would grow (and copy) the vector once.
+pub fn token_capacity(bytes: usize) -> usize {
+    bytes / 3 + 16
+}
+
 /// Lexes `text` into tokens with their spans, comments included. Problems are
 /// pushed to `diags`; the token stream is complete either way.
 pub fn lex<'a>(file: FileId, text: &'a str, diags: &mut Vec<Diagnostic>) -> Vec<(Token<'a>, Span)> {
-    // About three bytes a token in dense code, as `super::parse` reckons:
-    // one allocation, where a quarter would grow (and copy) the vector once.
-    let mut tokens = Vec::with_capacity(text.len() / 3 + 16);
+    let mut tokens = Vec::with_capacity(token_capacity(text.len()));
     tokens.extend(Lexer::new(file, text, diags));
     tokens
 }

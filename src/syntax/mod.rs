@@ -112,9 +112,7 @@ pub fn parse(file: FileId, text: &str) -> Parse {
             }
             _ => true,
         });
-    // Code has about four bytes a token (three in dense code); room for three
-    // means one allocation, whose untouched end costs nothing.
-    let mut balanced = Vec::with_capacity(text.len() / 3 + 16);
+    let mut balanced = Vec::with_capacity(lexer::token_capacity(text.len()));
     let depth = balance::balance_into(file, code_tokens, &mut balanced, &mut balance_diags);
     // The lexer's diagnostics come first, as when the passes ran one after the other.
     diagnostics.append(&mut balance_diags);

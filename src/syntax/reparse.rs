@@ -142,7 +142,7 @@ fn incremental(file: FileId, old_text: &str, old: &Parse, new_text: &str) -> Opt
             _ => Some((token, span)),
         }
     });
-    let mut tokens = Vec::with_capacity(run.len() / 3 + 16);
+    let mut tokens = Vec::with_capacity(super::lexer::token_capacity(run.len()));
     let mut balance_diags = Vec::new();
     let depth = balance::balance_into(file, code_tokens, &mut tokens, &mut balance_diags);
     if !diagnostics.is_empty() || !balance_diags.is_empty() || depth > INLINE_DEPTH {
