@@ -269,10 +269,17 @@ pub fn best_cycle(line: &CycleLine) -> Best {
     }
 }
 
+/// Whether the cycle `order` of time `t` is better than `best`: a shorter
+/// cycle time to the nanosecond, else the lexicographically first order.
+/// Cycles whose critical circuits are the same sum taken in another order
+/// differ in the last bits only, and the move times' last bits change with
+/// any change to the planner's arithmetic: compared exactly, such a tie
+/// would pick its cycle by rounding.
 fn better(t: f64, order: &[usize], best: &Option<(f64, Vec<usize>)>) -> bool {
+    let ns = |t: f64| (t * 1e9).round() as i64;
     match best {
         None => true,
-        Some((bt, bo)) => t < *bt || (t == *bt && order < bo.as_slice()),
+        Some((bt, bo)) => ns(t) < ns(*bt) || (ns(t) == ns(*bt) && order < bo.as_slice()),
     }
 }
 
@@ -384,6 +391,18 @@ pub fn lower_bound(line: &CycleLine) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cycle_times_equal_but_for_rounding_are_a_tie_the_order_breaks() {
+        let t = 412.098_123_456;
+        let best = Some((t, vec![0, 4, 3, 2, 1, 5]));
+        // The same circuit summed in another order: the last bits differ.
+        assert!(better(t + 1e-12, &[0, 2, 1, 4, 3, 5], &best));
+        assert!(!better(t - 1e-12, &[0, 5, 1, 2, 3, 4], &best));
+        // A real difference still wins against the order.
+        assert!(better(t - 2e-9, &[0, 5, 1, 2, 3, 4], &best));
+        assert!(!better(t + 2e-9, &[0, 1, 2, 3, 4, 5], &best));
+    }
 
     /// A line of `tooling.len()` machines, work 1 s per activity, empty moves
     /// |a − b| s.
