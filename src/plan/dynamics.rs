@@ -204,27 +204,75 @@ impl Arm {
     /// Each point mass m at p(q) adds m Jᵀ (p̈ + g e_z), with p̈ from the arm
     /// plane's cylindrical coordinates (ρ, q1, z): radial ρ̈ − ρ q̇1², tangential
     /// 2 ρ̇ q̇1 + ρ q̈1; each link inertia ½ I (φ̇² + cos²φ q̇1²) adds its
-    /// Lagrange terms; the rotors I_r q̈, friction R q̇. The dense limit check
-    /// of the trajectories calls it thousands of times per move.
+    /// Lagrange terms; the rotors I_r q̈, friction R q̇.
     pub fn inverse_into(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
+        self.torques_into(&self.pose(q), qd, qdd, true, out);
+    }
+
+    /// The coefficients of eq. 56 along a path q(s) at q, with q_s = dq/ds
+    /// and q_ss = d²q/ds²: U = a s̈ + b ṡ² + R q_s ṡ + g, where a = M q_s,
+    /// b = M q_ss + C(q, q_s) q_s and g = G(q). Each is the closed-form
+    /// inverse dynamics ([`Arm::inverse_into`]) with some terms left out, at
+    /// one pose: q' = 0 and q'' = q_s for a, q' = q_s and q'' = q_ss for b
+    /// (the Coriolis torques are quadratic in q'), both without gravity and
+    /// friction; gravity alone (at rest) for g.
+    pub fn path_coefficients_into(
+        &self,
+        q: &[f64],
+        qs: &[f64],
+        qss: &[f64],
+        [a, b, g]: [&mut [f64]; 3],
+    ) {
+        let n = self.joints();
+        let zero = [0.0; crate::cell::MAX_JOINTS];
+        let pose = self.pose(q);
+        self.torques_into(&pose, &zero[..n], qs, false, a);
+        self.torques_into(&pose, qs, qss, false, b);
+        self.torques_into(&pose, &zero[..n], &zero[..n], true, g);
+    }
+
+    /// Per link: cos φ and sin φ of its elevation φ.
+    fn pose(&self, q: &[f64]) -> [(f64, f64); crate::cell::MAX_JOINTS] {
+        debug_assert!(self.joints() <= crate::cell::MAX_JOINTS);
+        let mut cs = [(0.0, 0.0); crate::cell::MAX_JOINTS];
+        let mut phi = 0.0;
+        for (j, c) in cs.iter_mut().enumerate().take(self.lengths.len()) {
+            phi += q[j + 1];
+            let (s, co) = phi.sin_cos();
+            *c = (co, s);
+        }
+        cs
+    }
+
+    /// The closed-form inverse dynamics at `pose` ([`Arm::pose`]): with
+    /// `external`, gravity and friction included; without, M q'' + C(q, q') q'
+    /// alone.
+    fn torques_into(
+        &self,
+        cs: &[(f64, f64); crate::cell::MAX_JOINTS],
+        qd: &[f64],
+        qdd: &[f64],
+        external: bool,
+        out: &mut [f64],
+    ) {
         let n = self.joints();
         let links = self.lengths.len();
-        debug_assert!(n <= crate::cell::MAX_JOINTS);
-        // Per link: cos φ, sin φ, φ̇, φ̈ (φ its elevation).
-        let mut cs = [(0.0, 0.0); crate::cell::MAX_JOINTS];
+        let (gravity, friction) = if external {
+            (GRAVITY, &self.friction[..])
+        } else {
+            (0.0, &[0.0; crate::cell::MAX_JOINTS][..n])
+        };
+        // Per link: φ̇, φ̈.
         let mut rates = [(0.0, 0.0); crate::cell::MAX_JOINTS];
-        let (mut phi, mut dphi, mut ddphi) = (0.0, 0.0, 0.0);
-        for j in 0..links {
-            phi += q[j + 1];
+        let (mut dphi, mut ddphi) = (0.0, 0.0);
+        for (j, r) in rates.iter_mut().enumerate().take(links) {
             dphi += qd[j + 1];
             ddphi += qdd[j + 1];
-            let (s, c) = phi.sin_cos();
-            cs[j] = (c, s);
-            rates[j] = (dphi, ddphi);
+            *r = (dphi, ddphi);
         }
         let (w, dw) = (qd[0], qdd[0]);
         for (i, o) in out.iter_mut().enumerate().take(n) {
-            *o = self.rotor[i] * qdd[i] + self.friction[i] * qd[i];
+            *o = self.rotor[i] * qdd[i] + friction[i] * qd[i];
         }
         let point = |mass: f64, link: usize, along: f64, out: &mut [f64]| {
             let seg = |j: usize| if j < link { self.lengths[j] } else { along };
@@ -239,7 +287,7 @@ impl Arm {
             }
             let f_r = mass * (ddrho - rho * w * w);
             let f_t = mass * (2.0 * drho * w + rho * dw);
-            let f_z = mass * (ddz + GRAVITY);
+            let f_z = mass * (ddz + gravity);
             out[0] += rho * f_t;
             // Joint k (k ≥ 1) turns links k − 1 ..= link in the arm plane.
             let (mut dr, mut dz) = (0.0, 0.0);
@@ -460,6 +508,37 @@ mod tests {
                 for i in 0..n {
                     assert!(close(got[i], want[i], 1e-7), "{q:?}: {got:?} vs {want}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn the_path_coefficients_give_the_inverse_dynamics_along_the_path() {
+        // U(q, q_s ṡ, q_s s̈ + q_ss ṡ²) = a s̈ + b ṡ² + R q_s ṡ + g (eq. 56),
+        // with a = M q_s and g = G(q) by the matrices.
+        let mut next = uniform(7, 2.0);
+        let mut arm = two_link(1.5);
+        arm.rotor = vec![0.5, 0.1, 0.05];
+        arm.friction = vec![2.0, 3.0, 1.5];
+        let n = arm.joints();
+        for _ in 0..50 {
+            let q: Vec<f64> = (0..n).map(|_| next()).collect();
+            let qs: Vec<f64> = (0..n).map(|_| next()).collect();
+            let qss: Vec<f64> = (0..n).map(|_| next()).collect();
+            let (sdot, sdd) = (next().abs(), next());
+            let (mut a, mut b, mut g) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            arm.path_coefficients_into(&q, &qs, &qss, [&mut a, &mut b, &mut g]);
+            let qd: Vec<f64> = qs.iter().map(|v| v * sdot).collect();
+            let qdd: Vec<f64> = (0..n).map(|i| qs[i] * sdd + qss[i] * sdot * sdot).collect();
+            let mut want = vec![0.0; n];
+            arm.inverse_into(&q, &qd, &qdd, &mut want);
+            let ma = arm.mass_matrix(&q) * DVector::from_column_slice(&qs);
+            let gravity = arm.gravity(&q);
+            for i in 0..n {
+                let got = a[i] * sdd + b[i] * sdot * sdot + arm.friction[i] * qd[i] + g[i];
+                assert!(close(got, want[i], 1e-9), "{q:?}: {got} vs {}", want[i]);
+                assert!(close(a[i], ma[i], 1e-9), "{q:?}: a {a:?} vs {ma}");
+                assert!(close(g[i], gravity[i], 1e-9), "{q:?}: g {g:?} vs {gravity}");
             }
         }
     }

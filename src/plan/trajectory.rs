@@ -19,8 +19,8 @@
 //! The motion between grid points is what is executed: x = ṡ² linear in s
 //! and s̈ constant on each segment, the last sample included in the last
 //! segment. Both criteria check it on [`DENSE`] points per segment (both
-//! ends included) with the exact inverse dynamics
-//! ([`Arm::inverse_into`]); where a torque or a joint speed exceeds its
+//! ends included) with the exact inverse dynamics (eq. 56's coefficients
+//! there, [`Arm::path_coefficients_into`]); where a torque or a joint speed exceeds its
 //! limit, the limits at the segment's grid points are tightened by the
 //! excess and the profile made again, until every dense point keeps to
 //! every limit within [`LIMIT_TOLERANCE`]. The worst ratios are the
@@ -347,17 +347,11 @@ fn integral(samples: &[Sample], power: impl Fn(&Sample) -> f64) -> f64 {
 
 /// The phase-plane coefficients of eq. 56 at s.
 fn point(arm: &Arm, spline: &Spline, s: f64) -> Point {
+    let n = arm.joints();
     let (q, qs, qss) = spline.eval(s);
-    let m = arm.mass_matrix(&q);
-    let a: Vec<f64> = (&m * nalgebra::DVector::from_column_slice(&qs))
-        .iter()
-        .copied()
-        .collect();
-    let mq = &m * nalgebra::DVector::from_column_slice(&qss);
-    let c = arm.coriolis(&q, &qs);
-    let b: Vec<f64> = (0..qs.len()).map(|i| mq[i] + c[i]).collect();
+    let (mut a, mut b, mut g) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    arm.path_coefficients_into(&q, &qs, &qss, [&mut a, &mut b, &mut g]);
     let r: Vec<f64> = qs.iter().zip(&arm.friction).map(|(v, f)| v * f).collect();
-    let g: Vec<f64> = arm.gravity(&q).iter().copied().collect();
     let mut x_velocity = f64::INFINITY;
     for (v, limit) in qs.iter().zip(&arm.velocity_max) {
         if let Some(limit) = limit
@@ -375,23 +369,30 @@ fn point(arm: &Arm, spline: &Spline, s: f64) -> Point {
     }
 }
 
-/// q, q_s, q_ss at DENSE + 1 evenly spaced points of [a, b], both ends
-/// included.
+/// Per dense point of segment [a, b] ([`DENSE`] + 1 evenly spaced, both
+/// ends included): q_s and the coefficients a, b, g of eq. 56, `n` values
+/// each, so that the dense check's torques are U = a s̈ + b x + R q_s √x + g.
 fn dense_points(arm: &Arm, spline: &Spline, a: f64, b: f64) -> Vec<f64> {
     let n = arm.joints();
-    let mut out = vec![0.0; (DENSE + 1) * 3 * n];
-    for (j, chunk) in out.chunks_exact_mut(3 * n).enumerate() {
-        let (q, rest) = chunk.split_at_mut(n);
-        let (qs, qss) = rest.split_at_mut(n);
+    let mut out = vec![0.0; (DENSE + 1) * DENSE_VALUES * n];
+    let (mut q, mut qss) = (vec![0.0; n], vec![0.0; n]);
+    for (j, chunk) in out.chunks_exact_mut(DENSE_VALUES * n).enumerate() {
+        let (qs, rest) = chunk.split_at_mut(n);
+        let (ca, rest) = rest.split_at_mut(n);
+        let (cb, cg) = rest.split_at_mut(n);
         let at = if j == DENSE {
             b
         } else {
             a + (b - a) * j as f64 / DENSE as f64
         };
-        spline.eval_into(at, q, qs, qss);
+        spline.eval_into(at, &mut q, qs, &mut qss);
+        arm.path_coefficients_into(&q, qs, &qss, [ca, cb, cg]);
     }
     out
 }
+
+/// The values [`dense_points`] keeps per point and joint.
+const DENSE_VALUES: usize = 4;
 
 struct Plane<'a> {
     arm: &'a Arm,
@@ -407,8 +408,8 @@ struct Plane<'a> {
     scale: Vec<f64>,
     /// Per grid point, the fraction of the velocity limit's x it allows.
     x_scale: Vec<f64>,
-    /// Per segment, q, q_s, q_ss at its DENSE + 1 points, `n` values each,
-    /// joint by joint.
+    /// Per segment, q_s and the coefficients a, b, g at its DENSE + 1
+    /// points ([`dense_points`]).
     dense: Vec<Vec<f64>>,
 }
 
@@ -468,40 +469,33 @@ impl<'a> Plane<'a> {
     }
 
     /// The dense check of segment k with x = x0 at its start and x1 at its
-    /// end: the torques by the exact inverse dynamics and the joint speeds
-    /// at its DENSE + 1 points, against the limits (unscaled).
-    fn check_segment(&self, k: usize, x0: f64, x1: f64, buf: &mut [Vec<f64>; 3]) -> SegmentCheck {
+    /// end: the torques by the exact inverse dynamics (eq. 56's coefficients
+    /// at each point) and the joint speeds at its DENSE + 1 points, against
+    /// the limits (unscaled).
+    fn check_segment(&self, k: usize, x0: f64, x1: f64) -> SegmentCheck {
         let n = self.arm.joints();
         let sdd = (x1 - x0) / (2.0 * (self.s[k + 1] - self.s[k]));
-        let dense = &self.dense[k];
         let mut worst = SegmentCheck {
             torque: 0.0,
             velocity: 0.0,
             late: false,
         };
-        let [qd, qdd, u] = buf;
-        for j in 0..=DENSE {
-            let d = j * 3 * n;
-            let (q, qs, qss) = (
-                &dense[d..d + n],
-                &dense[d + n..d + 2 * n],
-                &dense[d + 2 * n..d + 3 * n],
-            );
+        for (j, at) in self.dense[k].chunks_exact(DENSE_VALUES * n).enumerate() {
+            let (qs, rest) = at.split_at(n);
+            let (ca, rest) = rest.split_at(n);
+            let (cb, cg) = rest.split_at(n);
             let x = (x0 + (x1 - x0) * j as f64 / DENSE as f64).max(0.0);
             let mu = x.sqrt();
             for i in 0..n {
-                qd[i] = qs[i] * mu;
-                qdd[i] = qs[i] * sdd + qss[i] * x;
-            }
-            self.arm.inverse_into(q, qd, qdd, u);
-            for i in 0..n {
-                let r = u[i].abs() / self.arm.torque_max[i];
+                let qd = qs[i] * mu;
+                let u = ca[i] * sdd + cb[i] * x + self.arm.friction[i] * qd + cg[i];
+                let r = u.abs() / self.arm.torque_max[i];
                 if r > worst.torque {
                     worst.torque = r;
                     worst.late = 2 * j > DENSE;
                 }
                 if let Some(v) = self.arm.velocity_max[i] {
-                    worst.velocity = worst.velocity.max(qd[i].abs() / v);
+                    worst.velocity = worst.velocity.max(qd.abs() / v);
                 }
             }
         }
@@ -511,12 +505,10 @@ impl<'a> Plane<'a> {
     /// The dense check of every segment of the profile x; segments whose
     /// ends are as in `prev` keep its result.
     fn check(&self, x: &[f64], prev: Option<(&[f64], &[SegmentCheck])>) -> Vec<SegmentCheck> {
-        let n = self.arm.joints();
-        let mut buf = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
         (0..x.len() - 1)
             .map(|k| match prev {
                 Some((px, pc)) if px[k] == x[k] && px[k + 1] == x[k + 1] => pc[k],
-                _ => self.check_segment(k, x[k], x[k + 1], &mut buf),
+                _ => self.check_segment(k, x[k], x[k + 1]),
             })
             .collect()
     }
