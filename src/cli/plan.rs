@@ -501,12 +501,32 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
         j.to,
         if j.holding { "holding" } else { "empty" }
     );
+    let start = match j.start.chosen_by {
+        "from_config" => "given by --from-config".to_string(),
+        "parking_rule" => "the parking configuration (the parking rule)".to_string(),
+        _ => format!("where the EMPTY move from parking to {} ends", j.from),
+    };
+    let goal = match j.goal.chosen_by {
+        "to_config" => "given by --to-config".to_string(),
+        _ => format!(
+            "the first the search reached within {:.3} m of {} (the tolerance: {})",
+            j.planner.tolerance,
+            j.to,
+            match j.planner.tolerance_from {
+                "goal_tolerance" => "motion.goal_tolerance",
+                "one_degree_grid" => "a 1° grid's, the default",
+                _ => "the grid's own, finer than a 1° grid's",
+            }
+        ),
+    };
+    let _ = writeln!(s, "  start          ({}) deg, {start}", deg(first));
+    let _ = writeln!(s, "  goal           ({}) deg, {goal}", deg(last));
     let _ = writeln!(
         s,
-        "  path*          {} configurations, from ({}) deg to ({}) deg",
+        "  path*          {} configurations, clearance {:.3} m (robot.clearance), search weight {}",
         j.path.waypoints.len(),
-        deg(first),
-        deg(last)
+        j.planner.clearance,
+        j.planner.search_weight
     );
     let _ = writeln!(
         s,

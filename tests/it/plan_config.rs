@@ -60,8 +60,17 @@ fn a_move_starts_and_ends_in_the_configurations_given() {
     assert_eq!(degrees(&json, "last"), [54, 61, -85]);
     let given = plan(Some("-20,61,-85"), Some("50,60,-80"));
     assert_eq!(given.outcome, Outcome::Ok, "{:?}", given.diagnostics);
-    let (json, _) = given.output.expect("the move is planned");
+    let (json, human) = given.output.expect("the move is planned");
     assert_eq!(degrees(&json, "first"), [-20, 61, -85]);
+    // The text says so too.
+    assert!(
+        human.contains("  start          (-20, 61, -85) deg, given by --from-config\n"),
+        "{human}"
+    );
+    assert!(
+        human.contains("  goal           (50, 60, -80) deg, given by --to-config\n"),
+        "{human}"
+    );
     assert_eq!(degrees(&json, "last"), [50, 60, -80]);
     // The JSON says where the move starts and ends and how each was chosen.
     let chosen = |json: &serde_json::Value, which: &str| {
