@@ -206,7 +206,7 @@ impl Arm {
     /// 2 ρ̇ q̇1 + ρ q̈1; each link inertia ½ I (φ̇² + cos²φ q̇1²) adds its
     /// Lagrange terms; the rotors I_r q̈, friction R q̇.
     pub fn inverse_into(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [f64]) {
-        self.torques_into(&self.pose(q), qd, qdd, true, out);
+        self.torques_into(&self.pose(q), [qd], [qdd], [true], [out]);
     }
 
     /// The coefficients of eq. 56 along a path q(s) at q, with q_s = dq/ds
@@ -225,10 +225,14 @@ impl Arm {
     ) {
         let n = self.joints();
         let zero = [0.0; crate::cell::MAX_JOINTS];
-        let pose = self.pose(q);
-        self.torques_into(&pose, &zero[..n], qs, false, a);
-        self.torques_into(&pose, qs, qss, false, b);
-        self.torques_into(&pose, &zero[..n], &zero[..n], true, g);
+        let zero = &zero[..n];
+        self.torques_into(
+            &self.pose(q),
+            [zero, qs, zero],
+            [qs, qss, zero],
+            [false, false, true],
+            [a, b, g],
+        );
     }
 
     /// Per link: cos φ and sin φ of its elevation φ.
@@ -244,75 +248,93 @@ impl Arm {
         cs
     }
 
-    /// The closed-form inverse dynamics at `pose` ([`Arm::pose`]): with
-    /// `external`, gravity and friction included; without, M q'' + C(q, q') q'
-    /// alone.
-    fn torques_into(
+    /// The closed-form inverse dynamics at `pose` ([`Arm::pose`]) for K
+    /// pairs (q', q'') at once, each into its `out`: with `external`, gravity
+    /// and friction included; without, M q'' + C(q, q') q' alone. The pairs
+    /// share the pose's geometry (each point's ρ and lever arms); each
+    /// pair's torques are what it alone would give, to the bit.
+    fn torques_into<const K: usize>(
         &self,
         cs: &[(f64, f64); crate::cell::MAX_JOINTS],
-        qd: &[f64],
-        qdd: &[f64],
-        external: bool,
-        out: &mut [f64],
+        qd: [&[f64]; K],
+        qdd: [&[f64]; K],
+        external: [bool; K],
+        mut out: [&mut [f64]; K],
     ) {
         let n = self.joints();
         let links = self.lengths.len();
-        let (gravity, friction) = if external {
-            (GRAVITY, &self.friction[..])
-        } else {
-            (0.0, &[0.0; crate::cell::MAX_JOINTS][..n])
-        };
-        // Per link: φ̇, φ̈.
-        let mut rates = [(0.0, 0.0); crate::cell::MAX_JOINTS];
-        let (mut dphi, mut ddphi) = (0.0, 0.0);
-        for (j, r) in rates.iter_mut().enumerate().take(links) {
-            dphi += qd[j + 1];
-            ddphi += qdd[j + 1];
-            *r = (dphi, ddphi);
-        }
-        let (w, dw) = (qd[0], qdd[0]);
-        for (i, o) in out.iter_mut().enumerate().take(n) {
-            *o = self.rotor[i] * qdd[i] + friction[i] * qd[i];
-        }
-        let point = |mass: f64, link: usize, along: f64, out: &mut [f64]| {
-            let seg = |j: usize| if j < link { self.lengths[j] } else { along };
-            let (mut rho, mut drho, mut ddrho, mut ddz) = (0.0, 0.0, 0.0, 0.0);
-            for j in 0..=link {
-                let ((c, s), (v, a)) = (cs[j], rates[j]);
-                let l = seg(j);
-                rho += l * c;
-                drho -= l * s * v;
-                ddrho += l * (-s * a - c * v * v);
-                ddz += l * (c * a - s * v * v);
+        // Per pair and link: φ̇, φ̈.
+        let mut rates = [[(0.0, 0.0); crate::cell::MAX_JOINTS]; K];
+        for (l, r) in rates.iter_mut().enumerate() {
+            let (mut dphi, mut ddphi) = (0.0, 0.0);
+            for (j, r) in r.iter_mut().enumerate().take(links) {
+                dphi += qd[l][j + 1];
+                ddphi += qdd[l][j + 1];
+                *r = (dphi, ddphi);
             }
-            let f_r = mass * (ddrho - rho * w * w);
-            let f_t = mass * (2.0 * drho * w + rho * dw);
-            let f_z = mass * (ddz + gravity);
-            out[0] += rho * f_t;
+        }
+        let gravity = external.map(|e| if e { GRAVITY } else { 0.0 });
+        for l in 0..K {
+            for i in 0..n {
+                let friction = if external[l] { self.friction[i] } else { 0.0 };
+                out[l][i] = self.rotor[i] * qdd[l][i] + friction * qd[l][i];
+            }
+        }
+        let point = |mass: f64, link: usize, along: f64, out: &mut [&mut [f64]; K]| {
+            let seg = |j: usize| if j < link { self.lengths[j] } else { along };
+            let mut rho = 0.0;
+            let (mut drho, mut ddrho, mut ddz) = ([0.0; K], [0.0; K], [0.0; K]);
+            for j in 0..=link {
+                let (c, s) = cs[j];
+                let len = seg(j);
+                rho += len * c;
+                for l in 0..K {
+                    let (v, a) = rates[l][j];
+                    drho[l] -= len * s * v;
+                    ddrho[l] += len * (-s * a - c * v * v);
+                    ddz[l] += len * (c * a - s * v * v);
+                }
+            }
+            // Per pair: the radial and vertical forces.
+            let mut forces = [(0.0, 0.0); K];
+            for l in 0..K {
+                let (w, dw) = (qd[l][0], qdd[l][0]);
+                let f_r = mass * (ddrho[l] - rho * w * w);
+                let f_t = mass * (2.0 * drho[l] * w + rho * dw);
+                let f_z = mass * (ddz[l] + gravity[l]);
+                out[l][0] += rho * f_t;
+                forces[l] = (f_r, f_z);
+            }
             // Joint k (k ≥ 1) turns links k − 1 ..= link in the arm plane.
             let (mut dr, mut dz) = (0.0, 0.0);
             for k in (1..=link + 1).rev() {
                 let (c, s) = cs[k - 1];
-                let l = seg(k - 1);
-                dr -= l * s;
-                dz += l * c;
-                out[k] += dr * f_r + dz * f_z;
+                let len = seg(k - 1);
+                dr -= len * s;
+                dz += len * c;
+                for l in 0..K {
+                    out[l][k] += dr * forces[l].0 + dz * forces[l].1;
+                }
             }
         };
         for i in 0..links {
-            point(self.masses[i], i, self.com[i] * self.lengths[i], out);
+            point(self.masses[i], i, self.com[i] * self.lengths[i], &mut out);
             let inertia = self.inertia[i];
             if inertia > 0.0 {
-                let ((c, s), (v, a)) = (cs[i], rates[i]);
-                out[0] += inertia * (c * c * dw - 2.0 * c * s * v * w);
-                for o in out.iter_mut().take(i + 2).skip(1) {
-                    *o += inertia * (a + s * c * w * w);
+                let (c, s) = cs[i];
+                for l in 0..K {
+                    let (v, a) = rates[l][i];
+                    let (w, dw) = (qd[l][0], qdd[l][0]);
+                    out[l][0] += inertia * (c * c * dw - 2.0 * c * s * v * w);
+                    for o in out[l].iter_mut().take(i + 2).skip(1) {
+                        *o += inertia * (a + s * c * w * w);
+                    }
                 }
             }
         }
         if self.payload > 0.0 {
             let last = links - 1;
-            point(self.payload, last, self.lengths[last], out);
+            point(self.payload, last, self.lengths[last], &mut out);
         }
     }
 
