@@ -345,12 +345,13 @@ fn integral(samples: &[Sample], power: impl Fn(&Sample) -> f64) -> f64 {
         .fold(0.0, |total, step| total + step)
 }
 
-/// The phase-plane coefficients of eq. 56 at s.
-fn point(arm: &Arm, spline: &Spline, s: f64) -> Point {
+/// The phase-plane coefficients of eq. 56 at a point of [`dense_points`]
+/// (its q_s, a, b, g).
+fn point(arm: &Arm, at: &[f64]) -> Point {
     let n = arm.joints();
-    let (q, qs, qss) = spline.eval(s);
-    let (mut a, mut b, mut g) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    arm.path_coefficients_into(&q, &qs, &qss, [&mut a, &mut b, &mut g]);
+    let (qs, rest) = at.split_at(n);
+    let (a, rest) = rest.split_at(n);
+    let (b, g) = rest.split_at(n);
     let r: Vec<f64> = qs.iter().zip(&arm.friction).map(|(v, f)| v * f).collect();
     let mut x_velocity = f64::INFINITY;
     for (v, limit) in qs.iter().zip(&arm.velocity_max) {
@@ -361,10 +362,10 @@ fn point(arm: &Arm, spline: &Spline, s: f64) -> Point {
         }
     }
     Point {
-        a,
-        b,
+        a: a.to_vec(),
+        b: b.to_vec(),
         r,
-        g,
+        g: g.to_vec(),
         x_velocity,
     }
 }
@@ -372,11 +373,17 @@ fn point(arm: &Arm, spline: &Spline, s: f64) -> Point {
 /// Per dense point of segment [a, b] ([`DENSE`] + 1 evenly spaced, both
 /// ends included): q_s and the coefficients a, b, g of eq. 56, `n` values
 /// each, so that the dense check's torques are U = a s̈ + b x + R q_s √x + g.
-fn dense_points(arm: &Arm, spline: &Spline, a: f64, b: f64) -> Vec<f64> {
+/// `first`, if given, is the point at a already (the previous segment's
+/// last: the same evaluation at the same s).
+fn dense_points(arm: &Arm, spline: &Spline, a: f64, b: f64, first: Option<&[f64]>) -> Vec<f64> {
     let n = arm.joints();
     let mut out = vec![0.0; (DENSE + 1) * DENSE_VALUES * n];
     let (mut q, mut qss) = (vec![0.0; n], vec![0.0; n]);
     for (j, chunk) in out.chunks_exact_mut(DENSE_VALUES * n).enumerate() {
+        if let Some(first) = first.filter(|_| j == 0) {
+            chunk.copy_from_slice(first);
+            continue;
+        }
         let (qs, rest) = chunk.split_at_mut(n);
         let (ca, rest) = rest.split_at_mut(n);
         let (cb, cg) = rest.split_at_mut(n);
@@ -389,6 +396,12 @@ fn dense_points(arm: &Arm, spline: &Spline, a: f64, b: f64) -> Vec<f64> {
         arm.path_coefficients_into(&q, qs, &qss, [ca, cb, cg]);
     }
     out
+}
+
+/// The first and the last point of a segment's [`dense_points`].
+fn ends<'d>(arm: &Arm, dense: &'d [f64]) -> (&'d [f64], &'d [f64]) {
+    let size = DENSE_VALUES * arm.joints();
+    (&dense[..size], &dense[DENSE * size..])
 }
 
 /// The values [`dense_points`] keeps per point and joint.
@@ -438,10 +451,18 @@ impl<'a> Plane<'a> {
     fn new(arm: &'a Arm, spline: &'a Spline, segments: usize) -> Plane<'a> {
         let ds = spline.length() / segments as f64;
         let s: Vec<f64> = (0..=segments).map(|k| k as f64 * ds).collect();
-        let points = s.iter().map(|&at| point(arm, spline, at)).collect();
-        let dense = s
-            .windows(2)
-            .map(|w| dense_points(arm, spline, w[0], w[1]))
+        // Each segment starts where the one before ends; the grid points'
+        // coefficients are the segments' ends.
+        let mut dense: Vec<Vec<f64>> = Vec::with_capacity(segments);
+        for w in s.windows(2) {
+            let first = dense.last().map(|d| ends(arm, d).1);
+            let next = dense_points(arm, spline, w[0], w[1], first);
+            dense.push(next);
+        }
+        let points = dense
+            .iter()
+            .map(|d| point(arm, ends(arm, d).0))
+            .chain(dense.last().map(|d| point(arm, ends(arm, d).1)))
             .collect();
         Plane {
             arm,
@@ -459,13 +480,15 @@ impl<'a> Plane<'a> {
     fn split(&mut self, k: usize) {
         let (a, b) = (self.s[k], self.s[k + 1]);
         let mid = 0.5 * (a + b);
+        let (arm, spline) = (self.arm, self.spline);
+        let first = dense_points(arm, spline, a, mid, Some(ends(arm, &self.dense[k]).0));
+        let second = dense_points(arm, spline, mid, b, Some(ends(arm, &first).1));
         self.s.insert(k + 1, mid);
-        self.points.insert(k + 1, point(self.arm, self.spline, mid));
+        self.points.insert(k + 1, point(arm, ends(arm, &second).0));
         self.scale.insert(k + 1, 1.0);
         self.x_scale.insert(k + 1, 1.0);
-        self.dense[k] = dense_points(self.arm, self.spline, a, mid);
-        self.dense
-            .insert(k + 1, dense_points(self.arm, self.spline, mid, b));
+        self.dense[k] = first;
+        self.dense.insert(k + 1, second);
     }
 
     /// The dense check of segment k with x = x0 at its start and x1 at its
