@@ -10,7 +10,7 @@ use crate::cell::MAX_JOINTS;
 use crate::cell::{Cell, Criterion, Robot};
 use crate::diag::{Code, Diagnostic, Files, Span, render};
 use crate::plan::kinematics::{Arm, Grid};
-use crate::plan::planned::{Motion, PlannedMove, Planner};
+use crate::plan::planned::{Motion, PlannedMove, Planner, ToleranceFrom};
 use crate::plan::smooth::effector_length;
 use crate::plan::trajectory::{ENERGY_GRID, ENERGY_TIME_WEIGHT, Sample, Spline, TIME_GRID};
 use crate::report::html::motion::MoveFigures;
@@ -113,7 +113,7 @@ pub struct PlannerJson {
     /// `motion.goal_tolerance`), `"one_degree_grid"` (not stated: what a
     /// grid of 1-degree steps allows) or `"grid"` (not stated, and the
     /// cell's finer grid's own ε is smaller).
-    pub tolerance_from: &'static str,
+    pub tolerance_from: ToleranceFrom,
     /// The cell's `robot.clearance` (m): kept from every body of the scene,
     /// on top of `edge_margin`.
     pub clearance: f64,
@@ -138,13 +138,27 @@ pub struct PlannerJson {
 pub struct ChosenJson {
     /// The joint angles (degrees).
     pub config_deg: Vec<f64>,
-    /// For the start: `"from_config"` (`--from-config`), `"parking_rule"`
-    /// (the move starts at the parking position: the parking configuration
-    /// c_park), or `"end_of_move_from_parking"` (where the EMPTY move from
-    /// parking to `from` ends). For the end: `"to_config"` (`--to-config`)
-    /// or `"first_within_tolerance"` (the first configuration within ε of
-    /// `to` that the search reached).
-    pub chosen_by: &'static str,
+    /// How it was chosen.
+    pub chosen_by: ChosenBy,
+}
+
+/// How a move's start or end configuration was chosen (serialised in
+/// snake case: `"from_config"`, ...).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ChosenBy {
+    /// The start, given by `--from-config`.
+    FromConfig,
+    /// The start: the move starts at the parking position, in the parking
+    /// configuration c_park.
+    ParkingRule,
+    /// The start: where the EMPTY move from parking to `from` ends.
+    EndOfMoveFromParking,
+    /// The end, given by `--to-config`.
+    ToConfig,
+    /// The end: the first configuration within ε of `to` that the search
+    /// reached.
+    FirstWithinTolerance,
 }
 
 /// The JSON object of `torpl plan`.
@@ -294,19 +308,19 @@ pub fn execute(args: &PlanArgs) -> PlanResult {
     let start = chosen(
         &planned.path.configs[0],
         if from_config.is_some() {
-            "from_config"
+            ChosenBy::FromConfig
         } else if from == planner.parking() {
-            "parking_rule"
+            ChosenBy::ParkingRule
         } else {
-            "end_of_move_from_parking"
+            ChosenBy::EndOfMoveFromParking
         },
     );
     let goal = chosen(
         &planned.path.c_final(),
         if to_config.is_some() {
-            "to_config"
+            ChosenBy::ToConfig
         } else {
-            "first_within_tolerance"
+            ChosenBy::FirstWithinTolerance
         },
     );
     let json = PlanJson {
@@ -501,26 +515,36 @@ fn human(planner: &Planner, j: &PlanJson) -> String {
         j.to,
         if j.holding { "holding" } else { "empty" }
     );
-    let start = match j.start.chosen_by {
-        "from_config" => "given by --from-config".to_string(),
-        "parking_rule" => "the parking configuration (the parking rule)".to_string(),
-        _ => format!("where the EMPTY move from parking to {} ends", j.from),
-    };
-    let goal = match j.goal.chosen_by {
-        "to_config" => "given by --to-config".to_string(),
-        _ => format!(
+    let how = |by: ChosenBy| match by {
+        ChosenBy::FromConfig => "given by --from-config".to_string(),
+        ChosenBy::ParkingRule => "the parking configuration (the parking rule)".to_string(),
+        ChosenBy::EndOfMoveFromParking => {
+            format!("where the EMPTY move from parking to {} ends", j.from)
+        }
+        ChosenBy::ToConfig => "given by --to-config".to_string(),
+        ChosenBy::FirstWithinTolerance => format!(
             "the first the search reached within {:.3} m of {} (the tolerance: {})",
             j.planner.tolerance,
             j.to,
             match j.planner.tolerance_from {
-                "goal_tolerance" => "motion.goal_tolerance",
-                "one_degree_grid" => "a 1° grid's, the default",
-                _ => "the grid's own, finer than a 1° grid's",
+                ToleranceFrom::GoalTolerance => "motion.goal_tolerance",
+                ToleranceFrom::OneDegreeGrid => "a 1° grid's, the default",
+                ToleranceFrom::Grid => "the grid's own, finer than a 1° grid's",
             }
         ),
     };
-    let _ = writeln!(s, "  start          ({}) deg, {start}", deg(first));
-    let _ = writeln!(s, "  goal           ({}) deg, {goal}", deg(last));
+    let _ = writeln!(
+        s,
+        "  start          ({}) deg, {}",
+        deg(first),
+        how(j.start.chosen_by)
+    );
+    let _ = writeln!(
+        s,
+        "  goal           ({}) deg, {}",
+        deg(last),
+        how(j.goal.chosen_by)
+    );
     let _ = writeln!(
         s,
         "  path*          {} configurations, clearance {:.3} m (robot.clearance), search weight {}",

@@ -87,10 +87,8 @@ pub struct Planner {
     pub edge_holding: EdgeCheck,
     /// ε, the terminal tolerance.
     pub tolerance: f64,
-    /// Where ε comes from: `"goal_tolerance"` (the cell's), `"one_degree_grid"`
-    /// (not stated: a 1-degree grid's) or `"grid"` (not stated, and the
-    /// cell's finer grid's own ε is smaller).
-    pub tolerance_from: &'static str,
+    /// Where ε comes from.
+    pub tolerance_from: ToleranceFrom,
     /// The cell's `robot.clearance` (m): kept from every body of the scene
     /// on top of the edge margin ([`Probe::clearance`]).
     pub clearance: f64,
@@ -117,6 +115,19 @@ pub struct Planner {
     /// and motions computed, not answered by the cache.
     searches: AtomicU64,
     motions: AtomicU64,
+}
+
+/// Where the goal tolerance ε comes from (serialised as `goal_tolerance`,
+/// `one_degree_grid`, `grid`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ToleranceFrom {
+    /// The cell's `motion.goal_tolerance`.
+    GoalTolerance,
+    /// Not stated: what a grid of 1-degree steps allows.
+    OneDegreeGrid,
+    /// Not stated, and the cell's finer grid's own ε is smaller.
+    Grid,
 }
 
 /// The version of the planner in the cache's keys: torpl's version, the
@@ -395,11 +406,11 @@ impl Planner {
         // grid's own ε when finer than that, so that a finer grid ends a
         // move nearer its position, as it always has.
         let (tolerance, tolerance_from) = match cell.motion.goal_tolerance {
-            Some(t) => (t, "goal_tolerance"),
+            Some(t) => (t, ToleranceFrom::GoalTolerance),
             None if arm.tolerance_at_one_degree() <= arm.tolerance() => {
-                (arm.tolerance_at_one_degree(), "one_degree_grid")
+                (arm.tolerance_at_one_degree(), ToleranceFrom::OneDegreeGrid)
             }
-            None => (arm.tolerance(), "grid"),
+            None => (arm.tolerance(), ToleranceFrom::Grid),
         };
         // The clearance grows the links as the margin does: the last link's
         // end left out near a device is as far from it as without one.
