@@ -392,3 +392,42 @@ fn the_moves_around_the_wall_keep_to_the_limits_at_every_dense_point() {
         }
     }
 }
+
+/// Where the wall's moves lose their time against the brute force: on the
+/// grid, not in the refinement. The 1° EMPTY move (the slowest of them
+/// against the brute force) refined on 40,000 segments, as fine as the
+/// brute force's grid, keeps to the limits and is within 0.03 % of it; on
+/// its default grid (40 segments per knot interval) it is slower by more
+/// than ten times that.
+#[test]
+fn the_walls_loss_against_the_brute_force_is_the_grids_and_a_fine_grid_removes_it() {
+    use super::plan_scenes::{WALL, cell_text};
+    use torpl::plan::trajectory::time_segments;
+    let text = cell_text(1.0, "parking", WALL);
+    let mut files = Files::new();
+    let file = files.add("wall.cell.toml", text.clone());
+    let cell = torpl::cell::parse(file, &text).expect("the wall scene is valid");
+    let planner = Planner::new(&cell, file);
+    let (f, t) = (index(&cell, "A"), index(&cell, "E"));
+    let c_init = planner.start_at(f).expect("a start configuration");
+    let path = planner.plan(f, t, false, &c_init).expect("a path").path;
+    let m = planner
+        .motion(f, t, false, &path, Criterion::Time)
+        .expect("feasible");
+    let sp = Spline::through(&m.waypoints).expect("a path");
+    let arm = &planner.dynamics_empty;
+    let brute = time_collocated(arm, &sp, 40_000)
+        .expect("feasible")
+        .duration;
+    let excess = |segments| {
+        let t = time_optimal(arm, &sp, segments).expect("feasible");
+        assert!(t.max_limit_ratio <= 1.0 + 1e-6, "{}", t.max_limit_ratio);
+        t.duration / brute - 1.0
+    };
+    let (default, fine) = (excess(time_segments(&sp)), excess(40_000));
+    assert!((0.0..3e-4).contains(&fine), "{fine}");
+    assert!(default > 10.0 * fine, "{default} vs {fine}");
+    eprintln!(
+        "wall 1 deg EMPTY against the brute force: {default:.5} default grid, {fine:.6} on 40,000 segments"
+    );
+}
