@@ -54,9 +54,26 @@ pub enum Cond {
         equal: bool,
         state: DeviceState,
     },
+    /// `M[v + offset] EQ state` or `NE`: an `Is` whose device index is a
+    /// variable or a variable plus a constant (`M[i]`, `M[i+1]`), folded so
+    /// that a SELECT's candidates read their device in one step. `device` is
+    /// the `Is`'s own, whose evaluation gives the errors (E1006, E1012).
+    IsSlot {
+        slot: Slot,
+        offset: i64,
+        device: Pos,
+        equal: bool,
+        state: DeviceState,
+    },
     Holding,
     Empty,
 }
+
+/// Of a SELECT's condition: each device index it reads as a variable plus a
+/// constant, `(slot, offset)`, once each; `None` when some index is another
+/// expression. With these the interpreter can tell, before it tries any
+/// candidate, that no candidate's condition can fail (E1006, E1012).
+pub type Reads = Option<Box<[(Slot, i64)]>>;
 
 /// One instruction. Statements that take time are `Move`, `Pickup`, `Place`;
 /// everything else takes none.
@@ -118,6 +135,8 @@ pub enum Instr {
         from: ExprId,
         to: ExprId,
         cond: CondId,
+        /// The device indices `cond` reads ([`Reads`]).
+        reads: Reads,
         otherwise: Option<Pc>,
         span: Span,
     },
@@ -421,11 +440,13 @@ impl<'a> Compiler<'a> {
                     let end = self.pc();
                     self.code.instrs[skip] = Instr::Jump(end);
                 }
+                let reads = self.reads(cond);
                 self.code.instrs[select] = Instr::Select {
                     var: v,
                     from,
                     to,
                     cond,
+                    reads,
                     otherwise: target,
                     span,
                 };
@@ -602,15 +623,37 @@ impl<'a> Compiler<'a> {
                 equal,
                 state,
                 ..
-            } => Cond::Is {
-                device: self.device(device)?,
-                equal: *equal,
-                state: match state {
+            } => {
+                let device = self.device(device)?;
+                let state = match state {
                     ast::DeviceState::Free => DeviceState::Free,
                     ast::DeviceState::Ready => DeviceState::Ready,
                     ast::DeviceState::Working => DeviceState::Working,
-                },
-            },
+                };
+                let equal = *equal;
+                let folded = match device {
+                    Pos::Device { index, .. } => match self.code.exprs[index as usize].0 {
+                        Expr::Slot(slot) => Some((slot, 0)),
+                        Expr::SlotPlus(slot, offset) => Some((slot, offset)),
+                        _ => None,
+                    },
+                    Pos::Fixed(_) => None,
+                };
+                match folded {
+                    Some((slot, offset)) => Cond::IsSlot {
+                        slot,
+                        offset,
+                        device,
+                        equal,
+                        state,
+                    },
+                    None => Cond::Is {
+                        device,
+                        equal,
+                        state,
+                    },
+                }
+            }
             CondKind::Holding => Cond::Holding,
             CondKind::Empty => Cond::Empty,
             CondKind::Error => {
@@ -623,5 +666,29 @@ impl<'a> Compiler<'a> {
         };
         self.code.conds.push(compiled);
         Ok(self.code.conds.len() as CondId - 1)
+    }
+
+    /// The device indices condition `c` reads ([`Reads`]).
+    fn reads(&self, c: CondId) -> Reads {
+        let mut reads = Vec::new();
+        let mut todo = vec![c];
+        while let Some(c) = todo.pop() {
+            match self.code.conds[c as usize] {
+                Cond::Or(a, b) | Cond::And(a, b) => todo.extend([a, b]),
+                Cond::Not(a) => todo.push(a),
+                Cond::IsSlot { slot, offset, .. } => {
+                    if !reads.contains(&(slot, offset)) {
+                        reads.push((slot, offset));
+                    }
+                }
+                Cond::Is {
+                    device: Pos::Device { .. },
+                    ..
+                } => return None,
+                // A fixed device is one of the line's (E1011).
+                Cond::Is { .. } | Cond::Holding | Cond::Empty => {}
+            }
+        }
+        Some(reads.into_boxed_slice())
     }
 }

@@ -21,7 +21,7 @@
 //! PICKUP/PLACE away from the robot, a WAIT past its TIMEOUT) stops the robot
 //! with a [`RuntimeError`], and the run ends.
 
-use super::compile::{Code, Cond, CondId, Expr, ExprId, Instr, Pc, Pos};
+use super::compile::{Code, Cond, CondId, Expr, ExprId, Instr, Pc, Pos, Reads, Slot};
 use crate::cell::Criterion;
 use crate::devs::Atomic;
 use crate::diag::{Code as DiagCode, Diagnostic, FileId, Loc, Span};
@@ -172,6 +172,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
     }
 
     /// Stops the robot with `diagnostic`.
+    #[cold]
     fn fail(&self, s: &mut RobotState, diagnostic: Diagnostic) -> Flow {
         s.error = Some(RuntimeError {
             diagnostic: Box::new(diagnostic),
@@ -183,6 +184,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
         Err(())
     }
 
+    #[cold]
     fn error(&self, s: &mut RobotState, code: DiagCode, span: Span, message: String) -> Flow {
         self.fail(s, Diagnostic::new(code, self.file, span, message))
     }
@@ -233,6 +235,82 @@ impl<M: MoveTimeSource> Interpreter<M> {
         }
     }
 
+    /// [`Interpreter::pos`] of a position whose index a fast path found out
+    /// of the line or overflowing: kept out of the hot path.
+    #[cold]
+    #[inline(never)]
+    fn pos_failing(&self, s: &mut RobotState, p: Pos) -> Result<u32, ()> {
+        self.pos(s, p)
+    }
+
+    /// True when no candidate `a..=b` of the SELECT over `var` can fail in
+    /// its condition, whose device indices are `reads`: every index is a
+    /// variable plus a constant, and at both ends of the range (an index
+    /// moves with the candidate, or not at all) lies in the line without
+    /// overflowing. Never while verification watches the devices read: it
+    /// must see every candidate's.
+    fn select_cannot_fail(&self, s: &RobotState, var: Slot, a: i64, b: i64, reads: &Reads) -> bool {
+        let Some(reads) = reads else {
+            return false;
+        };
+        if s.watched.is_some() {
+            return false;
+        }
+        let n = self.devices() as u64;
+        reads.iter().all(|&(slot, offset)| {
+            let (lo, hi) = if slot == var {
+                (a, b)
+            } else {
+                let v = s.slots[(s.base + slot) as usize];
+                (v, v)
+            };
+            matches!(
+                (lo.checked_add(offset), hi.checked_add(offset)),
+                (Some(l), Some(h)) if l >= 0 && (h as u64) < n
+            )
+        })
+    }
+
+    /// The SELECT's candidate in `a..=b` (not empty) whose condition `cond`
+    /// holds that is nearest to `k`, ties to the lower, trying the
+    /// candidates nearest first and stopping at the first that holds; the
+    /// variable's `slot` holds it. For a SELECT none of whose candidates
+    /// can fail ([`Interpreter::select_cannot_fail`]): a condition has no
+    /// other effect, so this is the candidate the full scan picks.
+    fn nearest_first(
+        &self,
+        s: &mut RobotState,
+        slot: usize,
+        (a, b): (i64, i64),
+        k: i64,
+        cond: CondId,
+    ) -> Result<Option<i64>, ()> {
+        // The candidates at or below k, downwards, and above k, upwards.
+        let mut below = (k >= a).then(|| k.min(b));
+        let mut above = (k < b).then(|| k.saturating_add(1).max(a));
+        loop {
+            let j = match (below, above) {
+                (Some(l), Some(r)) if k.abs_diff(l) <= k.abs_diff(r) => {
+                    below = (l > a).then(|| l - 1);
+                    l
+                }
+                (_, Some(r)) => {
+                    above = (r < b).then(|| r + 1);
+                    r
+                }
+                (Some(l), None) => {
+                    below = (l > a).then(|| l - 1);
+                    l
+                }
+                (None, None) => return Ok(None),
+            };
+            s.slots[slot] = j;
+            if self.cond(s, cond)? {
+                return Ok(Some(j));
+            }
+        }
+    }
+
     /// A position's index without side effects, for looking ahead.
     fn peek_pos(&self, s: &RobotState, p: Pos) -> Option<u32> {
         match p {
@@ -249,6 +327,23 @@ impl<M: MoveTimeSource> Interpreter<M> {
             Cond::Or(a, b) => self.cond(s, a)? || self.cond(s, b)?,
             Cond::And(a, b) => self.cond(s, a)? && self.cond(s, b)?,
             Cond::Not(a) => !self.cond(s, a)?,
+            Cond::IsSlot {
+                slot,
+                offset,
+                device,
+                equal,
+                state,
+            } => {
+                let d = match s.slots[(s.base + slot) as usize].checked_add(offset) {
+                    // Not negative and in the line.
+                    Some(d) if (d as u64) < self.devices() as u64 => d as usize,
+                    // Out of the line, or overflowing: the general evaluation
+                    // gives the error.
+                    _ => self.pos_failing(s, device)? as usize,
+                };
+                s.note_read(d);
+                (s.view.state(d).sensed() == state) == equal
+            }
             Cond::Is {
                 device,
                 equal,
@@ -506,14 +601,17 @@ impl<M: MoveTimeSource> Interpreter<M> {
                         s.pc = pc + 1;
                     }
                 }
-                &Instr::Select {
+                Instr::Select {
                     var,
                     from,
                     to,
                     cond,
+                    reads,
                     otherwise,
                     span,
                 } => {
+                    let (var, from, to, cond, otherwise, span) =
+                        (*var, *from, *to, *cond, *otherwise, *span);
                     let (a, b) = (self.eval(s, from)?, self.eval(s, to)?);
                     let count = if b >= a {
                         b.abs_diff(a).saturating_add(1)
@@ -533,18 +631,28 @@ impl<M: MoveTimeSource> Interpreter<M> {
                     *budget -= count as u32;
                     let slot = (s.base + var) as usize;
                     let k = i64::from(s.last_device);
-                    let mut best: Option<(u64, i64)> = None;
-                    for j in (count > 0).then_some(a..=b).into_iter().flatten() {
-                        s.slots[slot] = j;
-                        if self.cond(s, cond)? {
-                            let d = k.abs_diff(j);
-                            if best.is_none_or(|(bd, _)| d < bd) {
-                                best = Some((d, j));
+                    let best = if count > 0 && self.select_cannot_fail(s, var, a, b, reads) {
+                        let found = self.nearest_first(s, slot, (a, b), k, cond)?;
+                        if found.is_none() {
+                            // As the full scan leaves it.
+                            s.slots[slot] = b;
+                        }
+                        found
+                    } else {
+                        let mut best: Option<(u64, i64)> = None;
+                        for j in (count > 0).then_some(a..=b).into_iter().flatten() {
+                            s.slots[slot] = j;
+                            if self.cond(s, cond)? {
+                                let d = k.abs_diff(j);
+                                if best.is_none_or(|(bd, _)| d < bd) {
+                                    best = Some((d, j));
+                                }
                             }
                         }
-                    }
+                        best.map(|(_, j)| j)
+                    };
                     match (best, otherwise) {
-                        (Some((_, j)), _) => {
+                        (Some(j), _) => {
                             s.slots[slot] = j;
                             s.pc = pc + 1;
                         }
