@@ -189,58 +189,77 @@ impl<M: MoveTimeSource> Interpreter<M> {
         self.fail(s, Diagnostic::new(code, self.file, span, message))
     }
 
+    #[inline]
     fn eval(&self, s: &mut RobotState, e: ExprId) -> Result<i64, ()> {
         match self.value(s, e) {
             Ok(v) => Ok(v),
-            Err(at) => {
-                let span = self.code.exprs[at as usize].1;
-                self.error(
-                    s,
-                    DiagCode::E1012,
-                    span,
-                    "this expression's value does not fit in 64 bits".to_string(),
-                )?;
-                Err(())
-            }
+            Err(at) => self.overflow(s, at),
         }
     }
 
-    /// The value of `e`, or the expression that overflowed.
+    /// E1012 at expression `at`, which overflowed.
+    #[cold]
+    #[inline(never)]
+    fn overflow(&self, s: &mut RobotState, at: ExprId) -> Result<i64, ()> {
+        let span = self.code.exprs[at as usize].1;
+        self.error(
+            s,
+            DiagCode::E1012,
+            span,
+            "this expression's value does not fit in 64 bits".to_string(),
+        )?;
+        Err(())
+    }
+
+    /// The value of `e`, or the expression that overflowed. Constants and
+    /// variables (plus a constant) in place, which is nearly every index a
+    /// program evaluates; the rest in [`Interpreter::value_nested`].
+    #[inline]
     fn value(&self, s: &RobotState, e: ExprId) -> Result<i64, ExprId> {
         match self.code.exprs[e as usize].0 {
             Expr::Const(v) => Ok(v),
             Expr::Slot(slot) => Ok(s.slots[(s.base + slot) as usize]),
             Expr::SlotPlus(slot, c) => s.slots[(s.base + slot) as usize].checked_add(c).ok_or(e),
+            Expr::Neg(_) | Expr::Bin(..) => self.value_nested(s, e),
+        }
+    }
+
+    /// [`Interpreter::value`] of a negation or a binary operation.
+    #[inline(never)]
+    fn value_nested(&self, s: &RobotState, e: ExprId) -> Result<i64, ExprId> {
+        match self.code.exprs[e as usize].0 {
             Expr::Neg(a) => self.value(s, a)?.checked_neg().ok_or(e),
             Expr::Bin(op, a, b) => op.apply(self.value(s, a)?, self.value(s, b)?).ok_or(e),
+            _ => self.value(s, e),
         }
     }
 
     /// A position's index; `M[e]` must lie in the line (E1006).
+    #[inline]
     fn pos(&self, s: &mut RobotState, p: Pos) -> Result<u32, ()> {
         match p {
             Pos::Fixed(i) => Ok(i),
             Pos::Device { index, span } => {
                 let v = self.eval(s, index)?;
                 if v < 0 || v as usize >= self.devices() {
-                    self.error(
-                        s,
-                        DiagCode::E1006,
-                        span,
-                        format!("device index {v} is outside the line"),
-                    )?;
+                    return self.outside(s, span, v);
                 }
                 Ok(v as u32)
             }
         }
     }
 
-    /// [`Interpreter::pos`] of a position whose index a fast path found out
-    /// of the line or overflowing: kept out of the hot path.
+    /// E1006 for the device index `v` of the place at `span`.
     #[cold]
     #[inline(never)]
-    fn pos_failing(&self, s: &mut RobotState, p: Pos) -> Result<u32, ()> {
-        self.pos(s, p)
+    fn outside(&self, s: &mut RobotState, span: Span, v: i64) -> Result<u32, ()> {
+        self.error(
+            s,
+            DiagCode::E1006,
+            span,
+            format!("device index {v} is outside the line"),
+        )?;
+        Ok(v as u32)
     }
 
     /// True when no candidate `a..=b` of the SELECT over `var` can fail in
@@ -305,7 +324,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
                 (None, None) => return Ok(None),
             };
             s.slots[slot] = j;
-            if self.cond(s, cond)? {
+            if self.operand(s, cond)? {
                 return Ok(Some(j));
             }
         }
@@ -324,38 +343,76 @@ impl<M: MoveTimeSource> Interpreter<M> {
 
     fn cond(&self, s: &mut RobotState, c: CondId) -> Result<bool, ()> {
         Ok(match self.code.conds[c as usize] {
-            Cond::Or(a, b) => self.cond(s, a)? || self.cond(s, b)?,
-            Cond::And(a, b) => self.cond(s, a)? && self.cond(s, b)?,
-            Cond::Not(a) => !self.cond(s, a)?,
+            Cond::Or(a, b) => self.operand(s, a)? || self.operand(s, b)?,
+            Cond::And(a, b) => self.operand(s, a)? && self.operand(s, b)?,
+            Cond::Not(a) => !self.operand(s, a)?,
             Cond::IsSlot {
-                slot,
-                offset,
                 device,
                 equal,
                 state,
-            } => {
-                let d = match s.slots[(s.base + slot) as usize].checked_add(offset) {
-                    // Not negative and in the line.
-                    Some(d) if (d as u64) < self.devices() as u64 => d as usize,
-                    // Out of the line, or overflowing: the general evaluation
-                    // gives the error.
-                    _ => self.pos_failing(s, device)? as usize,
-                };
-                s.note_read(d);
-                (s.view.state(d).sensed() == state) == equal
+                ..
             }
-            Cond::Is {
+            | Cond::Is {
                 device,
                 equal,
                 state,
-            } => {
-                let d = self.pos(s, device)?;
-                s.note_read(d as usize);
-                (s.view.state(d as usize).sensed() == state) == equal
-            }
+            } => match self.leaf(s, c) {
+                Some(v) => v,
+                None => {
+                    // A device index of another kind, or one out of the line
+                    // or overflowing, which gives its error here.
+                    let d = self.pos(s, device)?;
+                    s.note_read(d as usize);
+                    (s.view.state(d as usize).sensed() == state) == equal
+                }
+            },
             Cond::Holding => s.hand.is_some(),
             Cond::Empty => s.hand.is_none(),
         })
+    }
+
+    /// An operand of AND, OR or NOT: a leaf evaluated in place
+    /// ([`Interpreter::leaf`]), else [`Interpreter::cond`].
+    #[inline(always)]
+    fn operand(&self, s: &mut RobotState, c: CondId) -> Result<bool, ()> {
+        match self.leaf(s, c) {
+            Some(v) => Ok(v),
+            None => self.cond(s, c),
+        }
+    }
+
+    /// The value of condition `c` when it is a leaf that cannot fail: an
+    /// `IsSlot` whose device lies in the line, an `Is` on a fixed device
+    /// (one of the line's, E1011), HOLDING, EMPTY; `None` for every other
+    /// condition, which [`Interpreter::cond`] evaluates.
+    #[inline(always)]
+    fn leaf(&self, s: &mut RobotState, c: CondId) -> Option<bool> {
+        let (d, equal, state) = match self.code.conds[c as usize] {
+            Cond::IsSlot {
+                slot,
+                offset,
+                equal,
+                state,
+                ..
+            } => {
+                let d = s.slots[(s.base + slot) as usize].checked_add(offset)?;
+                // Not negative and in the line.
+                if d as u64 >= self.devices() as u64 {
+                    return None;
+                }
+                (d as usize, equal, state)
+            }
+            Cond::Is {
+                device: Pos::Fixed(d),
+                equal,
+                state,
+            } => (d as usize, equal, state),
+            Cond::Holding => return Some(s.hand.is_some()),
+            Cond::Empty => return Some(s.hand.is_none()),
+            _ => return None,
+        };
+        s.note_read(d);
+        Some((s.view.state(d).sensed() == state) == equal)
     }
 
     /// Waits passive for a device event.
