@@ -36,10 +36,18 @@ pub struct CellMoveTimes {
     points: Vec<[f64; 3]>,
     max_speed: f64,
     max_acceleration: f64,
-    /// (from, to, holding) → seconds. Asked once per simulated move, so
-    /// hashed with Fx rather than SipHash (keys are the cell's own indices).
+    /// (from, to, holding) → seconds, hashed with Fx rather than SipHash
+    /// (keys are the cell's own indices).
     overrides: FxHashMap<(usize, usize, bool), f64>,
+    /// The same as a table, per (from, to, holding), row-major, holding
+    /// fastest, for a cell of at most [`DENSE_POSITIONS`] positions: asked
+    /// once per simulated move, a lookup in it is a load.
+    dense: Vec<Option<f64>>,
 }
+
+/// The most positions whose overrides [`CellMoveTimes`] also keeps as a
+/// table (64 × 64 × 2 entries, 128 KiB).
+const DENSE_POSITIONS: usize = 64;
 
 impl CellMoveTimes {
     pub fn new(cell: &Cell) -> Self {
@@ -67,17 +75,44 @@ impl CellMoveTimes {
                 }
             }
         }
+        let n = points.len();
+        let mut dense = Vec::new();
+        if n <= DENSE_POSITIONS {
+            dense = vec![None; n * n * 2];
+            for (&(from, to, holding), &t) in &overrides {
+                dense[(from * n + to) * 2 + usize::from(holding)] = Some(t);
+            }
+        }
         CellMoveTimes {
             points,
             max_speed: cell.motion.max_speed,
             max_acceleration: cell.motion.max_acceleration,
             overrides,
+            dense,
         }
     }
 
     /// The cell's time for this move, if it overrides it.
+    #[inline]
     pub fn override_time(&self, from: usize, to: usize, holding: bool) -> Option<f64> {
-        self.overrides.get(&(from, to, holding)).copied()
+        let n = self.points.len();
+        if n > DENSE_POSITIONS || from >= n || to >= n {
+            return self.overrides.get(&(from, to, holding)).copied();
+        }
+        self.dense[(from * n + to) * 2 + usize::from(holding)]
+    }
+
+    /// The time of a move the cell overrides with `duration` seconds.
+    #[inline]
+    pub fn overridden_move(&self, q: MoveQuery, duration: f64) -> MoveTime {
+        MoveTime {
+            duration,
+            path_length: self.distance(q.from, q.to),
+            energy: None,
+            work: None,
+            copper: None,
+            source: MoveSource::Override,
+        }
     }
 
     /// The straight-line distance between two positions (m).
@@ -93,24 +128,17 @@ impl MoveTimeSource for CellMoveTimes {
     }
 
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
+        if let Some(duration) = self.override_time(q.from, q.to, q.holding) {
+            return Ok(self.overridden_move(q, duration));
+        }
         let path_length = self.distance(q.from, q.to);
-        Ok(match self.override_time(q.from, q.to, q.holding) {
-            Some(duration) => MoveTime {
-                duration,
-                path_length,
-                energy: None,
-                work: None,
-                copper: None,
-                source: MoveSource::Override,
-            },
-            None => MoveTime {
-                duration: trapezoid_time(path_length, self.max_speed, self.max_acceleration),
-                path_length,
-                energy: None,
-                work: None,
-                copper: None,
-                source: MoveSource::Estimate,
-            },
+        Ok(MoveTime {
+            duration: trapezoid_time(path_length, self.max_speed, self.max_acceleration),
+            path_length,
+            energy: None,
+            work: None,
+            copper: None,
+            source: MoveSource::Estimate,
         })
     }
 }

@@ -34,7 +34,7 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -1294,6 +1294,11 @@ pub struct PlannedMoves {
     overrides: CellMoveTimes,
     /// Where the robot is and in which configuration, after the last planned move.
     current: Mutex<Option<(usize, Grid)>>,
+    /// False when `current` holds `None` (it is written with the lock
+    /// held, read without): an overridden move, which clears `current`,
+    /// then takes no lock, nearly all the cost of a move of a line whose
+    /// every move is overridden.
+    current_set: AtomicBool,
     made: Mutex<FxHashMap<Kind, Made>>,
 }
 
@@ -1366,6 +1371,7 @@ impl PlannedMoves {
             plans,
             overrides: CellMoveTimes::new(cell),
             current: Mutex::new(None),
+            current_set: AtomicBool::new(false),
             made: Mutex::new(FxHashMap::default()),
         }
     }
@@ -1469,11 +1475,15 @@ impl MoveTimeSource for PlannedMoves {
     }
 
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
-        if self.overridden(q.from, q.to, q.holding) {
+        if let Some(duration) = self.overrides.override_time(q.from, q.to, q.holding) {
             // Where an overridden move ends is not planned: the next move from
             // there starts as a move from a position not reached by planning.
-            *lock(&self.current) = None;
-            return self.overrides.move_time(q);
+            if self.current_set.load(Ordering::Relaxed) {
+                let mut current = lock(&self.current);
+                *current = None;
+                self.current_set.store(false, Ordering::Relaxed);
+            }
+            return Ok(self.overrides.overridden_move(q, duration));
         }
         if q.from == q.to {
             // The robot stays where it is, in its configuration: nothing to
@@ -1503,7 +1513,11 @@ impl MoveTimeSource for PlannedMoves {
         let planned = self.cached(&key)?;
         let motion = self.moved(&key, &planned, q.criterion)?;
         let length = planned.path.effector_length;
-        *lock(&self.current) = Some((q.to, planned.path.c_final()));
+        {
+            let mut current = lock(&self.current);
+            *current = Some((q.to, planned.path.c_final()));
+            self.current_set.store(true, Ordering::Relaxed);
+        }
         let t = &motion.trajectory;
         let (duration, energy, work, copper) = (t.duration, t.energy, t.work, t.copper);
         let mut made = lock(&self.made);
@@ -1527,7 +1541,10 @@ impl MoveTimeSource for PlannedMoves {
     }
 
     fn restart(&self) {
-        *lock(&self.current) = None;
+        let mut current = lock(&self.current);
+        *current = None;
+        self.current_set.store(false, Ordering::Relaxed);
+        drop(current);
         lock(&self.made).clear();
     }
 
