@@ -12,6 +12,27 @@ use std::fmt;
 pub trait Translate<M: Atomic> {
     /// Z_ij(y): what the output `y` of component `from` means to component `to`.
     fn translate(&self, from: usize, to: usize, y: &M::Y) -> Option<M::X>;
+
+    /// Calls `deliver(j, x)` for each j of `influences` (I_from), in their
+    /// order, whose Z_from,j(y) = x is not the null event. The default asks
+    /// [`Translate::translate`] of every j; a coupling that knows which
+    /// influencees an output reaches may go to those directly, in the same
+    /// order with the same events.
+    #[inline]
+    fn route(
+        &self,
+        from: usize,
+        influences: &[u32],
+        y: &M::Y,
+        mut deliver: impl FnMut(usize, M::X),
+    ) {
+        for &j in influences {
+            let j = j as usize;
+            if let Some(x) = self.translate(from, j, y) {
+                deliver(j, x);
+            }
+        }
+    }
 }
 
 impl<M: Atomic, F: Fn(usize, usize, &M::Y) -> Option<M::X>> Translate<M> for F {
@@ -77,6 +98,14 @@ impl<M: Atomic, Z: Translate<M>> Coupled<M, Z> {
     #[inline]
     pub fn translate(&self, from: usize, to: usize, y: &M::Y) -> Option<M::X> {
         self.translate.translate(from, to, y)
+    }
+
+    /// Z_ij(y) for every j in I_i, in order, without the null events
+    /// ([`Translate::route`]).
+    #[inline]
+    pub fn route(&self, from: usize, y: &M::Y, deliver: impl FnMut(usize, M::X)) {
+        self.translate
+            .route(from, self.influences(from), y, deliver)
     }
 
     /// Component i's place in the SELECT order; lower is selected first.

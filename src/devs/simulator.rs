@@ -189,18 +189,17 @@ impl<M: Atomic, Z: Translate<M>, O: Observer<M>> Simulator<M, Z, O> {
             self.observer.internal(t, i, y.as_ref(), s);
         }
         if let Some(y) = &y {
-            for &j in model.influences(i) {
-                let j = j as usize;
-                if let Some(x) = model.translate(i, j, y) {
-                    let c = model.component(j);
-                    let s = &mut self.states[j];
-                    c.delta_ext(s, t - self.last[j], &x);
-                    self.last[j] = t;
-                    self.queue.update(j, key(t + c.ta(s), model.rank(j)));
-                    self.external += 1;
-                    self.observer.external(t, j, i, &x, s);
-                }
-            }
+            let (states, last, queue) = (&mut self.states, &mut self.last, &mut self.queue);
+            let (external, observer) = (&mut self.external, &mut self.observer);
+            model.route(i, y, |j, x| {
+                let c = model.component(j);
+                let s = &mut states[j];
+                c.delta_ext(s, t - last[j], &x);
+                last[j] = t;
+                queue.update(j, key(t + c.ta(s), model.rank(j)));
+                *external += 1;
+                observer.external(t, j, i, &x, s);
+            });
         }
         Some(t)
     }

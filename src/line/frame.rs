@@ -153,6 +153,25 @@ impl LineCoupling {
     }
 }
 
+impl LineCoupling {
+    /// [`Translate::route`]'s default: every influencee asked.
+    #[inline]
+    fn route_each<R: RobotModel>(
+        &self,
+        from: usize,
+        influences: &[u32],
+        y: &LineOutput,
+        mut deliver: impl FnMut(usize, LineEvent),
+    ) {
+        for &j in influences {
+            let j = j as usize;
+            if let Some(x) = Translate::<LineComponent<R>>::translate(self, from, j, y) {
+                deliver(j, x);
+            }
+        }
+    }
+}
+
 impl<R: RobotModel> Translate<LineComponent<R>> for LineCoupling {
     #[inline]
     fn translate(&self, from: usize, to: usize, y: &LineOutput) -> Option<LineEvent> {
@@ -184,6 +203,39 @@ impl<R: RobotModel> Translate<LineComponent<R>> for LineCoupling {
                 }
                 _ => None,
             },
+        }
+    }
+
+    /// As the default, without asking every device about a robot output:
+    /// [`simulate_run`] makes I_R the devices in line order, then the
+    /// transducer and the acceptor, so the one device of the robot's
+    /// operation comes first, then the transducer, then the acceptor on a
+    /// delivery (any other set of influences takes the default's way).
+    #[inline]
+    fn route(
+        &self,
+        from: usize,
+        influences: &[u32],
+        y: &LineOutput,
+        mut deliver: impl FnMut(usize, LineEvent),
+    ) {
+        let LineOutput::Robot(out) = *y else {
+            return self.route_each::<R>(from, influences, y, deliver);
+        };
+        if influences.len() != self.devices + 2 {
+            return self.route_each::<R>(from, influences, y, deliver);
+        }
+        if let Some(op) = out.op
+            && op.device < self.devices
+        {
+            deliver(op.device, LineEvent::Device(op.event));
+        }
+        deliver(self.transducer(), LineEvent::RobotDid(out));
+        if out
+            .op
+            .is_some_and(|op| op.event == DeviceEvent::Place && op.device == self.devices - 1)
+        {
+            deliver(self.acceptor(), LineEvent::RobotDid(out));
         }
     }
 }
