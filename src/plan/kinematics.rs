@@ -339,8 +339,12 @@ impl Arm {
             // half-plane from it: a planar configuration farther than the
             // radius and the nearest so far can change neither (1 nm of
             // slack for rounding), and most of the grid is skipped so.
-            let bound = (rho.abs() - r_p).hypot(self.base_height + h - p.z);
-            let skip = bound > radius.max(nearest) + 1e-9;
+            // Squared, without hypot's care for overflow: the slack is far
+            // above the rounding, so the same configurations are skipped
+            // wherever that could matter.
+            let (dr, dz) = (rho.abs() - r_p, self.base_height + h - p.z);
+            let limit = radius.max(nearest) + 1e-9;
+            let skip = dr * dr + dz * dz > limit * limit;
             let ideal = if rho >= 0.0 {
                 theta
             } else {
