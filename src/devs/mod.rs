@@ -9,7 +9,8 @@
 //!   (eq. 12-14) over components of one type (an enum when they differ), so the
 //!   simulator dispatches statically.
 //! - [`Simulator`] is the abstract simulator (coordinator) of a coupled model:
-//!   an indexed binary heap of next-event times, ties broken by SELECT, no
+//!   an event queue of next-event times (a scan of the keys for a model of a
+//!   few components, an indexed binary heap beyond), ties broken by SELECT, no
 //!   allocation per event, and an optional [`Observer`] that costs nothing when
 //!   it is `()`.
 //! - [`devstone`] holds the DEVStone benchmark models (LI, HI, HO).

@@ -1,5 +1,7 @@
-//! The simulator's event queue: an indexed binary min-heap of components keyed
-//! by (next-event time, SELECT rank), so that the top is SELECT(imminent).
+//! The simulator's event queue over components keyed by (next-event time,
+//! SELECT rank), so that the top is SELECT(imminent): for a model of a few
+//! components a scan ([`ScanQueue`]), else an indexed binary min-heap
+//! ([`IndexedHeap`]).
 
 /// The heap key of a component: its next-event time t_n in the high 64 bits,
 /// its SELECT rank in the low 32. For t_n ≥ 0 (including +∞) the IEEE-754 bit
@@ -16,6 +18,103 @@ pub(crate) fn key(tn: f64, rank: u32) -> u128 {
 pub(crate) fn key_time(k: u128) -> f64 {
     // The high 64 bits are exactly the f64 bit pattern stored by `key`.
     f64::from_bits((k >> 32) as u64)
+}
+
+/// The most items [`EventQueue`] keeps in a [`ScanQueue`]: below this a
+/// scan of the keys costs less than a heap's sifting (the robot line of 10
+/// devices has 13 components).
+pub(crate) const SCAN_LIMIT: usize = 32;
+
+/// The items `0..n` with their keys, the least on top: a [`ScanQueue`] for
+/// at most [`SCAN_LIMIT`] items, else an [`IndexedHeap`]. Keys are distinct
+/// (each holds its item's SELECT rank), so both give the same top.
+pub(crate) enum EventQueue {
+    Scan(ScanQueue),
+    Heap(IndexedHeap),
+}
+
+impl EventQueue {
+    /// A queue of `keys.len()` items with these keys (at most u32::MAX items).
+    pub(crate) fn new(keys: Vec<u128>) -> Self {
+        if keys.len() <= SCAN_LIMIT {
+            EventQueue::Scan(ScanQueue::new(keys))
+        } else {
+            EventQueue::Heap(IndexedHeap::new(keys))
+        }
+    }
+
+    /// The item with the least key, and that key.
+    #[inline]
+    pub(crate) fn top(&self) -> Option<(usize, u128)> {
+        match self {
+            EventQueue::Scan(q) => q.top(),
+            EventQueue::Heap(h) => h.top(),
+        }
+    }
+
+    /// Changes item i's key.
+    #[inline]
+    pub(crate) fn update(&mut self, i: usize, k: u128) {
+        match self {
+            EventQueue::Scan(q) => q.update(i, k),
+            EventQueue::Heap(h) => h.update(i, k),
+        }
+    }
+}
+
+/// The items `0..n` and their keys, with the item of the least key
+/// remembered: a key that falls below it takes its place, and when its own
+/// key grows the keys are scanned again.
+pub(crate) struct ScanQueue {
+    keys: Vec<u128>,
+    /// The item with the least key (0 when there is none).
+    least: usize,
+}
+
+impl ScanQueue {
+    /// A queue of `keys.len()` items with these keys.
+    pub(crate) fn new(keys: Vec<u128>) -> Self {
+        let mut q = ScanQueue { keys, least: 0 };
+        q.rescan();
+        q
+    }
+
+    /// The item with the least key, and that key.
+    #[inline]
+    pub(crate) fn top(&self) -> Option<(usize, u128)> {
+        self.keys.get(self.least).map(|&k| (self.least, k))
+    }
+
+    /// Changes item i's key.
+    #[inline]
+    pub(crate) fn update(&mut self, i: usize, k: u128) {
+        let old = self.keys[i];
+        if k == old {
+            return;
+        }
+        self.keys[i] = k;
+        if i == self.least {
+            if k > old {
+                self.rescan();
+            }
+        } else if k < self.keys[self.least] {
+            self.least = i;
+        }
+    }
+
+    /// Finds the item with the least key.
+    fn rescan(&mut self) {
+        let Some(&first) = self.keys.first() else {
+            return;
+        };
+        let (mut least, mut best) = (0, first);
+        for (i, &k) in self.keys.iter().enumerate().skip(1) {
+            if k < best {
+                (least, best) = (i, k);
+            }
+        }
+        self.least = least;
+    }
 }
 
 /// An indexed binary min-heap over the items `0..n`: every item is always in
@@ -133,6 +232,35 @@ mod tests {
         assert!(key(1e300, u32::MAX) < key(f64::INFINITY, 0));
         assert_eq!(key(-0.0, 2), key(0.0, 2));
         assert_eq!(key_time(key(3.25, 7)), 3.25);
+    }
+
+    #[test]
+    fn queues_keep_the_least_key_on_top_through_updates() {
+        // Both kinds of queue, against a scan, on the same walk of updates.
+        for n in [1u32, 2, 13, SCAN_LIMIT as u32, SCAN_LIMIT as u32 + 1, 37] {
+            let mut keys: Vec<u128> = (0..n).map(|i| key(f64::from(i % 5), i)).collect();
+            let mut q = EventQueue::new(keys.clone());
+            assert_eq!(matches!(q, EventQueue::Scan(_)), n as usize <= SCAN_LIMIT);
+            let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+            for _ in 0..5000 {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                let i = (x % u64::from(n)) as usize;
+                let t = if x.is_multiple_of(11) {
+                    f64::INFINITY
+                } else {
+                    ((x >> 20) % 100) as f64
+                };
+                keys[i] = key(t, i as u32);
+                q.update(i, keys[i]);
+                let least = (0..n as usize)
+                    .min_by_key(|&j| keys[j])
+                    .map(|j| (j, keys[j]));
+                assert_eq!(q.top(), least);
+            }
+        }
+        assert_eq!(EventQueue::new(Vec::new()).top(), None);
     }
 
     #[test]

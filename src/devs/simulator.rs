@@ -1,7 +1,7 @@
 //! The abstract simulator of a coupled model (eq. 12): a coordinator over an
 //! indexed event queue, classic-DEVS semantics with SELECT, and observers.
 
-use super::queue::{IndexedHeap, key, key_time};
+use super::queue::{EventQueue, key, key_time};
 use super::{Atomic, Coupled, Translate};
 
 /// Sees every transition the simulator makes, for traces. `()` sees nothing
@@ -81,7 +81,7 @@ pub struct Simulator<M: Atomic, Z, O = ()> {
     states: Vec<M::S>,
     /// t_l: the time of each component's last transition.
     last: Vec<f64>,
-    queue: IndexedHeap,
+    queue: EventQueue,
     time: f64,
     internal: u64,
     external: u64,
@@ -111,7 +111,7 @@ impl<M: Atomic, Z: Translate<M>, O: Observer<M>> Simulator<M, Z, O> {
             .collect();
         Simulator {
             last: vec![0.0; model.len()],
-            queue: IndexedHeap::new(keys),
+            queue: EventQueue::new(keys),
             model,
             states,
             time: 0.0,
