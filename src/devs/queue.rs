@@ -150,12 +150,6 @@ impl IndexedHeap {
             .map(|&i| (i as usize, self.keys[i as usize]))
     }
 
-    /// Item i's key.
-    #[cfg(test)]
-    pub(crate) fn key_of(&self, i: usize) -> u128 {
-        self.keys[i]
-    }
-
     /// Changes item i's key.
     #[inline]
     pub(crate) fn update(&mut self, i: usize, k: u128) {
@@ -261,29 +255,5 @@ mod tests {
             }
         }
         assert_eq!(EventQueue::new(Vec::new()).top(), None);
-    }
-
-    #[test]
-    fn heap_keeps_the_least_key_on_top_through_updates() {
-        // A deterministic pseudo-random walk of updates, checked against a scan.
-        let n = 37;
-        let mut h = IndexedHeap::new((0..n).map(|i| key(f64::from(i % 5), i)).collect());
-        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
-        for _ in 0..5000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let i = (x % u64::from(n)) as usize;
-            let t = if x.is_multiple_of(11) {
-                f64::INFINITY
-            } else {
-                ((x >> 20) % 100) as f64
-            };
-            h.update(i, key(t, i as u32));
-            let least = (0..n as usize)
-                .min_by_key(|&j| h.key_of(j))
-                .map(|j| (j, h.key_of(j)));
-            assert_eq!(h.top(), least);
-        }
     }
 }

@@ -366,28 +366,35 @@ fn every_example_move_keeps_to_the_limits_at_every_dense_point() {
     }
 }
 
+/// The wall scene of the planning tests at `step` degrees: its planner, A's
+/// and E's indices, and the start configuration `torpl plan --from A` uses.
+fn wall_scene(step: f64) -> (Planner, usize, usize, torpl::plan::kinematics::Grid) {
+    use super::plan_scenes::{WALL, cell_text};
+    let text = cell_text(step, "parking", WALL);
+    let mut files = Files::new();
+    let file = files.add("wall.cell.toml", text.clone());
+    let cell = torpl::cell::parse(file, &text).expect("the wall scene is valid");
+    let planner = Planner::new(&cell, file);
+    let (f, t) = (index(&cell, "A"), index(&cell, "E"));
+    let c_init = planner.start_at(f).expect("a start configuration");
+    (planner, f, t, c_init)
+}
+
 /// The wall scene of the planning tests, A -> E around the wall, empty and
 /// holding, at 1, 2 and 5 degree steps: the paths whose corners the old
 /// collocated motion overshot by up to 17 % between grid points.
 #[test]
 fn the_moves_around_the_wall_keep_to_the_limits_at_every_dense_point() {
-    use super::plan_scenes::{WALL, cell_text};
     for step in [1.0, 2.0, 5.0] {
-        let text = cell_text(step, "parking", WALL);
-        let mut files = Files::new();
-        let file = files.add("wall.cell.toml", text.clone());
-        let cell = torpl::cell::parse(file, &text).expect("the wall scene is valid");
-        let planner = Planner::new(&cell, file);
-        let (f, t) = (index(&cell, "A"), index(&cell, "E"));
-        let c_init = planner.start_at(f).expect("a start configuration");
+        let (planner, f, t, c_init) = wall_scene(step);
         for holding in [false, true] {
             let path = planner.plan(f, t, holding, &c_init).expect("a path").path;
             let what = format!("wall at {step} deg holding={holding}");
             let (_, excess) = keeps_to_the_limits(&planner, f, t, holding, &path, &what);
             // Slower than the brute force by more than on the example's
-            // moves (0.34 to 0.50 %: the path bends through 20 to 35
-            // waypoints, its coefficients vary fast, and a constant s̈ per
-            // segment follows the limits less closely), never faster.
+            // moves (0.34 to 0.50 %: the grid's loss on the slow stretches
+            // around the maximum-velocity curve's minima, see below), never
+            // faster.
             assert!((0.0..1e-2).contains(&excess), "{what}: {excess}");
         }
     }
@@ -401,15 +408,8 @@ fn the_moves_around_the_wall_keep_to_the_limits_at_every_dense_point() {
 /// than ten times that.
 #[test]
 fn the_walls_loss_against_the_brute_force_is_the_grids_and_a_fine_grid_removes_it() {
-    use super::plan_scenes::{WALL, cell_text};
     use torpl::plan::trajectory::time_segments;
-    let text = cell_text(1.0, "parking", WALL);
-    let mut files = Files::new();
-    let file = files.add("wall.cell.toml", text.clone());
-    let cell = torpl::cell::parse(file, &text).expect("the wall scene is valid");
-    let planner = Planner::new(&cell, file);
-    let (f, t) = (index(&cell, "A"), index(&cell, "E"));
-    let c_init = planner.start_at(f).expect("a start configuration");
+    let (planner, f, t, c_init) = wall_scene(1.0);
     let path = planner.plan(f, t, false, &c_init).expect("a path").path;
     let m = planner
         .motion(f, t, false, &path, Criterion::Time)
