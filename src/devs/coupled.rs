@@ -19,18 +19,26 @@ pub trait Translate<M: Atomic> {
     /// influencees an output reaches may go to those directly, in the same
     /// order with the same events.
     #[inline]
-    fn route(
-        &self,
-        from: usize,
-        influences: &[u32],
-        y: &M::Y,
-        mut deliver: impl FnMut(usize, M::X),
-    ) {
-        for &j in influences {
-            let j = j as usize;
-            if let Some(x) = self.translate(from, j, y) {
-                deliver(j, x);
-            }
+    fn route(&self, from: usize, influences: &[u32], y: &M::Y, deliver: impl FnMut(usize, M::X)) {
+        route_each(self, from, influences, y, deliver)
+    }
+}
+
+/// [`Translate::route`]'s default, for a coupling whose own `route` falls
+/// back to it: asks `z` of every j of `influences`, in order, and delivers
+/// the events that are not null.
+#[inline]
+pub fn route_each<M: Atomic, Z: Translate<M> + ?Sized>(
+    z: &Z,
+    from: usize,
+    influences: &[u32],
+    y: &M::Y,
+    mut deliver: impl FnMut(usize, M::X),
+) {
+    for &j in influences {
+        let j = j as usize;
+        if let Some(x) = z.translate(from, j, y) {
+            deliver(j, x);
         }
     }
 }

@@ -27,5 +27,5 @@ mod queue;
 mod simulator;
 
 pub use atomic::Atomic;
-pub use coupled::{Coupled, CoupledBuilder, CouplingError, Translate};
+pub use coupled::{Coupled, CoupledBuilder, CouplingError, Translate, route_each};
 pub use simulator::{Observer, Simulator};

@@ -104,16 +104,9 @@ impl ScanQueue {
 
     /// Finds the item with the least key.
     fn rescan(&mut self) {
-        let Some(&first) = self.keys.first() else {
-            return;
-        };
-        let (mut least, mut best) = (0, first);
-        for (i, &k) in self.keys.iter().enumerate().skip(1) {
-            if k < best {
-                (least, best) = (i, k);
-            }
+        if let Some((least, _)) = self.keys.iter().enumerate().min_by_key(|&(_, k)| k) {
+            self.least = least;
         }
-        self.least = least;
     }
 }
 

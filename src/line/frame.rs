@@ -22,7 +22,7 @@ use super::device::{
 use super::generator::Generator;
 use super::robot::{RobotInput, RobotModel, RobotOutput, RobotTimes};
 use super::spec::{LineSpec, MoveTimes, SpecError};
-use crate::devs::{Atomic, CoupledBuilder, Observer, Simulator, Translate};
+use crate::devs::{Atomic, CoupledBuilder, Observer, Simulator, Translate, route_each};
 
 /// When a run ends (besides a Failure, or a robot that never acts again).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -153,25 +153,6 @@ impl LineCoupling {
     }
 }
 
-impl LineCoupling {
-    /// [`Translate::route`]'s default: every influencee asked.
-    #[inline]
-    fn route_each<R: RobotModel>(
-        &self,
-        from: usize,
-        influences: &[u32],
-        y: &LineOutput,
-        mut deliver: impl FnMut(usize, LineEvent),
-    ) {
-        for &j in influences {
-            let j = j as usize;
-            if let Some(x) = Translate::<LineComponent<R>>::translate(self, from, j, y) {
-                deliver(j, x);
-            }
-        }
-    }
-}
-
 impl<R: RobotModel> Translate<LineComponent<R>> for LineCoupling {
     #[inline]
     fn translate(&self, from: usize, to: usize, y: &LineOutput) -> Option<LineEvent> {
@@ -220,10 +201,10 @@ impl<R: RobotModel> Translate<LineComponent<R>> for LineCoupling {
         mut deliver: impl FnMut(usize, LineEvent),
     ) {
         let LineOutput::Robot(out) = *y else {
-            return self.route_each::<R>(from, influences, y, deliver);
+            return route_each::<LineComponent<R>, _>(self, from, influences, y, deliver);
         };
         if influences.len() != self.devices + 2 {
-            return self.route_each::<R>(from, influences, y, deliver);
+            return route_each::<LineComponent<R>, _>(self, from, influences, y, deliver);
         }
         if let Some(op) = out.op
             && op.device < self.devices
