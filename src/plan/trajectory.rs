@@ -20,7 +20,9 @@
 //! and s̈ constant on each segment, the last sample included in the last
 //! segment. Both criteria check it on [`DENSE`] points per segment (both
 //! ends included) with the exact inverse dynamics (eq. 56's coefficients
-//! there, [`Arm::path_coefficients_into`]); where a torque or a joint speed exceeds its
+//! there, [`Arm::path_coefficients_into`]); the time-optimal grid is first
+//! refined where that motion is far over a limit or slow ([`SPLIT_OVER`],
+//! [`EVEN_TIME_GATE`]); then, where a torque or a joint speed exceeds its
 //! limit, the limits at the segment's grid points are tightened by the
 //! excess and the profile made again, until every dense point keeps to
 //! every limit within [`LIMIT_TOLERANCE`]. The worst ratios are the
@@ -60,6 +62,19 @@ pub const SPLITS: usize = 3;
 /// A segment whose end's limits cut off more than this fraction of the s̈
 /// its start's allow is halved too (at most [`SPLITS`] times).
 pub const SPLIT_NARROWED: f64 = 0.1;
+/// When meeting the limits at both ends of every segment makes the motion
+/// slower than the same grid collocated by more than this fraction, the
+/// grid is divided by time ([`EVEN_TIME_SHARE`]). The example cell's moves
+/// lose 0.02-0.04 % that way and keep their grid; the moves around the
+/// wall of the planning tests lose 0.2-0.5 % (at 1, 2 and 5 degrees).
+pub const EVEN_TIME_GATE: f64 = 1e-3;
+/// Divided by time, every segment becomes pieces no longer in time than
+/// this fraction of the mean segment's: the loss gathers where the motion
+/// is slow (around the minima of the maximum velocity curve, where a joint
+/// at its torque limit leaves little for s̈), and a slow segment is long in
+/// time. Around the wall this takes the duration from 0.34-0.50 % above
+/// the brute force's to 0.04-0.08 %, on 5-8 times the samples.
+pub const EVEN_TIME_SHARE: f64 = 0.2;
 
 /// q(s): a natural cubic spline per joint through the path's configurations,
 /// s the cumulative joint-space distance between them (eq. 54).
@@ -411,7 +426,8 @@ struct Plane<'a> {
     arm: &'a Arm,
     spline: &'a Spline,
     /// The grid's s values: evenly spaced, then halved where the dense
-    /// check asks for it ([`SPLIT_OVER`]).
+    /// check asks for it ([`SPLIT_OVER`]) and divided by time where the
+    /// motion is slow ([`EVEN_TIME_GATE`]).
     s: Vec<f64>,
     /// The length of the even grid's segments.
     ds: f64,
@@ -476,19 +492,85 @@ impl<'a> Plane<'a> {
         }
     }
 
-    /// Halves segment k: a grid point at its middle, its limits the cell's.
-    fn split(&mut self, k: usize) {
-        let (a, b) = (self.s[k], self.s[k + 1]);
-        let mid = 0.5 * (a + b);
+    /// Divides segment k into `pieces[k]` equal segments (1: kept), every
+    /// new grid point's limits the cell's.
+    fn subdivide(&mut self, pieces: &[usize]) {
         let (arm, spline) = (self.arm, self.spline);
-        let first = dense_points(arm, spline, a, mid, Some(ends(arm, &self.dense[k]).0));
-        let second = dense_points(arm, spline, mid, b, Some(ends(arm, &first).1));
-        self.s.insert(k + 1, mid);
-        self.points.insert(k + 1, point(arm, ends(arm, &second).0));
-        self.scale.insert(k + 1, 1.0);
-        self.x_scale.insert(k + 1, 1.0);
-        self.dense[k] = first;
-        self.dense.insert(k + 1, second);
+        let total: usize = pieces.iter().sum();
+        let mut s = Vec::with_capacity(total + 1);
+        let mut points = Vec::with_capacity(total + 1);
+        let mut scale = Vec::with_capacity(total + 1);
+        let mut x_scale = Vec::with_capacity(total + 1);
+        let mut dense = Vec::with_capacity(total);
+        let old_dense = std::mem::take(&mut self.dense);
+        let mut old_points = std::mem::take(&mut self.points).into_iter();
+        for (k, d) in old_dense.into_iter().enumerate() {
+            // The segment's start keeps its point and limits.
+            s.push(self.s[k]);
+            points.push(old_points.next().expect("a point per segment start"));
+            scale.push(self.scale[k]);
+            x_scale.push(self.x_scale[k]);
+            let m = pieces[k].max(1);
+            if m == 1 {
+                dense.push(d);
+                continue;
+            }
+            let (a, b) = (self.s[k], self.s[k + 1]);
+            let mut first = ends(arm, &d).0.to_vec();
+            // The i-th division point (a halved segment's middle as
+            // (a + b) / 2).
+            let at = |i: usize| match i {
+                0 => a,
+                i if i == m => b,
+                i if 2 * i == m => 0.5 * (a + b),
+                i => a + (b - a) * i as f64 / m as f64,
+            };
+            for i in 0..m {
+                let (lo, hi) = (at(i), at(i + 1));
+                let next = if i + 1 == m {
+                    let mut last = dense_points(arm, spline, lo, hi, Some(&first));
+                    // The end is the old segment's, evaluated at the same s.
+                    let size = DENSE_VALUES * arm.joints();
+                    last[DENSE * size..].copy_from_slice(ends(arm, &d).1);
+                    last
+                } else {
+                    dense_points(arm, spline, lo, hi, Some(&first))
+                };
+                if i > 0 {
+                    s.push(lo);
+                    points.push(point(arm, ends(arm, &next).0));
+                    scale.push(1.0);
+                    x_scale.push(1.0);
+                }
+                first = ends(arm, &next).1.to_vec();
+                dense.push(next);
+            }
+        }
+        s.push(self.s[self.s.len() - 1]);
+        points.push(old_points.next().expect("the last grid point"));
+        scale.push(self.scale[self.scale.len() - 1]);
+        x_scale.push(self.x_scale[self.x_scale.len() - 1]);
+        self.s = s;
+        self.points = points;
+        self.scale = scale;
+        self.x_scale = x_scale;
+        self.dense = dense;
+    }
+
+    /// Each segment's time on the profile x: x = ṡ² linear in s, so
+    /// Δt = 2 Δs / (√x_k + √x_{k+1}).
+    fn segment_times(&self, x: &[f64]) -> Vec<f64> {
+        x.windows(2)
+            .zip(self.s.windows(2))
+            .map(|(x, s)| {
+                let speeds = x[0].max(0.0).sqrt() + x[1].max(0.0).sqrt();
+                if speeds > 0.0 {
+                    2.0 * (s[1] - s[0]) / speeds
+                } else {
+                    0.0
+                }
+            })
+            .collect()
     }
 
     /// The dense check of segment k with x = x0 at its start and x1 at its
@@ -793,9 +875,34 @@ impl<'a> Plane<'a> {
             if over.is_empty() {
                 break;
             }
-            for &k in over.iter().rev() {
-                self.split(k);
+            let mut pieces = vec![1; checks.len()];
+            for &k in &over {
+                pieces[k] = 2;
             }
+            self.subdivide(&pieces);
+            pass = self.time_pass(None, &vec![false; self.points.len()], true)?;
+            checks = self.check(&pass.x, None);
+        }
+        // Where the end constraint costs more than EVEN_TIME_GATE against the
+        // same grid collocated, divide the grid by time.
+        let collocated = self.time_pass(None, &vec![false; self.points.len()], false)?;
+        let (with_ends, without) = (
+            self.segment_times(&pass.x),
+            self.segment_times(&collocated.x),
+        );
+        let total: f64 = with_ends.iter().sum();
+        let cost: f64 = with_ends
+            .iter()
+            .zip(&without)
+            .map(|(a, b)| (a - b).max(0.0))
+            .sum();
+        if cost > EVEN_TIME_GATE * total {
+            let piece = EVEN_TIME_SHARE * total / with_ends.len() as f64;
+            let pieces: Vec<usize> = with_ends
+                .iter()
+                .map(|t| (t / piece).ceil().max(1.0) as usize)
+                .collect();
+            self.subdivide(&pieces);
             pass = self.time_pass(None, &vec![false; self.points.len()], true)?;
             checks = self.check(&pass.x, None);
         }
@@ -1364,15 +1471,15 @@ mod tests {
     /// The two-link planar arm in the vertical plane (joints 2 and 3, the
     /// base still: the textbook elbow arm of the dynamics' tests, gravity
     /// and the coupling terms acting), shoulder and elbow swinging together
-    /// through a bend, against the brute force. Here 400 segments are
-    /// 0.133 % slower, over the 0.1 % the example's paths keep: the loss of
-    /// holding s̈ constant on a segment while meeting the limits at both its
-    /// ends is first order in the segment's length (0.067 % at 800, 0.034 %
-    /// at 1,600), and meeting them at the start only, with the dense check
-    /// after, gives 0.120 %. The test holds the refined motion to 0.2 %, to
-    /// under 0.6 of that at twice the segments, and never faster.
+    /// through a bend, against the brute force. Holding s̈ constant on a
+    /// segment while meeting the limits at both its ends loses time of first
+    /// order in the segment's length: 400 even segments were 0.133 % slower,
+    /// 800 0.067 %, 1,600 0.034 %. On 400 that loss is over
+    /// [`EVEN_TIME_GATE`] against the same grid collocated, and the grid is
+    /// divided by time: 0.013 %. On 800 it is under the gate, and the grid
+    /// stays even: 0.067 %. The test holds both to 0.1 %, never faster.
     #[test]
-    fn the_two_link_arm_is_within_two_thousandths_of_the_brute_force() {
+    fn the_two_link_arm_is_within_a_thousandth_of_the_brute_force() {
         let a = torque_limited();
         let sp = Spline::through(&[
             vec![0.4, 0.1, -1.2],
@@ -1386,9 +1493,9 @@ mod tests {
             assert!(t.max_limit_ratio <= 1.0 + 1e-6, "{}", t.max_limit_ratio);
             t.duration / brute - 1.0
         };
-        let (coarse, fine) = (excess(TIME_GRID), excess(2 * TIME_GRID));
-        assert!((0.0..2e-3).contains(&coarse), "{coarse}");
-        assert!((0.0..0.6 * coarse).contains(&fine), "{fine} vs {coarse}");
+        let (divided, even) = (excess(TIME_GRID), excess(2 * TIME_GRID));
+        assert!((0.0..2e-4).contains(&divided), "{divided}");
+        assert!((5e-4..1e-3).contains(&even), "{even}");
     }
 
     /// The time-optimal profile stays under the maximum-velocity curve at

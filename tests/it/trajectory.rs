@@ -391,23 +391,22 @@ fn the_moves_around_the_wall_keep_to_the_limits_at_every_dense_point() {
             let path = planner.plan(f, t, holding, &c_init).expect("a path").path;
             let what = format!("wall at {step} deg holding={holding}");
             let (_, excess) = keeps_to_the_limits(&planner, f, t, holding, &path, &what);
-            // Slower than the brute force by more than on the example's
-            // moves (0.34 to 0.50 %: the grid's loss on the slow stretches
-            // around the maximum-velocity curve's minima, see below), never
-            // faster.
-            assert!((0.0..1e-2).contains(&excess), "{what}: {excess}");
+            // Within 0.1 % of the brute force, as the example's moves, and
+            // never faster: the grid divided by time where the motion is
+            // slow (0.34 to 0.50 % on the even grid).
+            eprintln!("{what}: {excess:.6} over the brute force");
+            assert!((0.0..1e-3).contains(&excess), "{what}: {excess}");
         }
     }
 }
 
-/// Where the wall's moves lose their time against the brute force: on the
-/// grid, not in the refinement. The 1° EMPTY move (the slowest of them
-/// against the brute force) refined on 40,000 segments, as fine as the
-/// brute force's grid, keeps to the limits and is within 0.03 % of it; on
-/// its default grid (40 segments per knot interval) it is slower by more
-/// than ten times that.
+/// The brute force is a fair reference for the wall's moves: the 1° EMPTY
+/// move (the slowest of them against it on an even grid) refined on 40,000
+/// segments, as fine as the brute force's grid, keeps to the limits and is
+/// within 0.03 % of it; its default grid, divided by time where the motion
+/// is slow, within 0.1 %.
 #[test]
-fn the_walls_loss_against_the_brute_force_is_the_grids_and_a_fine_grid_removes_it() {
+fn the_wall_move_refined_as_finely_as_the_brute_force_is_within_three_ten_thousandths_of_it() {
     use torpl::plan::trajectory::time_segments;
     let (planner, f, t, c_init) = wall_scene(1.0);
     let path = planner.plan(f, t, false, &c_init).expect("a path").path;
@@ -426,7 +425,7 @@ fn the_walls_loss_against_the_brute_force_is_the_grids_and_a_fine_grid_removes_i
     };
     let (default, fine) = (excess(time_segments(&sp)), excess(40_000));
     assert!((0.0..3e-4).contains(&fine), "{fine}");
-    assert!(default > 10.0 * fine, "{default} vs {fine}");
+    assert!((0.0..1e-3).contains(&default), "{default}");
     eprintln!(
         "wall 1 deg EMPTY against the brute force: {default:.5} default grid, {fine:.6} on 40,000 segments"
     );
