@@ -10,12 +10,104 @@ use super::ast::*;
 use super::lexer::Token;
 use crate::diag::{Code, Diagnostic, FileId, Span};
 use chumsky::error::{EmptyErr, LabelError};
-use chumsky::input::{Input as _, MappedInput};
+use chumsky::input::{ExactSizeInput, Input, ValueInput};
 use chumsky::prelude::*;
 use smol_str::SmolStr;
+use std::ops::{Range, RangeFrom};
 
-/// The parser's input: the balanced tokens with their spans.
-type Tokens<'t, 's> = MappedInput<'t, Token<'s>, Span, &'t [(Token<'s>, Span)]>;
+/// The parser's input: the balanced tokens with their spans, read in place.
+///
+/// Chumsky's own `split_token_span` over the slice would do the same through
+/// a mapping function pointer that it calls for every token it reads and
+/// every span it makes (the pointer is stored in the input, so the call is
+/// never inlined), with a cursor twice the size of an index. The spans made
+/// are the same: from the start of the range's first token to the end of the
+/// token before the range's end (the end of input instead, for a range past
+/// the last token or one that ends before the first).
+#[derive(Clone, Copy)]
+struct Tokens<'t, 's> {
+    tokens: &'t [(Token<'s>, Span)],
+    /// The zero-width span at the end of the text.
+    eoi: Span,
+}
+
+impl<'t, 's> Tokens<'t, 's> {
+    fn new(tokens: &'t [(Token<'s>, Span)], eoi: Span) -> Self {
+        Tokens { tokens, eoi }
+    }
+
+    /// Where the token at `at` starts, or the end of input past the last one.
+    #[inline(always)]
+    fn start_at(&self, at: usize) -> u32 {
+        self.tokens.get(at).map_or(self.eoi.end, |(_, s)| s.start)
+    }
+}
+
+impl<'t, 's: 't> Input<'t> for Tokens<'t, 's> {
+    /// The index of the next token.
+    type Cursor = usize;
+    type Span = Span;
+    type Token = Token<'s>;
+    type MaybeToken = &'t Token<'s>;
+    type Cache = Self;
+
+    #[inline]
+    fn begin(self) -> (usize, Self) {
+        (0, self)
+    }
+
+    #[inline]
+    fn cursor_location(cursor: &usize) -> usize {
+        *cursor
+    }
+
+    #[inline(always)]
+    unsafe fn next_maybe(cache: &mut Self, cursor: &mut usize) -> Option<&'t Token<'s>> {
+        let (token, _) = cache.tokens.get(*cursor)?;
+        *cursor += 1;
+        Some(token)
+    }
+
+    #[inline(always)]
+    unsafe fn span(cache: &mut Self, range: Range<&usize>) -> Span {
+        let eoi = cache.eoi.end;
+        let Some((_, first)) = cache.tokens.get(*range.start) else {
+            return Span {
+                start: eoi,
+                end: eoi,
+            };
+        };
+        // The end of the token before the range's end: a range that takes
+        // no token ends before it starts, as chumsky's mapped input makes it.
+        let end = range
+            .end
+            .checked_sub(1)
+            .and_then(|last| cache.tokens.get(last))
+            .map_or(eoi, |(_, last)| last.end);
+        Span {
+            start: first.start,
+            end,
+        }
+    }
+}
+
+impl<'t, 's: 't> ValueInput<'t> for Tokens<'t, 's> {
+    #[inline(always)]
+    unsafe fn next(cache: &mut Self, cursor: &mut usize) -> Option<Token<'s>> {
+        // SAFETY: the same contract as `next_maybe`'s, which is safe anyway.
+        unsafe { Self::next_maybe(cache, cursor) }.copied()
+    }
+}
+
+impl<'t, 's: 't> ExactSizeInput<'t> for Tokens<'t, 's> {
+    #[inline]
+    unsafe fn span_from(cache: &mut Self, range: RangeFrom<&usize>) -> Span {
+        Span {
+            start: cache.start_at(*range.start),
+            end: cache.eoi.end,
+        }
+    }
+}
 
 /// The parser works on the lexer's own spans, so the token vector is used as
 /// it is, without a copy in chumsky's span type.
@@ -676,13 +768,13 @@ pub fn parse_tokens(
 ) -> Program {
     let eoi = Span::new(text_len, text_len);
     // Most files have no syntax error: parse them without building errors first.
-    let fast = item_parser::<EmptyErr>().parse(tokens.split_token_span(eoi));
+    let fast = item_parser::<EmptyErr>().parse(Tokens::new(tokens, eoi));
     if !fast.has_errors()
         && let Some(items) = fast.into_output()
     {
         return assemble(file, items, diags);
     }
-    let input = tokens.split_token_span(eoi);
+    let input = Tokens::new(tokens, eoi);
     let (items, errors) = item_parser::<Rich<'_, Token<'_>, Span>>()
         .parse(input)
         .into_output_errors();
@@ -715,7 +807,7 @@ pub(super) fn parse_statements(
     end: usize,
 ) -> Option<(Vec<Stmt>, bool)> {
     let eoi = Span::new(end, end);
-    let fast = item_parser::<EmptyErr>().parse(tokens.split_token_span(eoi));
+    let fast = item_parser::<EmptyErr>().parse(Tokens::new(tokens, eoi));
     if fast.has_errors() {
         return None;
     }
