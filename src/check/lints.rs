@@ -5,7 +5,7 @@
 
 use crate::cell::{Cell, StartMode};
 use crate::diag::{Code, Diagnostic, FileId, Span};
-use crate::syntax::ast::{ExprKind, Place, Program, Stmt, StmtKind, walk};
+use crate::syntax::ast::{Expr, ExprKind, Place, Program, Stmt, StmtKind, walk};
 use crate::syntax::fmt::place_text;
 use std::collections::{HashMap, HashSet};
 
@@ -95,11 +95,40 @@ impl PartialEq for Device<'_> {
     fn eq(&self, other: &Self) -> bool {
         match (self, other) {
             (Device::At(a), Device::At(b)) => a == b,
-            // The texts are written out only here, where both are unknown.
-            (Device::Text(a), Device::Text(b)) => place_text(a) == place_text(b),
+            // The same tree makes the same text; the texts are written out
+            // only where the trees differ (`M[(i)]` and `M[i]`, say).
+            (Device::Text(a), Device::Text(b)) => {
+                same_place(a, b) || place_text(a) == place_text(b)
+            }
             (Device::Unknown, Device::Unknown) => true,
             _ => false,
         }
+    }
+}
+
+/// Whether two places are the same tree, spans aside (so that their texts
+/// are the same).
+fn same_place(a: &Place, b: &Place) -> bool {
+    match (a, b) {
+        (Place::Named(m), Place::Named(n)) => m.text == n.text && m.quoted == n.quoted,
+        (Place::Indexed { index: i, .. }, Place::Indexed { index: j, .. }) => same_expr(i, j),
+        _ => false,
+    }
+}
+
+/// Whether two expressions are the same tree, spans aside.
+fn same_expr(a: &Expr, b: &Expr) -> bool {
+    match (&a.kind, &b.kind) {
+        (ExprKind::Int(x), ExprKind::Int(y)) => x == y,
+        (ExprKind::Var(x), ExprKind::Var(y)) => x == y,
+        (ExprKind::Neg(x), ExprKind::Neg(y)) | (ExprKind::Paren(x), ExprKind::Paren(y)) => {
+            same_expr(x, y)
+        }
+        (ExprKind::Binary(o, xy), ExprKind::Binary(p, uv)) => {
+            o == p && same_expr(&xy.0, &uv.0) && same_expr(&xy.1, &uv.1)
+        }
+        (ExprKind::Error, ExprKind::Error) => true,
+        _ => false,
     }
 }
 
