@@ -32,6 +32,42 @@
 //!   r' = max(|ρ| - R0, 0): flat for every q1 within R0 of the axis, where
 //!   the long swings pass, it let I -> O of the example expand 788,049
 //!   configurations.)
+//! - Cut bounds, for the bodies in the way: h also takes the largest of
+//!   up to two cut bounds C (built per search by [`Heuristic::with_cuts`],
+//!   each from one scan of the planar grid, a few ms). A cut is joint 1 at
+//!   a grid index j*, the yaw of a body's centre, with c_init on one side
+//!   (the far side F) and every terminal configuration on j* or the other.
+//!   Its gate: the effectors of the configurations at j* whose links miss
+//!   every body (bar the move's start and target devices', which the
+//!   approach radius partly leaves out), at the radius the search tests
+//!   them with; every feasible configuration at j* is among them. Its
+//!   effector lies in the plane of the arm at j*, and the gate is covered
+//!   by rectangles P of that plane, each with its least straight-line bound
+//!   m_P = max(d(P, P_final) - ε, 0). Off F, C = 0; on F, C(c) = min_P
+//!   (d(e(c), P) + m_P). For a 3-joint arm whose joint 3 may stretch, an
+//!   elbow cut refines it: joint 3 at the index j3* nearest 0, where the
+//!   effector lies at R from the base point P_1 whatever the other joints.
+//!   Each rectangle holds the gate configurations of one side of j3* (those
+//!   at j3* are in both), and for c strictly on the other side d(e(c), P)
+//!   is replaced by max(d(e(c), P), |R - |e(c) - P_1|| + min_{x in P} |R -
+//!   |x - P_1||): a path from c to such a gate configuration passes j3*, on
+//!   the sphere. C is consistent along every feasible edge (c, c'), which is
+//!   all A* and the certificate need (only feasible configurations are
+//!   closed, and an optimal path's are feasible): if c is off F, C(c) = 0.
+//!   If both are on F, each term is 1-Lipschitz in the effector (a
+//!   distance, and across j3* the radial distance; where c is across and c'
+//!   at j3*, c' is on the sphere, so |R - |e(c) - P_1|| <= k and min_P |R -
+//!   |x - P_1|| <= d(e(c'), P)). If c is on F and c' is not, c' is at j*
+//!   (an edge moves joint 1 by one step) and feasible, so e(c') lies in a
+//!   rectangle P whose side holds c (c' is within one step of c in joint 3
+//!   too), and C(c) <= d(e(c), e(c')) + m_P <= k + max(|e(c') - P_final| -
+//!   ε, 0) <= k + h(c'). h is the max of consistent bounds, 0 on the
+//!   terminal set (off F), so still consistent and admissible. Around the
+//!   wall of the planning tests at 1 deg, h(c_init) of A -> E rises from
+//!   1.245 m to 1.97 m (the grid's shortest path is 2.15 m), and the search
+//!   expands 110,793 configurations instead of 720,836. A cut that raises
+//!   h(c_init) by less than 2 % is dropped, so that the example cells'
+//!   searches, whose obstacles are not in the way, are the same as before.
 //! - Terminal set C_F (eq. 49): the configurations whose effector lies within
 //!   ε of P_final, ε = [`Arm::tolerance`].
 //! - Feasibility (eq. 50) of configurations AND edges, checked lazily: a
@@ -55,7 +91,7 @@
 //! positions (joints 2..n) and joint 1's cos and sin, without trigonometry.
 
 use super::kinematics::{Arm, Grid};
-use super::scene::{Hit, Probe, Workscene};
+use super::scene::{Hit, Owner, Probe, Workscene};
 use crate::cell::MAX_JOINTS;
 use nalgebra::Vector3;
 use rustc_hash::{FxHashMap, FxHashSet};
@@ -316,6 +352,9 @@ pub(crate) struct Heuristic {
     /// Off: h = 0 (Dijkstra's search).
     on: bool,
     swing: Option<Swing>,
+    /// The cut bounds that the scene's obstacles give ([`Cut`]), each
+    /// consistent on its own; h takes the largest.
+    cuts: Vec<Cut>,
 }
 
 /// The swing bound: distances in the space of (r', φ, z), the effector's
@@ -346,19 +385,95 @@ impl Heuristic {
             } else {
                 None
             },
+            cuts: Vec::new(),
         }
+    }
+
+    /// This heuristic with the cut bounds of the bodies between the start
+    /// configuration `c_init` and the goal ([`Cut`]): joint 1 at the yaw of
+    /// a body's centre, between c_init's and every terminal configuration's,
+    /// where the effector's straight line to the goal passes near the body;
+    /// kept when the cut raises h(c_init) by more than 2 % (so that where no
+    /// obstacle is in the way, h stays as it was), two at most.
+    pub(crate) fn with_cuts(
+        mut self,
+        arm: &Arm,
+        scene: &Workscene,
+        probe: &Probe,
+        c_init: &Grid,
+    ) -> Heuristic {
+        if !self.on || arm.joints() < 2 || arm.planar_size() > SHEET_SCAN_LIMIT {
+            return self;
+        }
+        let (start, h0) = self.eval(arm, c_init);
+        let Some((t_lo, t_hi)) = terminal_indices(arm, &self.goal, self.tolerance) else {
+            return self;
+        };
+        let reach = arm.link_radius + probe.margin + probe.clearance + arm.step_sweep(0.0);
+        let (lo, top) = (arm.angle(0, 0), arm.grid_max(0));
+        let mut cuts: Vec<(f64, Cut)> = Vec::new();
+        for body in &scene.bodies {
+            if matches!(body.owner, Owner::Device(d) if probe.near_devices.contains(&d)) {
+                continue;
+            }
+            let (bl, bh) = (body.aabb.min, body.aabb.max);
+            let centre = [(bl[0] + bh[0]) / 2.0, (bl[1] + bh[1]) / 2.0];
+            if centre[0].hypot(centre[1]) < 1e-3 {
+                continue;
+            }
+            let theta = centre[1].atan2(centre[0]);
+            let j = ((theta - lo) / arm.step(0)).round();
+            if !(0.0..=f64::from(top)).contains(&j) {
+                continue;
+            }
+            let j = j as i32;
+            // c_init on one side of j, every terminal configuration on j or
+            // the other.
+            let far = (c_init[0] - j).signum();
+            if far == 0 || (far > 0 && t_hi >= j + 1) || (far < 0 && t_lo <= j - 1) {
+                continue;
+            }
+            if cuts.iter().any(|(_, c)| c.index == j) {
+                continue;
+            }
+            // Where the straight line from the start crosses the arm plane
+            // at the cut, near the body?
+            let (st, ct) = arm.angle(0, j).sin_cos();
+            let n = Vector3::new(-st, ct, 0.0);
+            let (ds, dg) = (n.dot(&start), n.dot(&self.goal));
+            if ds * dg >= 0.0 {
+                continue;
+            }
+            let x = start + (self.goal - start) * (ds / (ds - dg));
+            let gap2: f64 = (0..3)
+                .map(|k| (bl[k] - x[k]).max(x[k] - bh[k]).max(0.0).powi(2))
+                .sum();
+            if gap2.sqrt() > 2.0 * reach {
+                continue;
+            }
+            if let Some(cut) = Cut::new(arm, scene, probe, &self.goal, self.tolerance, j, far) {
+                let b = cut.bound(&start, c_init[0], c_init[2]);
+                if b > 1.02 * h0 + 1e-3 {
+                    cuts.push((b, cut));
+                }
+            }
+        }
+        // The strongest first.
+        cuts.sort_by(|a, b| b.0.total_cmp(&a.0));
+        self.cuts = cuts.into_iter().take(2).map(|(_, c)| c).collect();
+        self
     }
 
     /// The effector P_{n+1}(c) and h(c).
     pub(crate) fn eval(&self, arm: &Arm, c: &Grid) -> (Vector3<f64>, f64) {
         let (rho, z) = arm.planar(c);
         let e = arm.effector(c);
-        (e, self.h(arm, &e, rho, z, c[0]))
+        (e, self.h(arm, &e, rho, z, c[0], c[2]))
     }
 
-    /// h of the configuration with effector `e`, at (ρ, z) in the arm plane
-    /// and joint 1 at grid index `j1`.
-    fn h(&self, arm: &Arm, e: &Vector3<f64>, rho: f64, z: f64, j1: i32) -> f64 {
+    /// h of the configuration with effector `e`, at (ρ, z) in the arm plane,
+    /// joint 1 at grid index `j1` and joint 3 at `j3` (0 for fewer joints).
+    fn h(&self, arm: &Arm, e: &Vector3<f64>, rho: f64, z: f64, j1: i32, j3: i32) -> f64 {
         if !self.on {
             return 0.0;
         }
@@ -367,8 +482,310 @@ impl Heuristic {
             let (c1, s1) = arm.cos_sin(0, j1);
             d = d.max(s.bound(rho, z, arm.angle(0, j1), c1, s1));
         }
-        (d - self.tolerance).max(0.0)
+        let mut h = (d - self.tolerance).max(0.0);
+        for cut in &self.cuts {
+            h = h.max(cut.bound(e, j1, j3));
+        }
+        h
     }
+}
+
+/// The lowest and highest grid index of joint 1 that a terminal
+/// configuration (effector within ε of `goal`) may have, or none when the
+/// target is within ε of the base axis (every q1 may reach it).
+fn terminal_indices(arm: &Arm, goal: &Vector3<f64>, tolerance: f64) -> Option<(i32, i32)> {
+    let r_f = goal.x.hypot(goal.y);
+    if r_f <= tolerance + 1e-9 {
+        return None;
+    }
+    let (pos, neg) = terminal_signs(arm, r_f, goal.z - arm.base().z, tolerance);
+    // The effector's yaw is q1 (ρ > 0) or q1 + π (ρ < 0), within α of the
+    // target's.
+    let alpha = (tolerance / r_f).asin() + 1e-9;
+    let theta = goal.y.atan2(goal.x);
+    let (lo, hi, dq) = (arm.angle(0, 0), arm.angle(0, arm.grid_max(0)), arm.step(0));
+    let (mut first, mut last) = (i32::MAX, i32::MIN);
+    for (on, off) in [(pos, 0.0), (neg, PI)] {
+        if !on {
+            continue;
+        }
+        let k0 = ((lo - alpha - theta - off) / TAU).floor() as i64;
+        let k1 = ((hi + alpha - theta - off) / TAU).ceil() as i64;
+        for k in k0..=k1 {
+            let phi = theta + off + TAU * k as f64;
+            let (a, b) = ((phi - alpha).max(lo), (phi + alpha).min(hi));
+            if a > b {
+                continue;
+            }
+            // One index of slack each way against the rounding.
+            first = first.min(((a - lo) / dq).floor() as i32 - 1);
+            last = last.max(((b - lo) / dq).ceil() as i32 + 1);
+        }
+    }
+    (first <= last).then_some((first, last))
+}
+
+/// A cut bound (module docs): joint 1 at grid index `index`, and the gate:
+/// rectangles of the arm plane there (in its coordinates s, the signed
+/// distance from the axis along the plane's yaw, and z, the height) that
+/// hold the effector of every configuration at that index whose links miss
+/// the scene's bodies, each with the least straight-line bound over it.
+struct Cut {
+    index: i32,
+    /// The side of `index` (+1 above, -1 below) that holds no terminal
+    /// configuration: there the bound applies.
+    far: i32,
+    /// n = (-sin θ, cos θ), the plane's normal, and t = (cos θ, sin θ).
+    normal: (f64, f64),
+    along: (f64, f64),
+    /// The elbow's cut of a 3-joint arm ([`Elbow`]).
+    elbow: Option<Elbow>,
+    /// The base point's height.
+    base: f64,
+    /// By increasing `least`.
+    gates: Vec<Gate>,
+}
+
+/// The elbow's cut of a 3-joint arm: joint 3 at grid index `index`, the one
+/// nearest the stretched arm, where the effector lies at `radius` from the
+/// base point whatever the other joints. A path from one side of it to a
+/// gate configuration on the other passes it.
+#[derive(Clone, Copy, Debug)]
+struct Elbow {
+    index: i32,
+    radius: f64,
+}
+
+/// A rectangle [s0, s1] × [z0, z1] of a cut's plane, and the least
+/// max(|x - P_final| - ε, 0) over it.
+#[derive(Clone, Copy, Debug)]
+struct Gate {
+    s0: f64,
+    s1: f64,
+    z0: f64,
+    z1: f64,
+    least: f64,
+    /// The side of the elbow's cut its configurations lie on or at (+1:
+    /// joint 3's index at or above it, -1 at or below; 0 without the
+    /// elbow's cut), and the least |R - |x - P_1|| over it, R the elbow
+    /// cut's radius.
+    side: i32,
+    radial: f64,
+}
+
+/// The side of a cut's grid cells (m): the gate's rectangles are bands of
+/// [`GATE_BAND`] cells in z, each a run of cells in s.
+const GATE_CELL: f64 = 0.02;
+const GATE_BAND: usize = 2;
+
+impl Cut {
+    /// The cut at joint 1's index `index`, the bound applying on its side
+    /// `far`; none when no configuration there has its links free.
+    fn new(
+        arm: &Arm,
+        scene: &Workscene,
+        probe: &Probe,
+        goal: &Vector3<f64>,
+        tolerance: f64,
+        index: i32,
+        far: i32,
+    ) -> Option<Cut> {
+        let (st, ct) = arm.angle(0, index).sin_cos();
+        let (normal, along) = ((-st, ct), (ct, st));
+        let radius = arm.link_radius + probe.margin + probe.clearance;
+        let reach = arm.reach() + GATE_CELL;
+        let base = arm.base().z;
+        let cells = (2.0 * reach / GATE_CELL).ceil() as usize + 1;
+        let (s_min, z_min) = (-reach, base - reach);
+        let n = arm.joints();
+        let (q3_lo, q3_hi) = if n == 3 { arm.limits(2) } else { (1.0, 1.0) };
+        let elbow = (q3_lo <= 0.0 && q3_hi >= 0.0).then(|| {
+            let index = (-q3_lo / arm.step(2)).round() as i32;
+            let mut c: Grid = [0; MAX_JOINTS];
+            c[2] = index;
+            let (rho, z) = arm.planar(&c);
+            Elbow {
+                index,
+                radius: rho.hypot(z),
+            }
+        });
+        // Grid 0: side +1 (or every configuration without the elbow's
+        // cut), grid 1: side -1.
+        let mut marked = vec![false; 2 * cells * cells];
+        let at = |v: f64| ((v / GATE_CELL).floor().max(0.0) as usize).min(cells - 1);
+        let mut c: Grid = [0; MAX_JOINTS];
+        c[0] = index;
+        let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
+        'planar: loop {
+            arm.skeleton_at(&c, &mut p);
+            let free = (0..n - 1)
+                .all(|k| !scene.capsule_meets(&p[k + 1], &p[k + 2], radius, &probe.near_devices));
+            if free {
+                let (rho, z) = arm.planar(&c);
+                let cell = at(base + z - z_min) * cells + at(rho - s_min);
+                match elbow {
+                    Some(el) => {
+                        if c[2] >= el.index {
+                            marked[cell] = true;
+                        }
+                        if c[2] <= el.index {
+                            marked[cells * cells + cell] = true;
+                        }
+                    }
+                    None => marked[cell] = true,
+                }
+            }
+            let mut i = 1;
+            loop {
+                if i >= n {
+                    break 'planar;
+                }
+                if c[i] < arm.grid_max(i) {
+                    c[i] += 1;
+                    break;
+                }
+                c[i] = 0;
+                i += 1;
+            }
+        }
+        let dg = normal.0 * goal.x + normal.1 * goal.y;
+        let (gs, gz) = (along.0 * goal.x + along.1 * goal.y, goal.z);
+        let mut gates = Vec::new();
+        let sides: &[(i32, usize)] = if elbow.is_some() {
+            &[(1, 0), (-1, 1)]
+        } else {
+            &[(0, 0)]
+        };
+        for (&(side, grid), band) in sides
+            .iter()
+            .flat_map(|sg| (0..cells).step_by(GATE_BAND).map(move |b| (sg, b)))
+        {
+            let marked = &marked[grid * cells * cells..(grid + 1) * cells * cells];
+            let rows = band..(band + GATE_BAND).min(cells);
+            let mut run: Option<usize> = None;
+            for col in 0..=cells {
+                let on = col < cells && rows.clone().any(|r| marked[r * cells + col]);
+                match (on, run) {
+                    (true, None) => run = Some(col),
+                    (false, Some(c0)) => {
+                        let (s0, s1) = (
+                            s_min + c0 as f64 * GATE_CELL,
+                            s_min + col as f64 * GATE_CELL,
+                        );
+                        let (z0, z1) = (
+                            z_min + rows.start as f64 * GATE_CELL,
+                            z_min + rows.end as f64 * GATE_CELL,
+                        );
+                        let ds = (s0 - gs).max(gs - s1).max(0.0);
+                        let dz = (z0 - gz).max(gz - z1).max(0.0);
+                        let least = ((dg * dg + ds * ds + dz * dz).sqrt() - tolerance).max(0.0);
+                        // The rectangle's least and greatest distance from
+                        // the base point (s = 0, z = base) in the plane.
+                        let near =
+                            (s0.max(-s1).max(0.0)).hypot((z0 - base).max(base - z1).max(0.0));
+                        let far = s0
+                            .abs()
+                            .max(s1.abs())
+                            .hypot((z0 - base).abs().max((z1 - base).abs()));
+                        let radial = elbow
+                            .map_or(0.0, |el| (near - el.radius).max(el.radius - far).max(0.0));
+                        gates.push(Gate {
+                            s0,
+                            s1,
+                            z0,
+                            z1,
+                            least,
+                            side,
+                            radial,
+                        });
+                        run = None;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        if gates.is_empty() {
+            return None;
+        }
+        gates.sort_by(|a, b| a.least.total_cmp(&b.least));
+        Some(Cut {
+            index,
+            far,
+            normal,
+            along,
+            elbow,
+            base,
+            gates,
+        })
+    }
+
+    /// The bound at effector `e` with joint 1 at index `j1` and joint 3 at
+    /// `j3`: 0 unless j1 is on the far side of the cut, there the least over
+    /// the gates of the distance to the gate (for a gate across the elbow's
+    /// cut, at least the radial distances to the elbow cut's sphere from
+    /// here and from the gate) plus its least straight-line bound.
+    fn bound(&self, e: &Vector3<f64>, j1: i32, j3: i32) -> f64 {
+        if (j1 - self.index) * self.far <= 0 {
+            return 0.0;
+        }
+        let d = self.normal.0 * e.x + self.normal.1 * e.y;
+        let s = self.along.0 * e.x + self.along.1 * e.y;
+        let radial = self.elbow.map_or(0.0, |el| {
+            (el.radius - Vector3::new(e.x, e.y, e.z - self.base).norm()).abs()
+        });
+        let mut best = f64::INFINITY;
+        for g in &self.gates {
+            // No later gate is nearer than |d| plus its least.
+            if g.least + d.abs() >= best {
+                break;
+            }
+            let ds = (g.s0 - s).max(s - g.s1).max(0.0);
+            let dz = (g.z0 - e.z).max(e.z - g.z1).max(0.0);
+            let mut v = (d * d + ds * ds + dz * dz).sqrt();
+            if let Some(el) = &self.elbow
+                && (j3 - el.index) * g.side < 0
+            {
+                v = v.max(radial + g.radial);
+            }
+            best = best.min(v + g.least);
+        }
+        best
+    }
+}
+
+/// Which signs of ρ a terminal configuration may have (its (|ρ|, z) lies
+/// within ε of the target's (r_F, z_F), z above the base point): both when
+/// the planar grid is too large to scan.
+fn terminal_signs(arm: &Arm, r_f: f64, z_f: f64, tolerance: f64) -> (bool, bool) {
+    let (mut pos, mut neg) = (true, true);
+    if arm.planar_size() <= SHEET_SCAN_LIMIT {
+        (pos, neg) = (false, false);
+        let mut c: Grid = [0; MAX_JOINTS];
+        let eps2 = (tolerance + 1e-9).powi(2);
+        'scan: loop {
+            let (rho, z) = arm.planar(&c);
+            if (rho.abs() - r_f).powi(2) + (z - z_f).powi(2) <= eps2 {
+                if rho < 0.0 {
+                    neg = true;
+                } else {
+                    pos = true;
+                }
+            }
+            let mut i = 1;
+            loop {
+                if i >= arm.joints() {
+                    break 'scan;
+                }
+                if c[i] < arm.grid_max(i) {
+                    c[i] += 1;
+                    break;
+                }
+                c[i] = 0;
+                i += 1;
+            }
+        }
+    }
+    (pos, neg)
 }
 
 impl Swing {
@@ -388,36 +805,7 @@ impl Swing {
         } else {
             PI
         } + 1e-9;
-        // Which signs of ρ a terminal configuration may have: its (|ρ|, z)
-        // lies within ε of (r_F, z_F).
-        let (mut pos, mut neg) = (true, true);
-        if arm.planar_size() <= SHEET_SCAN_LIMIT {
-            (pos, neg) = (false, false);
-            let mut c: Grid = [0; MAX_JOINTS];
-            let eps2 = (tolerance + 1e-9).powi(2);
-            'scan: loop {
-                let (rho, z) = arm.planar(&c);
-                if (rho.abs() - r_f).powi(2) + (z - z_f).powi(2) <= eps2 {
-                    if rho < 0.0 {
-                        neg = true;
-                    } else {
-                        pos = true;
-                    }
-                }
-                let mut i = 1;
-                loop {
-                    if i >= arm.joints() {
-                        break 'scan;
-                    }
-                    if c[i] < arm.grid_max(i) {
-                        c[i] += 1;
-                        break;
-                    }
-                    c[i] = 0;
-                    i += 1;
-                }
-            }
-        }
+        let (pos, neg) = terminal_signs(arm, r_f, z_f, tolerance);
         let (lo, hi) = (arm.angle(0, 0), arm.angle(0, arm.grid_max(0)));
         let mut lifts: Vec<(f64, f64, f64)> = Vec::new();
         for (on, off) in [(pos, 0.0), (neg, PI)] {
@@ -794,7 +1182,8 @@ impl Search<'_> {
             return Err(Failure::StartCollides(hit));
         }
         checks += 1;
-        let heuristic = Heuristic::new(self.arm, self.goal, self.tolerance, self.heuristic);
+        let heuristic = Heuristic::new(self.arm, self.goal, self.tolerance, self.heuristic)
+            .with_cuts(self.arm, self.scene, self.probe, c_init);
         let mut store = Store::new(s);
         let start = store.id(key_of(c_init));
         store.set_g(start, 0.0);
@@ -974,14 +1363,14 @@ impl Search<'_> {
                     // In the grid, so in the table.
                     table[(planar_key + u.dplanar) as usize]
                 };
-                let j1 = c[0] + u.du1;
+                let (j1, j3) = (c[0] + u.du1, c[2] + i32::from(u.u[2]));
                 let (c1, s1) = self.arm.cos_sin(0, j1);
                 let ye = Vector3::new(rho * c1, rho * s1, base_z + z);
                 let g = e.g + (ye - effector).norm();
                 if ym & CLOSED != 0 {
                     if (g as f32) < g32 {
                         reached_closed =
-                            reached_closed.min(g + heuristic.h(self.arm, &ye, rho, z, j1));
+                            reached_closed.min(g + heuristic.h(self.arm, &ye, rho, z, j1, j3));
                     }
                     continue;
                 }
@@ -989,7 +1378,7 @@ impl Search<'_> {
                     store.set_g(yi, g);
                     store.set_meta(yi, ym | SEEN);
                     heap.push(
-                        g + w * heuristic.h(self.arm, &ye, rho, z, j1),
+                        g + w * heuristic.h(self.arm, &ye, rho, z, j1, j3),
                         Entry {
                             g,
                             node: yi,
@@ -1177,6 +1566,131 @@ mod tests {
             }
         }
         assert!(stronger, "the swing bound adds nothing from O to I");
+    }
+
+    /// The wall scene of the planning tests (`tests/it/plan_scenes.rs`) at
+    /// `step` degrees: a wall across the straight line from A to E.
+    fn wall_cell(step: f64) -> crate::cell::Cell {
+        let tolerance = 0.5 * step.to_radians() * 3.2;
+        let text = format!(
+            r#"
+name = "wall"
+[[part]]
+name = "p"
+mass = 1
+size = [0.08, 0.08, 0.12]
+[[device]]
+name = "A"
+kind = "machine"
+position = [0.0, 0.9, 0.8]
+tooling_time = 60
+[[position]]
+name = "parking"
+position = [0.3, 0.0, 1.3]
+[[position]]
+name = "E"
+position = [0.9, 0.0, 0.8]
+[motion]
+goal_tolerance = {tolerance}
+[[obstacle]]
+name = "wall"
+[[obstacle.body]]
+box = [0.1, 0.8, 2.0]
+at = [0.53, 0.53, 1.0]
+rpy_deg = [0, 0, -45]
+[robot]
+base_height = 0.5
+link_radius = 0.04
+pickup_time = 1
+place_time = 1
+parking = "parking"
+[[robot.joint]]
+min_deg = -180
+max_deg = 180
+step_deg = {step}
+torque_max = 100
+[[robot.joint]]
+min_deg = -30
+max_deg = 80
+step_deg = {step}
+torque_max = 200
+[[robot.joint]]
+min_deg = -160
+max_deg = 160
+step_deg = {step}
+torque_max = 100
+[[robot.link]]
+length = 0.7
+mass = 8
+[[robot.link]]
+length = 0.6
+mass = 5
+"#
+        );
+        match crate::cell::parse(crate::diag::FileId(0), &text) {
+            Ok(c) => c,
+            Err(d) => panic!("the wall cell is valid: {d:?}"),
+        }
+    }
+
+    #[test]
+    fn the_cut_bound_is_consistent_on_feasible_edges_and_zero_on_the_terminal_set() {
+        // Around the wall, A -> E (empty and holding) and E -> A: every
+        // configuration of the 5-degree grid and every edge between two
+        // feasible ones.
+        let cell = wall_cell(5.0);
+        let planner = crate::plan::planned::Planner::new(&cell, crate::diag::FileId(0));
+        let idx = |n: &str| {
+            cell.position_names()
+                .position(|p| p == n)
+                .unwrap_or_else(|| panic!("no position {n}"))
+        };
+        let arm = &planner.arm;
+        let all = grid(arm);
+        for (from, to, holding) in [("A", "E", false), ("A", "E", true), ("E", "A", false)] {
+            let (f, t) = (idx(from), idx(to));
+            let probe = planner.probe(f, t, holding);
+            let c_init = planner
+                .start_at(f)
+                .unwrap_or_else(|d| panic!("{from}: {}", d.message));
+            let goal = planner.point(t);
+            let eps = planner.tolerance;
+            let plain = Heuristic::new(arm, goal, eps, true);
+            let h = Heuristic::new(arm, goal, eps, true).with_cuts(
+                arm,
+                &planner.scene,
+                &probe,
+                &c_init,
+            );
+            assert!(!h.cuts.is_empty(), "{from} -> {to}: no cut");
+            let (_, h0) = h.eval(arm, &c_init);
+            let (_, p0) = plain.eval(arm, &c_init);
+            assert!(h0 > p0 + 0.2, "{from} -> {to}: h(c_init) {h0} against {p0}");
+            let feasible: FxHashSet<Grid> = all
+                .iter()
+                .filter(|c| planner.scene.collides_at(arm, &probe, c).is_none())
+                .copied()
+                .collect();
+            let mut edges = 0;
+            for c in &feasible {
+                let (e, hc) = h.eval(arm, c);
+                let (_, pc) = plain.eval(arm, c);
+                assert!(hc >= pc);
+                if (e - goal).norm() <= eps {
+                    assert_eq!(hc, 0.0, "h > 0 on the terminal set");
+                }
+                for y in neighbours(arm, c).iter().filter(|y| feasible.contains(*y)) {
+                    let (ey, hy) = h.eval(arm, y);
+                    let k = (e - ey).norm();
+                    assert!(
+                        hc <= k + hy + 1e-9,
+                        "{from} -> {to}: h({c:?}) = {hc} > {k} + h({y:?}) = {hy}"
+                    );
+                    edges += 1;
+                }
+            }
+            assert!(edges > 100_000, "{edges} edges");
+        }
     }
 
     proptest::proptest! {

@@ -416,6 +416,40 @@ impl Workscene {
         intersection_test(pose, cuboid, &Pose::IDENTITY, cap).map_or(true, |x| x.intersecting)
     }
 
+    /// Whether the capsule of radius `r` around the segment [a, b] meets a
+    /// body of the scene that is not one of device `skip`'s, by the same
+    /// tests as [`Workscene::collides`] (the bounding boxes, then a box
+    /// body's clipping, then parry's exact test): when it does, every
+    /// configuration with that link, tested at that radius, collides. The
+    /// path heuristic's cut bound ([`super::path`]) asks it.
+    pub(super) fn capsule_meets(
+        &self,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+        r: f64,
+        skip: &[usize],
+    ) -> bool {
+        let aabb = Aabb::of_segment(a, b, r);
+        self.bodies.iter().any(|body| {
+            if matches!(body.owner, Owner::Device(d) if skip.contains(&d))
+                || !aabb.overlaps(&body.aabb)
+            {
+                return false;
+            }
+            let cheap = match &body.frame {
+                Some(f) => f.segment(a, b, r),
+                None => Cheap::Unsure,
+            };
+            cheap == Cheap::Meet
+                || (cheap == Cheap::Unsure
+                    && self.exact(
+                        &Pose::IDENTITY,
+                        &Capsule::new(to_glam(a), to_glam(b), r),
+                        body,
+                    ))
+        })
+    }
+
     /// Whether an effector within `slack` of `effector` may be within the
     /// approach radius of one of the probe's devices, where
     /// [`Workscene::collides`] leaves some of their bodies out.
