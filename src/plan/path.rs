@@ -64,7 +64,7 @@
 //!   ε, 0) <= k + h(c'). h is the max of consistent bounds, 0 on the
 //!   terminal set (off F), so still consistent and admissible. Around the
 //!   wall of the planning tests at 1 deg, h(c_init) of A -> E rises from
-//!   1.245 m to 1.97 m (the grid's shortest path is 2.15 m), and the search
+//!   1.245 m to 1.97 m (the grid's shortest path at 2 deg is 2.16 m), and the search
 //!   expands 110,793 configurations instead of 720,836. A cut that raises
 //!   h(c_init) by less than 2 % is dropped, so that the example cells'
 //!   searches, whose obstacles are not in the way, are the same as before.
