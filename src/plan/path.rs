@@ -1580,10 +1580,18 @@ name = "p"
 mass = 1
 size = [0.08, 0.08, 0.12]
 [[device]]
+name = "I"
+kind = "feeder"
+position = [0.0, -0.9, 0.8]
+[[device]]
 name = "A"
 kind = "machine"
 position = [0.0, 0.9, 0.8]
 tooling_time = 60
+[[device]]
+name = "O"
+kind = "output"
+position = [-0.9, 0.0, 0.8]
 [[position]]
 name = "parking"
 position = [0.3, 0.0, 1.3]
