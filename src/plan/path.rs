@@ -430,7 +430,7 @@ impl Heuristic {
             // c_init on one side of j, every terminal configuration on j or
             // the other.
             let far = (c_init[0] - j).signum();
-            if far == 0 || (far > 0 && t_hi >= j + 1) || (far < 0 && t_lo <= j - 1) {
+            if far == 0 || (far > 0 && t_hi > j) || (far < 0 && t_lo < j) {
                 continue;
             }
             if cuts.iter().any(|(_, c)| c.index == j) {
