@@ -119,6 +119,21 @@ impl Arm {
         self.count[i]
     }
 
+    /// Steps `c` to the grid's next configuration, joints `from` and up
+    /// counted as the digits of a mixed-radix number (joint `from` the
+    /// lowest), the joints below `from` untouched; false when it wrapped
+    /// past the last, every such configuration visited (`c` back at 0).
+    pub fn advance(&self, c: &mut Grid, from: usize) -> bool {
+        for (digit, &top) in c[..self.joints()].iter_mut().zip(&self.count).skip(from) {
+            if *digit < top {
+                *digit += 1;
+                return true;
+            }
+            *digit = 0;
+        }
+        false
+    }
+
     /// dq_i (rad).
     pub fn step(&self, i: usize) -> f64 {
         self.step[i]
@@ -554,23 +569,14 @@ pub(crate) mod tests {
             let near = arm.near(&point, radius, u64::MAX).unwrap();
             let (mut nearest, mut within) = (f64::INFINITY, Vec::new());
             let mut c: Grid = [0; MAX_JOINTS];
-            'all: loop {
+            loop {
                 let d = (arm.effector(&c) - point).norm();
                 nearest = nearest.min(d);
                 if d <= radius {
                     within.push(c);
                 }
-                let mut i = 0;
-                loop {
-                    if i >= arm.joints() {
-                        break 'all;
-                    }
-                    if c[i] < arm.grid_max(i) {
-                        c[i] += 1;
-                        break;
-                    }
-                    c[i] = 0;
-                    i += 1;
+                if !arm.advance(&mut c, 0) {
+                    break;
                 }
             }
             assert!((near.nearest - nearest).abs() < 1e-12, "{point:?}");

@@ -616,7 +616,7 @@ impl Cut {
         let mut c: Grid = [0; MAX_JOINTS];
         c[0] = index;
         let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
-        'planar: loop {
+        loop {
             arm.skeleton_at(&c, &mut p);
             let free = (0..n - 1)
                 .all(|k| !scene.capsule_meets(&p[k + 1], &p[k + 2], radius, &probe.near_devices));
@@ -635,17 +635,8 @@ impl Cut {
                     None => marked[cell] = true,
                 }
             }
-            let mut i = 1;
-            loop {
-                if i >= n {
-                    break 'planar;
-                }
-                if c[i] < arm.grid_max(i) {
-                    c[i] += 1;
-                    break;
-                }
-                c[i] = 0;
-                i += 1;
+            if !arm.advance(&mut c, 1) {
+                break;
             }
         }
         let dg = normal.0 * goal.x + normal.1 * goal.y;
@@ -762,7 +753,7 @@ fn terminal_signs(arm: &Arm, r_f: f64, z_f: f64, tolerance: f64) -> (bool, bool)
         (pos, neg) = (false, false);
         let mut c: Grid = [0; MAX_JOINTS];
         let eps2 = (tolerance + 1e-9).powi(2);
-        'scan: loop {
+        loop {
             let (rho, z) = arm.planar(&c);
             if (rho.abs() - r_f).powi(2) + (z - z_f).powi(2) <= eps2 {
                 if rho < 0.0 {
@@ -771,17 +762,8 @@ fn terminal_signs(arm: &Arm, r_f: f64, z_f: f64, tolerance: f64) -> (bool, bool)
                     pos = true;
                 }
             }
-            let mut i = 1;
-            loop {
-                if i >= arm.joints() {
-                    break 'scan;
-                }
-                if c[i] < arm.grid_max(i) {
-                    c[i] += 1;
-                    break;
-                }
-                c[i] = 0;
-                i += 1;
+            if !arm.advance(&mut c, 1) {
+                break;
             }
         }
     }
