@@ -260,6 +260,13 @@ const NEAR: u32 = 1 << 22;
 struct Store {
     /// An array of integers is allocated zeroed without being written.
     nodes: Vec<u64>,
+    /// Dense only (else empty): each configuration's h as the bits of -h
+    /// once computed (0: not yet; h >= 0, so -h has the sign bit set, -0.0
+    /// included), so that h is evaluated once per configuration instead of
+    /// at every push and every cheaper path to a closed one. h depends on
+    /// the configuration alone; the search computes it the same way each
+    /// time (from the planar table), so a cached value is the same bits.
+    h: Vec<u64>,
     /// Sparse only: ids by key and keys by id.
     ids: Option<(FxHashMap<u128, u32>, Vec<u128>)>,
 }
@@ -271,13 +278,30 @@ impl Store {
             // "never seen".
             Store {
                 nodes: vec![0; size as usize],
+                h: vec![0; size as usize],
                 ids: None,
             }
         } else {
             Store {
                 nodes: Vec::new(),
+                h: Vec::new(),
                 ids: Some((FxHashMap::default(), Vec::new())),
             }
+        }
+    }
+
+    /// The h of node `id`, computed by `h` the first time it is asked
+    /// (every time in a sparse store).
+    #[inline]
+    fn h(&mut self, id: u32, h: impl FnOnce() -> f64) -> f64 {
+        match self.h.get_mut(id as usize) {
+            Some(bits) if *bits != 0 => -f64::from_bits(*bits),
+            Some(bits) => {
+                let v = h();
+                *bits = (-v).to_bits();
+                v
+            }
+            None => h(),
         }
     }
 
@@ -1351,16 +1375,17 @@ impl Search<'_> {
                 let g = e.g + (ye - effector).norm();
                 if ym & CLOSED != 0 {
                     if (g as f32) < g32 {
-                        reached_closed =
-                            reached_closed.min(g + heuristic.h(self.arm, &ye, rho, z, j1, j3));
+                        let h = store.h(yi, || heuristic.h(self.arm, &ye, rho, z, j1, j3));
+                        reached_closed = reached_closed.min(g + h);
                     }
                     continue;
                 }
                 if !seen || (g as f32) < g32 {
                     store.set_g(yi, g);
                     store.set_meta(yi, ym | SEEN);
+                    let h = store.h(yi, || heuristic.h(self.arm, &ye, rho, z, j1, j3));
                     heap.push(
-                        g + w * heuristic.h(self.arm, &ye, rho, z, j1, j3),
+                        g + w * h,
                         Entry {
                             g,
                             node: yi,
