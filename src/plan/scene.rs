@@ -111,9 +111,94 @@ impl BoxFrame {
         } else if clip(0.0) {
             Cheap::Meet
         } else {
-            Cheap::Unsure
+            settle(segment_box_distance(&a, &b, &self.half), r)
         }
     }
+
+    /// The distance from the point `p` to the box (0 inside).
+    fn point_distance(&self, p: &Vector3<f64>) -> f64 {
+        let x = self.rot_t * (p - self.centre);
+        (0..3)
+            .map(|k| (x[k].abs() - self.half[k]).max(0.0).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+}
+
+/// How far from touching a distance computed here must put two shapes,
+/// either way, for it to settle their test instead of parry's exact one: far
+/// above the rounding of either computation (a few 1e-16 m of these
+/// sizes), so that both give the same verdict wherever this one is used.
+const SETTLE: f64 = 1e-6;
+
+/// A shape at `distance` from another against `radius` (the other grown by
+/// it): apart beyond it by [`SETTLE`], meeting within it by as much,
+/// otherwise for the exact test.
+fn settle(distance: f64, radius: f64) -> Cheap {
+    if distance > radius + SETTLE {
+        Cheap::Apart
+    } else if distance < radius - SETTLE {
+        Cheap::Meet
+    } else {
+        Cheap::Unsure
+    }
+}
+
+/// The distance from the segment [a, b] to the box [-half, half] (0 if they
+/// meet): the least over t in [0, 1] of |φ(a + t (b - a))|, φ_k(x) =
+/// max(|x_k| - half_k, 0), whose square is convex and, between the t where
+/// a coordinate crosses ±half_k, the quadratic Σ (x_k - σ_k half_k)² over
+/// the coordinates outside (σ_k their side). Its least on each piece is at
+/// the piece's vertex or an end; the distance is taken at those points of
+/// the segment.
+fn segment_box_distance(a: &Vector3<f64>, b: &Vector3<f64>, half: &Vector3<f64>) -> f64 {
+    let d = b - a;
+    let mut ts = [0.0f64; 8];
+    ts[1] = 1.0;
+    let mut n = 2;
+    for k in 0..3 {
+        if d[k] != 0.0 {
+            for h in [-half[k], half[k]] {
+                let t = (h - a[k]) / d[k];
+                if t > 0.0 && t < 1.0 {
+                    ts[n] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    let ts = &mut ts[..n];
+    ts.sort_by(f64::total_cmp);
+    let dist2 = |t: f64| -> f64 {
+        (0..3)
+            .map(|k| ((a[k] + t * d[k]).abs() - half[k]).max(0.0).powi(2))
+            .sum()
+    };
+    let mut best = f64::INFINITY;
+    for w in ts.windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        let tm = 0.5 * (t0 + t1);
+        let (mut num, mut den) = (0.0, 0.0);
+        for k in 0..3 {
+            let x = a[k] + tm * d[k];
+            let edge = if x > half[k] {
+                half[k]
+            } else if x < -half[k] {
+                -half[k]
+            } else {
+                continue;
+            };
+            num -= d[k] * (a[k] - edge);
+            den += d[k] * d[k];
+        }
+        let t = if den > 0.0 {
+            (num / den).clamp(t0, t1)
+        } else {
+            t0
+        };
+        best = best.min(dist2(t)).min(dist2(t0)).min(dist2(t1));
+    }
+    best.sqrt()
 }
 
 /// An axis-aligned box, for the cheap first test.
@@ -362,7 +447,22 @@ impl Workscene {
             }
             if let Some((cuboid, pose, aabb)) = &part
                 && aabb.overlaps(&body.aabb)
-                && self.exact(pose, cuboid, body)
+                && match &body.frame {
+                    // The part lies within its half diagonal of the
+                    // effector and holds the ball of its least half extent.
+                    Some(f) => {
+                        let h = cuboid.half_extents;
+                        let d = f.point_distance(&effector);
+                        if d > h.length() + SETTLE {
+                            false
+                        } else if d < h.min_element() - SETTLE {
+                            true
+                        } else {
+                            self.exact(pose, cuboid, body)
+                        }
+                    }
+                    None => self.exact(pose, cuboid, body),
+                }
             {
                 return Some(Hit::Body(i));
             }
@@ -388,13 +488,32 @@ impl Workscene {
                 Cuboid::new(h)
             });
             let cuboid = own.as_ref().unwrap_or(cuboid);
+            // The part's frame: the effector, turned by q1 about z.
+            let (s1, c1) = q1.sin_cos();
+            let local = |v: Vector| {
+                let x = from_glam(v) - effector;
+                Vector3::new(c1 * x.x + s1 * x.y, c1 * x.y - s1 * x.x, x.z)
+            };
+            let half = from_glam(cuboid.half_extents);
             for (k, (cap, caabb)) in capsules[..links.saturating_sub(1)]
                 .iter()
                 .flatten()
                 .enumerate()
             {
-                let cap = Capsule::new(cap.segment.a, cap.segment.b, r_self);
-                if caabb.overlaps(aabb) && self.exact_pair(pose, cuboid, &cap) {
+                if !caabb.overlaps(aabb) {
+                    continue;
+                }
+                let (a, b) = (local(cap.segment.a), local(cap.segment.b));
+                let meets = match settle(segment_box_distance(&a, &b, &half), r_self) {
+                    Cheap::Apart => false,
+                    Cheap::Meet => true,
+                    Cheap::Unsure => self.exact_pair(
+                        pose,
+                        cuboid,
+                        &Capsule::new(cap.segment.a, cap.segment.b, r_self),
+                    ),
+                };
+                if meets {
                     return Some(Hit::PartLink(k + 1));
                 }
             }
@@ -540,6 +659,40 @@ fn segment_distance(p1: &Vector, q1: &Vector, p2: &Vector, q2: &Vector) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn segment_box_distance_is_parrys() {
+        use parry3d_f64::shape::Segment;
+        // A fixed pseudo-random sequence in [-1, 1).
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        };
+        let half = Vector3::new(0.05, 0.4, 1.0);
+        let cuboid = Cuboid::new(to_glam(&half));
+        for i in 0..2000 {
+            let a = Vector3::new(next(), next(), 1.5 * next());
+            // Some segments along an axis, some degenerate.
+            let b = match i % 4 {
+                0 => Vector3::new(a.x, a.y, -a.z),
+                1 => a,
+                _ => Vector3::new(next(), next(), 1.5 * next()),
+            };
+            let ours = segment_box_distance(&a, &b, &half);
+            let seg = Segment::new(to_glam(&a), to_glam(&b));
+            let theirs =
+                parry3d_f64::query::distance(&Pose::IDENTITY, &seg, &Pose::IDENTITY, &cuboid)
+                    .expect("segments and cuboids are supported")
+                    .distance;
+            assert!(
+                (ours - theirs).abs() < 1e-9,
+                "{a:?} {b:?}: {ours} against parry's {theirs}"
+            );
+        }
+    }
 
     #[test]
     fn segment_distance_of_crossing_parallel_and_apart_segments() {
