@@ -260,7 +260,7 @@ const NEAR: u32 = 1 << 22;
 struct Store {
     /// An array of integers is allocated zeroed without being written.
     nodes: Vec<u64>,
-    /// Dense only (else empty): each configuration's h as the bits of -h
+    /// Dense, with h cached (else empty): each configuration's h as the bits of -h
     /// once computed (0: not yet; h >= 0, so -h has the sign bit set, -0.0
     /// included), so that h is evaluated once per configuration instead of
     /// at every push and every cheaper path to a closed one. h depends on
@@ -272,13 +272,21 @@ struct Store {
 }
 
 impl Store {
-    fn new(size: u128) -> Store {
+    /// The store of a grid of `size` configurations, with room for each
+    /// one's h if `cache_h` (worth it where h is dear: with cut bounds; the
+    /// straight-line and swing bounds cost less than the second array's
+    /// memory traffic).
+    fn new(size: u128, cache_h: bool) -> Store {
         if size <= DENSE_LIMIT {
             // Zeroed memory comes from the allocator untouched; meta 0 is
             // "never seen".
             Store {
                 nodes: vec![0; size as usize],
-                h: vec![0; size as usize],
+                h: if cache_h {
+                    vec![0; size as usize]
+                } else {
+                    Vec::new()
+                },
                 ids: None,
             }
         } else {
@@ -291,7 +299,7 @@ impl Store {
     }
 
     /// The h of node `id`, computed by `h` the first time it is asked
-    /// (every time in a sparse store).
+    /// (every time in a sparse store or one without h cached).
     #[inline]
     fn h(&mut self, id: u32, h: impl FnOnce() -> f64) -> f64 {
         match self.h.get_mut(id as usize) {
@@ -1190,7 +1198,7 @@ impl Search<'_> {
         checks += 1;
         let heuristic = Heuristic::new(self.arm, self.goal, self.tolerance, self.heuristic)
             .with_cuts(self.arm, self.scene, self.probe, c_init);
-        let mut store = Store::new(s);
+        let mut store = Store::new(s, !heuristic.cuts.is_empty());
         let start = store.id(key_of(c_init));
         store.set_g(start, 0.0);
         store.set_meta(start, SEEN | FREE);
