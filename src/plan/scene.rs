@@ -19,7 +19,10 @@
 //! Every test is first made on axis-aligned bounding boxes (the capsule's and
 //! the body's), then for a box body on the link's segment in the box's frame
 //! (apart if it misses the box grown by the radius, meeting if it crosses the
-//! box); parry's exact test runs only when neither settles it.
+//! box, else by the segment's exact distance to the box unless it is within
+//! [`SETTLE`] of the radius). The held part against a link is settled the
+//! same way in the part's frame, and against a box body by its centre's
+//! distance to the box. parry's exact test runs only when none settles it.
 
 use super::kinematics::{Arm, Grid};
 use crate::cell::{Body, Cell, MAX_JOINTS, Shape};
