@@ -20,7 +20,7 @@
 //! the body's), then for a box body on the link's segment in the box's frame
 //! (apart if it misses the box grown by the radius, meeting if it crosses the
 //! box, else by the segment's exact distance to the box unless it is within
-//! [`SETTLE`] of the radius). The held part against a link is settled the
+//! `SETTLE` (1 µm) of the radius). The held part against a link is settled the
 //! same way in the part's frame, and against a box body by its centre's
 //! distance to the box. parry's exact test runs only when none settles it.
 
