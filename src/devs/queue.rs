@@ -64,17 +64,46 @@ impl EventQueue {
 
 /// The items `0..n` and their keys, with the item of the least key
 /// remembered: a key that falls below it takes its place, and when its own
-/// key grows the keys are scanned again.
+/// key grows the keys are scanned again. The scan reads the keys' times
+/// alone (their high 64 bits), kept in the order of the keys' ranks (their
+/// low 32 bits), and takes the first least without a branch on the data:
+/// the same item as the least key, since keys are distinct.
 pub(crate) struct ScanQueue {
+    /// `keys[i]`: item i's key.
     keys: Vec<u128>,
-    /// The item with the least key (0 when there is none).
+    /// The keys' times in rank order: `times[p]` is item `items[p]`'s.
+    times: Vec<u64>,
+    /// The items in the order of their ranks.
+    items: Vec<u32>,
+    /// `place[i]`: where item i's time is in `times`.
+    place: Vec<u32>,
+    /// Where the item with the least key is in `times` (0 when there is none).
     least: usize,
 }
 
 impl ScanQueue {
-    /// A queue of `keys.len()` items with these keys.
+    /// A queue of `keys.len()` items with these keys (at most
+    /// [`SCAN_LIMIT`], so the indices fit in u32).
     pub(crate) fn new(keys: Vec<u128>) -> Self {
-        let mut q = ScanQueue { keys, least: 0 };
+        let mut items: Vec<u32> = (0..keys.len() as u32).collect();
+        // By rank; equal ranks (which distinct keys of one time rule out)
+        // by index.
+        items.sort_by_key(|&i| (keys[i as usize] as u32, i));
+        let mut place = vec![0; keys.len()];
+        for (p, &i) in items.iter().enumerate() {
+            place[i as usize] = p as u32;
+        }
+        let times = items
+            .iter()
+            .map(|&i| (keys[i as usize] >> 32) as u64)
+            .collect();
+        let mut q = ScanQueue {
+            keys,
+            times,
+            items,
+            place,
+            least: 0,
+        };
         q.rescan();
         q
     }
@@ -82,31 +111,41 @@ impl ScanQueue {
     /// The item with the least key, and that key.
     #[inline]
     pub(crate) fn top(&self) -> Option<(usize, u128)> {
-        self.keys.get(self.least).map(|&k| (self.least, k))
+        let i = *self.items.get(self.least)? as usize;
+        Some((i, self.keys[i]))
     }
 
     /// Changes item i's key.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn update(&mut self, i: usize, k: u128) {
         let old = self.keys[i];
         if k == old {
             return;
         }
         self.keys[i] = k;
-        if i == self.least {
+        let p = self.place[i] as usize;
+        self.times[p] = (k >> 32) as u64;
+        if p == self.least {
             if k > old {
                 self.rescan();
             }
-        } else if k < self.keys[self.least] {
-            self.least = i;
+        } else if k < self.keys[self.items[self.least] as usize] {
+            self.least = p;
         }
     }
 
-    /// Finds the item with the least key.
+    /// Finds the item with the least key: the first least time in rank
+    /// order.
+    #[inline(never)]
     fn rescan(&mut self) {
-        if let Some((least, _)) = self.keys.iter().enumerate().min_by_key(|&(_, k)| k) {
-            self.least = least;
+        let mut least = 0;
+        let mut time = u64::MAX;
+        for (p, &t) in self.times.iter().enumerate() {
+            let lower = t < time;
+            least = std::hint::select_unpredictable(lower, p, least);
+            time = std::hint::select_unpredictable(lower, t, time);
         }
+        self.least = least;
     }
 }
 
@@ -223,9 +262,12 @@ mod tests {
 
     #[test]
     fn queues_keep_the_least_key_on_top_through_updates() {
-        // Both kinds of queue, against a scan, on the same walk of updates.
-        for n in [1u32, 2, 13, SCAN_LIMIT as u32, SCAN_LIMIT as u32 + 1, 37] {
-            let mut keys: Vec<u128> = (0..n).map(|i| key(f64::from(i % 5), i)).collect();
+        // Both kinds of queue, against a scan, on the same walk of updates,
+        // with the ranks in the items' order and reversed.
+        let sizes = [1u32, 2, 13, SCAN_LIMIT as u32, SCAN_LIMIT as u32 + 1, 37];
+        for (n, reversed) in sizes.into_iter().flat_map(|n| [(n, false), (n, true)]) {
+            let rank = |i: u32| if reversed { n - 1 - i } else { i };
+            let mut keys: Vec<u128> = (0..n).map(|i| key(f64::from(i % 5), rank(i))).collect();
             let mut q = EventQueue::new(keys.clone());
             assert_eq!(matches!(q, EventQueue::Scan(_)), n as usize <= SCAN_LIMIT);
             let mut x: u64 = 0x2545_f491_4f6c_dd1d;
@@ -239,7 +281,7 @@ mod tests {
                 } else {
                     ((x >> 20) % 100) as f64
                 };
-                keys[i] = key(t, i as u32);
+                keys[i] = key(t, rank(i as u32));
                 q.update(i, keys[i]);
                 let least = (0..n as usize)
                     .min_by_key(|&j| keys[j])
