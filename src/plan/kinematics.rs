@@ -276,6 +276,15 @@ impl Arm {
     /// and joint i's (i >= 2) is the length of the links it moves, each plus
     /// `extra`.
     pub fn step_sweep(&self, extra: f64) -> f64 {
+        self.sweep(&self.step, extra)
+    }
+
+    /// The largest distance any point within `extra` of the effector or of
+    /// the skeleton can travel when joint i moves by at most |dq_i|, every
+    /// joint at once: Σ |dq_i| × lever_i, the levers of [`Arm::step_sweep`].
+    /// (A point at distance ρ from joint i's axis moves along an arc of
+    /// ρ |dq_i| when joint i alone turns; the joints' moves add.)
+    pub fn sweep(&self, dq: &[f64], extra: f64) -> f64 {
         (0..self.n)
             .map(|i| {
                 let lever = if i == 0 {
@@ -283,7 +292,7 @@ impl Arm {
                 } else {
                     self.lengths[i - 1..].iter().sum()
                 };
-                self.step[i] * (lever + extra)
+                dq[i].abs() * (lever + extra)
             })
             .sum()
     }

@@ -23,12 +23,16 @@
 //! `SETTLE` (1 µm) of the radius). The held part against a link is settled the
 //! same way in the part's frame, and against a box body by its centre's
 //! distance to the box. parry's exact test runs only when none settles it.
+//!
+//! [`Workscene::free_radius`] bounds how far the arm may move from a free
+//! configuration before any of these tests could meet: the smoothing's dense
+//! checks skip the points within it.
 
 use super::kinematics::{Arm, Grid};
 use crate::cell::{Body, Cell, MAX_JOINTS, Shape};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose, Rotation, Vector};
-use parry3d_f64::query::intersection_test;
+use parry3d_f64::query::{distance, intersection_test};
 use parry3d_f64::shape::{Capsule, ConvexPolyhedron, Cuboid, Shape as ParryShape};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -116,6 +120,13 @@ impl BoxFrame {
         } else {
             settle(segment_box_distance(&a, &b, &self.half), r)
         }
+    }
+
+    /// The distance from the segment [a, b] to the box (0 where they meet).
+    fn distance(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        let a = self.rot_t * (a - self.centre);
+        let b = self.rot_t * (b - self.centre);
+        segment_box_distance(&a, &b, &self.half)
     }
 
     /// The distance from the point `p` to the box (0 inside).
@@ -214,6 +225,20 @@ pub(super) struct Aabb {
 impl Aabb {
     pub(super) fn overlaps(&self, o: &Aabb) -> bool {
         (0..3).all(|k| self.min[k] <= o.max[k] && o.min[k] <= self.max[k])
+    }
+
+    /// The distance between the two boxes (0 where they overlap): no point
+    /// of one is nearer a point of the other.
+    fn gap(&self, o: &Aabb) -> f64 {
+        (0..3)
+            .map(|k| {
+                (self.min[k] - o.max[k])
+                    .max(o.min[k] - self.max[k])
+                    .max(0.0)
+            })
+            .map(|g| g * g)
+            .sum::<f64>()
+            .sqrt()
     }
 
     fn of_segment(a: &Vector3<f64>, b: &Vector3<f64>, r: f64) -> Aabb {
@@ -524,6 +549,116 @@ impl Workscene {
         None
     }
 
+    /// A distance that every point of the arm's tested shapes may travel
+    /// from joint angles `q` without any test of [`Workscene::collides`]
+    /// meeting, at most `cap`; 0 where none is known. With [`Arm::sweep`],
+    /// it proves free the configurations near a free one without testing
+    /// them (the smoothing's dense checks, [`super::smooth`]).
+    ///
+    /// - Against the scene: the least distance from a link's capsule or the
+    ///   held part's box, grown as the tests grow them, to a body. A shape
+    ///   whose every point moves less than that cannot reach the body (a
+    ///   capsule is its segment grown by a ball, and no point of the segment
+    ///   moves farther than its ends). The last link is taken whole: the
+    ///   shortened last link the approach rule tests near a start or target
+    ///   device lies inside it, so the bound holds whichever devices the
+    ///   rule leaves out.
+    /// - Among the arm's own shapes (links that share no joint, the part and
+    ///   the links but the last): half the least gap, since both move.
+    ///
+    /// Each distance is taken a micrometre and a millionth short, more than
+    /// GJK's tolerance (parry's, for a body that is not a box) and the
+    /// rounding of the closed forms; a pair parry cannot measure gives 0.
+    pub fn free_radius(&self, arm: &Arm, probe: &Probe, q: &[f64], cap: f64) -> f64 {
+        let short = |d: f64| d - 1e-6 - 1e-6 * d;
+        let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
+        arm.skeleton(q, &mut p);
+        let n = arm.joints();
+        let effector = p[n];
+        let r = arm.link_radius + probe.margin + probe.clearance;
+        let r_self = arm.link_radius + probe.margin;
+        let links = n - 1;
+        let mut capsules: [Option<(Capsule, Aabb)>; MAX_JOINTS] = [None; MAX_JOINTS];
+        for k in 0..links {
+            let (a, b) = (&p[k + 1], &p[k + 2]);
+            capsules[k] = Some((
+                Capsule::new(to_glam(a), to_glam(b), r),
+                Aabb::of_segment(a, b, r),
+            ));
+        }
+        let grown = probe.margin + probe.clearance;
+        let pose = Pose::from_parts(to_glam(&effector), Rotation::from_rotation_z(q[0]));
+        let part = probe.part.map(|h| {
+            let h = [h[0] + grown, h[1] + grown, h[2] + grown];
+            let half_diagonal = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+            (
+                Cuboid::new(Vector::from_array(h)),
+                Aabb::of_segment(&effector, &effector, half_diagonal),
+                half_diagonal,
+            )
+        });
+        let mut d = cap;
+        // A box body's distance in closed form: to a capsule, its segment's
+        // less the radius; to the part, its centre's less its half diagonal.
+        let shapes = capsules[..links]
+            .iter()
+            .flatten()
+            .map(|(c, a)| {
+                (
+                    Pose::IDENTITY,
+                    c as &dyn ParryShape,
+                    a,
+                    c.segment.a,
+                    c.segment.b,
+                    r,
+                )
+            })
+            .chain(part.iter().map(|(c, a, half_diagonal)| {
+                let e = to_glam(&effector);
+                (pose, c as &dyn ParryShape, a, e, e, *half_diagonal)
+            }));
+        for (at, shape, aabb, sa, sb, grow) in shapes {
+            for body in &self.bodies {
+                if aabb.gap(&body.aabb) >= d {
+                    continue;
+                }
+                let x = match &body.frame {
+                    Some(f) => f.distance(&from_glam(sa), &from_glam(sb)) - grow,
+                    None => match distance(&at, shape, &body.pose, body.shape.as_ref()) {
+                        Ok(x) => x.distance,
+                        Err(_) => return 0.0,
+                    },
+                };
+                d = d.min(short(x));
+            }
+        }
+        for i in 0..links {
+            for j in i + 2..links {
+                if let (Some((a, _)), Some((b, _))) = (&capsules[i], &capsules[j]) {
+                    let gap =
+                        segment_distance(&a.segment.a, &a.segment.b, &b.segment.a, &b.segment.b)
+                            - 2.0 * r_self;
+                    d = d.min(0.5 * short(gap));
+                }
+            }
+        }
+        // The part's box (grown by the margin) against a link, by the ball
+        // around it.
+        if let Some(h) = probe.part {
+            let m = probe.margin;
+            let half_diagonal =
+                ((h[0] + m).powi(2) + (h[1] + m).powi(2) + (h[2] + m).powi(2)).sqrt();
+            let e = to_glam(&effector);
+            for (cap, _) in capsules[..links.saturating_sub(1)].iter().flatten() {
+                let gap = segment_distance(&e, &e, &cap.segment.a, &cap.segment.b)
+                    - half_diagonal
+                    - r_self;
+                d = d.min(0.5 * short(gap));
+            }
+        }
+        d.max(0.0)
+    }
+
     fn exact(&self, pose: &Pose, shape: &dyn ParryShape, body: &SceneBody) -> bool {
         self.exact_tests.fetch_add(1, Ordering::Relaxed);
         // Every pair of the shapes used here (capsule, cuboid, convex
@@ -662,6 +797,8 @@ fn segment_distance(p1: &Vector, q1: &Vector, p2: &Vector, q2: &Vector) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     #[test]
     fn segment_box_distance_is_parrys() {
@@ -695,6 +832,136 @@ mod tests {
                 "{a:?} {b:?}: {ours} against parry's {theirs}"
             );
         }
+    }
+
+    /// A 3-joint arm holding a part, beside a tilted box.
+    const BESIDE_A_BOX: &str = r#"
+name = "beside-a-box"
+[[part]]
+name = "p"
+mass = 1
+size = [0.08, 0.08, 0.12]
+[[device]]
+name = "I"
+kind = "feeder"
+position = [0.0, -0.9, 0.8]
+[[device]]
+name = "O"
+kind = "output"
+position = [-0.9, 0.0, 0.8]
+[[obstacle]]
+name = "box"
+[[obstacle.body]]
+box = [0.3, 0.25, 0.6]
+at = [0.55, 0.35, 0.75]
+rpy_deg = [10, 20, 30]
+[robot]
+base_height = 0.5
+link_radius = 0.04
+clearance = 0.02
+pickup_time = 1
+place_time = 1
+parking = "I"
+[[robot.joint]]
+min_deg = -180
+max_deg = 180
+step_deg = 2
+torque_max = 100
+[[robot.joint]]
+min_deg = -30
+max_deg = 80
+step_deg = 2
+torque_max = 200
+[[robot.joint]]
+min_deg = -160
+max_deg = 160
+step_deg = 2
+torque_max = 100
+[[robot.link]]
+length = 0.7
+mass = 8
+[[robot.link]]
+length = 0.6
+mass = 5
+"#;
+
+    #[test]
+    fn a_free_configurations_radius_is_below_its_distances_and_keeps_its_neighbours_free() {
+        let cell = crate::cell::parse(crate::diag::FileId(0), BESIDE_A_BOX).expect("a valid cell");
+        let (arm, scene) = (Arm::new(&cell.robot), Workscene::new(&cell));
+        let half = [0.04, 0.04, 0.06];
+        let probe = Probe {
+            near_devices: vec![],
+            approach: 0.0,
+            part: Some(half),
+            margin: 0.01,
+            clearance: 0.02,
+        };
+        let grown = probe.margin + probe.clearance;
+        let extra =
+            ((half[0] + grown).powi(2) + (half[1] + grown).powi(2) + (half[2] + grown).powi(2))
+                .sqrt();
+        let obstacle = scene.bodies.last().expect("the box");
+        let mut rng = ChaCha8Rng::seed_from_u64(78);
+        let (mut free, mut positive) = (0, 0);
+        for _ in 0..3000 {
+            let q = [
+                rng.random_range(-0.2..1.8),
+                rng.random_range(-0.5..1.4),
+                rng.random_range(-2.8..2.8),
+            ];
+            if scene.collides(&arm, &probe, &q).is_some() {
+                continue;
+            }
+            free += 1;
+            let radius = scene.free_radius(&arm, &probe, &q, 1.0);
+            positive += usize::from(radius > 0.0);
+            // Below parry's distance from every tested shape to the box.
+            let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
+            arm.skeleton(&q, &mut p);
+            let r = arm.link_radius + grown;
+            for k in 1..3 {
+                let link = Capsule::new(to_glam(&p[k]), to_glam(&p[k + 1]), r);
+                let d = distance(
+                    &Pose::IDENTITY,
+                    &link,
+                    &obstacle.pose,
+                    obstacle.shape.as_ref(),
+                )
+                .expect("a capsule and a cuboid")
+                .distance;
+                assert!(radius <= d, "{radius} over link {k}'s {d} at {q:?}");
+            }
+            let part = Cuboid::new(Vector::new(
+                half[0] + grown,
+                half[1] + grown,
+                half[2] + grown,
+            ));
+            let pose = Pose::from_parts(to_glam(&p[3]), Rotation::from_rotation_z(q[0]));
+            let d = distance(&pose, &part, &obstacle.pose, obstacle.shape.as_ref())
+                .expect("two cuboids")
+                .distance;
+            assert!(radius <= d, "{radius} over the part's {d} at {q:?}");
+            // Every configuration the arm reaches by moving less than it is free.
+            for _ in 0..16 {
+                let mut dq = [0.0; MAX_JOINTS];
+                for x in dq.iter_mut().take(3) {
+                    *x = rng.random_range(-1.0..1.0);
+                }
+                let scale = 0.999 * radius / arm.sweep(&dq, extra).max(1e-300);
+                let near: Vec<f64> = (0..3).map(|i| q[i] + scale * dq[i]).collect();
+                assert!(
+                    scene.collides(&arm, &probe, &near).is_none(),
+                    "{near:?} collides within {radius} of {q:?}"
+                );
+            }
+        }
+        // Enough of both, and the radius says something where it can.
+        assert!(free > 1000 && free < 2900, "{free} of 3000 free");
+        assert!(
+            positive * 10 > free * 9,
+            "{positive} of {free} with a radius"
+        );
     }
 
     #[test]

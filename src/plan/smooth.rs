@@ -29,7 +29,11 @@
 //! Every check tests the arm as the edge check does ([`EdgeCheck`]): every
 //! shape grown by its margin, at points so close that no joint moves more than
 //! dq_i / steps between two of them, so no point of the arm moves farther than
-//! twice the margin and the swept volume is covered.
+//! twice the margin and the swept volume is covered. A point that is free
+//! proves free, without testing them, the points after it that the arm
+//! reaches by moving less than its distance to everything it is tested
+//! against ([`Workscene::free_radius`], [`Arm::sweep`]): the answers, and so
+//! the path, are the same as when every point is tested.
 
 use super::kinematics::{Arm, Grid};
 use super::path::EdgeCheck;
@@ -37,6 +41,10 @@ use super::scene::{Probe, Workscene};
 use super::trajectory::Spline;
 use crate::cell::MAX_JOINTS;
 use nalgebra::Vector3;
+
+/// How many of the dense checks' points, at most, one clearance may prove
+/// free ([`Workscene::free_radius`]'s cap).
+const SKIPPED_POINTS: f64 = 32.0;
 
 /// The path a trajectory follows.
 #[derive(Clone, Debug, PartialEq)]
@@ -69,9 +77,34 @@ pub fn smooth(
         .map(|i| arm.step(i) / f64::from(edge.steps.max(1)))
         .collect();
     let tests = std::cell::Cell::new(0u64);
+    // After a free configuration, its clearance ([`Workscene::free_radius`])
+    // proves free, untested, every configuration the arm reaches from it by
+    // moving less than that ([`Arm::sweep`]): the answers are the test's.
+    // The clearance is sought up to SKIPPED_POINTS points' worth of motion.
+    let extra = probe.part.map_or(0.0, |h| {
+        let g = probe.margin + probe.clearance;
+        ((h[0] + g).powi(2) + (h[1] + g).powi(2) + (h[2] + g).powi(2)).sqrt()
+    });
+    let cap = SKIPPED_POINTS * arm.sweep(&allowance, extra);
+    let mut anchor = [0.0; MAX_JOINTS];
+    let mut radius = 0.0;
     let mut free = |a: &[f64]| {
         tests.set(tests.get() + 1);
-        scene.collides(arm, probe, a).is_none()
+        if radius > 0.0 {
+            let mut dq = [0.0; MAX_JOINTS];
+            for ((d, x), y) in dq.iter_mut().zip(a).zip(&anchor) {
+                *d = x - y;
+            }
+            if arm.sweep(&dq, extra) < radius {
+                return true;
+            }
+        }
+        let ok = scene.collides(arm, probe, a).is_none();
+        if ok {
+            anchor[..a.len()].copy_from_slice(a);
+            radius = scene.free_radius(arm, probe, a, cap);
+        }
+        ok
     };
 
     // The first candidate: the longest free joint-space shortcuts, fitted
