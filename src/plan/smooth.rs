@@ -85,9 +85,15 @@ pub fn smooth(
         let g = probe.margin + probe.clearance;
         ((h[0] + g).powi(2) + (h[1] + g).powi(2) + (h[2] + g).powi(2)).sqrt()
     });
-    let cap = SKIPPED_POINTS * arm.sweep(&allowance, extra);
+    let point = arm.sweep(&allowance, extra);
+    let cap = SKIPPED_POINTS * point;
     let mut anchor = [0.0; MAX_JOINTS];
     let mut radius = 0.0;
+    // Where the clearance would not cover the next point (along a body, or
+    // at a device the arm reaches into), it is not sought again for the next
+    // `pause` free points, a pause that doubles each time, up to
+    // SKIPPED_POINTS.
+    let (mut pause, mut waiting) = (0.0f64, 0.0f64);
     let mut free = |a: &[f64]| {
         tests.set(tests.get() + 1);
         if radius > 0.0 {
@@ -100,9 +106,17 @@ pub fn smooth(
             }
         }
         let ok = scene.collides(arm, probe, a).is_none();
-        if ok {
+        if ok && waiting > 0.0 {
+            waiting -= 1.0;
+        } else if ok {
             anchor[..a.len()].copy_from_slice(a);
             radius = scene.free_radius(arm, probe, a, cap);
+            if radius < point {
+                pause = (2.0 * pause).clamp(1.0, SKIPPED_POINTS);
+                waiting = pause;
+            } else {
+                pause = 0.0;
+            }
         }
         ok
     };
