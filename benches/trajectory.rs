@@ -5,6 +5,10 @@
 //! are printed once; criterion times the trajectory alone per move (the
 //! spline is made once), and the whole `Planner::motion` (smoothing, its
 //! collision check and the trajectory) for the set.
+//!
+//! `smoothing/...`: the smoothing alone (issue 18's target: at most 20 ms a
+//! move), on each of the example's moves and on the wall scene of the
+//! planning tests at 1 degree (A -> E, empty and holding).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -13,10 +17,11 @@ use torpl::cell::Criterion as Goal;
 use torpl::diag::Files;
 use torpl::plan::path::PathStar;
 use torpl::plan::planned::Planner;
+use torpl::plan::smooth::smooth;
 use torpl::plan::trajectory::{ENERGY_GRID, Spline, TIME_GRID, optimal};
 
 mod common;
-use common::{CELL, MOVES};
+use common::{CELL, MOVES, plan_scenes};
 
 struct Planned {
     label: String,
@@ -99,6 +104,64 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    group.finish();
+
+    // The smoothing alone: the example's moves, then the wall's.
+    let wall_text = plan_scenes::cell_text(1.0, "parking", plan_scenes::WALL);
+    let wall = torpl::cell::parse(file, &wall_text).expect("the wall scene");
+    let wall_planner = Planner::new(&wall, file);
+    let widx = |n: &str| wall.position_names().position(|p| p == n).unwrap_or(0);
+    let mut sets: Vec<(&Planner, Planned)> = moves.into_iter().map(|m| (&planner, m)).collect();
+    for holding in [false, true] {
+        let (f, t) = (widx("A"), widx("E"));
+        let c_init = wall_planner.start_at(f).expect("a start configuration");
+        let path = wall_planner
+            .plan(f, t, holding, &c_init)
+            .expect("a path")
+            .path;
+        let how = if holding { "holding" } else { "empty" };
+        sets.push((
+            &wall_planner,
+            Planned {
+                label: format!("wall-1deg-A->E-{how}"),
+                from: f,
+                to: t,
+                holding,
+                path,
+            },
+        ));
+    }
+    let smoothing = |p: &Planner, m: &Planned| {
+        let arm = if m.holding {
+            &p.dynamics_holding
+        } else {
+            &p.dynamics_empty
+        };
+        smooth(
+            &p.arm,
+            &p.scene,
+            &p.probe(m.from, m.to, m.holding),
+            p.edge(m.holding),
+            &m.path.configs,
+            &arm.velocity_max,
+        )
+    };
+    for (p, m) in &sets {
+        let started = Instant::now();
+        let s = smoothing(p, m).expect("a path of two configurations or more");
+        println!(
+            "{:<26} smoothing {:.2} ms, {} waypoints, {} points checked",
+            m.label,
+            started.elapsed().as_secs_f64() * 1e3,
+            s.waypoints.len(),
+            s.collision_tests
+        );
+    }
+    let mut group = c.benchmark_group("smoothing");
+    group.sample_size(10);
+    for (p, m) in &sets {
+        group.bench_function(&m.label, |b| b.iter(|| black_box(smoothing(p, m))));
+    }
     group.finish();
 }
 
