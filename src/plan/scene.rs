@@ -300,6 +300,40 @@ impl Workscene {
     }
 }
 
+/// The links' capsules of radius `r` around the skeleton `p` (link k the
+/// segment P_{k+1} -> P_{k+2}, k = 1..n-1, P_1 = P_2), with their boxes.
+fn link_capsules(
+    p: &[Vector3<f64>; MAX_JOINTS + 1],
+    links: usize,
+    r: f64,
+) -> [Option<(Capsule, Aabb)>; MAX_JOINTS] {
+    let mut capsules = [None; MAX_JOINTS];
+    for k in 0..links {
+        let (a, b) = (&p[k + 1], &p[k + 2]);
+        capsules[k] = Some((
+            Capsule::new(to_glam(a), to_glam(b), r),
+            Aabb::of_segment(a, b, r),
+        ));
+    }
+    capsules
+}
+
+/// The held part's box at the effector, upright and turned by joint 1's
+/// `q1`, grown by the probe's margin and clearance, with its pose and the box
+/// around its ball.
+fn held_part(probe: &Probe, effector: &Vector3<f64>, q1: f64) -> Option<(Cuboid, Pose, Aabb)> {
+    let grown = probe.margin + probe.clearance;
+    probe.part.map(|h| {
+        let h = [h[0] + grown, h[1] + grown, h[2] + grown];
+        let half_diagonal = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+        (
+            Cuboid::new(Vector::from_array(h)),
+            Pose::from_parts(to_glam(effector), Rotation::from_rotation_z(q1)),
+            Aabb::of_segment(effector, effector, half_diagonal),
+        )
+    })
+}
+
 fn scene_body(owner: Owner, name: &str, index: usize, b: &Body) -> SceneBody {
     let [roll, pitch, yaw] = b.pose.rpy;
     // Roll about x, then pitch about y, then yaw about z, about the fixed
@@ -418,16 +452,8 @@ impl Workscene {
             }
             Owner::Obstacle(_) => false,
         };
-        // Links: segment P_{k+1} -> P_{k+2}, k = 1..n-1 (P_1 = P_2).
         let links = n - 1;
-        let mut capsules: [Option<(Capsule, Aabb)>; MAX_JOINTS] = [None; MAX_JOINTS];
-        for k in 0..links {
-            let (a, b) = (&p[k + 1], &p[k + 2]);
-            capsules[k] = Some((
-                Capsule::new(to_glam(a), to_glam(b), r),
-                Aabb::of_segment(a, b, r),
-            ));
-        }
+        let capsules = link_capsules(p, links, r);
         // The last link without its end within the approach radius.
         let (la, lb) = (p[n - 1], p[n]);
         let keep = 1.0 - probe.approach / (lb - la).norm().max(1e-12);
@@ -438,17 +464,7 @@ impl Workscene {
                 Aabb::of_segment(&la, &b, r),
             )
         });
-        let grown = probe.margin + probe.clearance;
-        let part = probe.part.map(|h| {
-            let h = [h[0] + grown, h[1] + grown, h[2] + grown];
-            let half_diagonal = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
-            let pose = Pose::from_parts(to_glam(&effector), Rotation::from_rotation_z(q1));
-            (
-                Cuboid::new(Vector::from_array(h)),
-                pose,
-                Aabb::of_segment(&effector, &effector, half_diagonal),
-            )
-        });
+        let part = held_part(probe, &effector, q1);
         for (i, body) in self.bodies.iter().enumerate() {
             let near = near(body.owner);
             let last = if near {
@@ -578,25 +594,8 @@ impl Workscene {
         let r = arm.link_radius + probe.margin + probe.clearance;
         let r_self = arm.link_radius + probe.margin;
         let links = n - 1;
-        let mut capsules: [Option<(Capsule, Aabb)>; MAX_JOINTS] = [None; MAX_JOINTS];
-        for k in 0..links {
-            let (a, b) = (&p[k + 1], &p[k + 2]);
-            capsules[k] = Some((
-                Capsule::new(to_glam(a), to_glam(b), r),
-                Aabb::of_segment(a, b, r),
-            ));
-        }
-        let grown = probe.margin + probe.clearance;
-        let pose = Pose::from_parts(to_glam(&effector), Rotation::from_rotation_z(q[0]));
-        let part = probe.part.map(|h| {
-            let h = [h[0] + grown, h[1] + grown, h[2] + grown];
-            let half_diagonal = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
-            (
-                Cuboid::new(Vector::from_array(h)),
-                Aabb::of_segment(&effector, &effector, half_diagonal),
-                half_diagonal,
-            )
-        });
+        let capsules = link_capsules(&p, links, r);
+        let part = held_part(probe, &effector, q[0]);
         let mut d = cap;
         // A box body's distance in closed form: to a capsule, its segment's
         // less the radius; to the part, its centre's less its half diagonal.
@@ -613,9 +612,16 @@ impl Workscene {
                     r,
                 )
             })
-            .chain(part.iter().map(|(c, a, half_diagonal)| {
+            .chain(part.iter().map(|(c, pose, a)| {
                 let e = to_glam(&effector);
-                (pose, c as &dyn ParryShape, a, e, e, *half_diagonal)
+                (
+                    *pose,
+                    c as &dyn ParryShape,
+                    a,
+                    e,
+                    e,
+                    c.half_extents.length(),
+                )
             }));
         for (at, shape, aabb, sa, sb, grow) in shapes {
             for body in &self.bodies {
