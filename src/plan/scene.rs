@@ -325,11 +325,10 @@ fn held_part(probe: &Probe, effector: &Vector3<f64>, q1: f64) -> Option<(Cuboid,
     let grown = probe.margin + probe.clearance;
     probe.part.map(|h| {
         let h = [h[0] + grown, h[1] + grown, h[2] + grown];
-        let half_diagonal = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
         (
             Cuboid::new(Vector::from_array(h)),
             Pose::from_parts(to_glam(effector), Rotation::from_rotation_z(q1)),
-            Aabb::of_segment(effector, effector, half_diagonal),
+            Aabb::of_segment(effector, effector, probe.part_half_diagonal()),
         )
     })
 }
@@ -419,6 +418,19 @@ pub struct Probe {
     /// configuration passes, the arm at any point between two of them keeps
     /// at least this far from every body.
     pub clearance: f64,
+}
+
+impl Probe {
+    /// The half diagonal of the held part's box as the scene's tests grow it
+    /// (by the margin and the clearance); 0 when EMPTY: how far beyond the
+    /// effector the tested shapes reach.
+    pub fn part_half_diagonal(&self) -> f64 {
+        let grown = self.margin + self.clearance;
+        self.part.map_or(0.0, |h| {
+            let h = [h[0] + grown, h[1] + grown, h[2] + grown];
+            (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt()
+        })
+    }
 }
 
 impl Workscene {

@@ -81,10 +81,7 @@ pub fn smooth(
     // proves free, untested, every configuration the arm reaches from it by
     // moving less than that ([`Arm::sweep`]): the answers are the test's.
     // The clearance is sought up to SKIPPED_POINTS points' worth of motion.
-    let extra = probe.part.map_or(0.0, |h| {
-        let g = probe.margin + probe.clearance;
-        ((h[0] + g).powi(2) + (h[1] + g).powi(2) + (h[2] + g).powi(2)).sqrt()
-    });
+    let extra = probe.part_half_diagonal();
     let point = arm.sweep(&allowance, extra);
     let cap = SKIPPED_POINTS * point;
     let mut anchor = [0.0; MAX_JOINTS];
