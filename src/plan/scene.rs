@@ -34,7 +34,6 @@ use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose, Rotation, Vector};
 use parry3d_f64::query::{distance, intersection_test};
 use parry3d_f64::shape::{Capsule, ConvexPolyhedron, Cuboid, Shape as ParryShape};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The one conversion from the kinematics' vectors to parry's.
 pub fn to_glam(v: &Vector3<f64>) -> Vector {
@@ -265,8 +264,6 @@ pub struct Workscene {
     pub bodies: Vec<SceneBody>,
     /// Every device's position, for the approach radius.
     device_positions: Vec<Vector3<f64>>,
-    /// Exact (parry) tests made so far, over every query.
-    exact_tests: AtomicU64,
 }
 
 impl Workscene {
@@ -290,13 +287,7 @@ impl Workscene {
                 .iter()
                 .map(|d| Vector3::from(d.position))
                 .collect(),
-            exact_tests: AtomicU64::new(0),
         }
-    }
-
-    /// The number of exact (parry) tests made so far.
-    pub fn exact_tests(&self) -> u64 {
-        self.exact_tests.load(Ordering::Relaxed)
     }
 }
 
@@ -678,7 +669,6 @@ impl Workscene {
     }
 
     fn exact(&self, pose: &Pose, shape: &dyn ParryShape, body: &SceneBody) -> bool {
-        self.exact_tests.fetch_add(1, Ordering::Relaxed);
         // Every pair of the shapes used here (capsule, cuboid, convex
         // polyhedron) is supported; should one not be, count it as a
         // collision, which is the safe side.
@@ -687,7 +677,6 @@ impl Workscene {
     }
 
     fn exact_pair(&self, pose: &Pose, cuboid: &Cuboid, cap: &Capsule) -> bool {
-        self.exact_tests.fetch_add(1, Ordering::Relaxed);
         intersection_test(pose, cuboid, &Pose::IDENTITY, cap).map_or(true, |x| x.intersecting)
     }
 
