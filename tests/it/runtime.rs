@@ -70,9 +70,11 @@ fn every_runtime_error_program_stops_with_its_code_and_matches_its_snapshot() {
 
 #[test]
 fn a_program_without_a_cell_is_bad_input() {
-    let dir = std::env::temp_dir().join(format!("torpl-nocell-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("a writable temporary directory");
-    let path = dir.join("no-cell.torpl");
+    let dir = tempfile::Builder::new()
+        .prefix("torpl-nocell-")
+        .tempdir()
+        .expect("a writable temporary directory");
+    let path = dir.path().join("no-cell.torpl");
     std::fs::write(&path, "MOVE EMPTY TO A\n").expect("writable");
     let r = execute(&RunArgs {
         file: path,

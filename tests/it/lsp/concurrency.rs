@@ -11,16 +11,18 @@ use torpl::cell::ring::ring_cell_text;
 const PAPER: &str = include_str!("../../programs/paper_loop_on_a_ring.torpl");
 
 /// A 10-machine ring line and the paper's program on it, whose verification
-/// explores about 530,000 states (over a second).
-fn ten_machines(name: &str) -> String {
+/// explores about 530,000 states (over a second). The directory lives as
+/// long as the returned guard.
+fn ten_machines(name: &str) -> (tempfile::TempDir, String) {
     let dir = scratch_dir(name);
     let tooling: Vec<f64> = (0..10).map(|i| 30.0 + 7.0 * i as f64).collect();
     std::fs::write(
-        dir.join("ring.cell.toml"),
+        dir.path().join("ring.cell.toml"),
         ring_cell_text("ring", &tooling, &[]),
     )
     .expect("the cell is written");
-    format!("file://{}", dir.join("ten.torpl").display())
+    let uri = format!("file://{}", dir.path().join("ten.torpl").display());
+    (dir, uri)
 }
 
 #[test]
@@ -28,7 +30,7 @@ fn a_hover_is_answered_while_another_document_verifies() {
     let mut client = Client::start();
     let program = uri(PROGRAM);
     client.open(&program, &read(PROGRAM));
-    let ten = ten_machines("blocking");
+    let (_dir, ten) = ten_machines("blocking");
     client.notify(
         "textDocument/didOpen",
         json!({ "textDocument": { "uri": ten, "languageId": "torpl", "version": 1, "text": PAPER } }),
@@ -66,7 +68,7 @@ fn a_hover_is_answered_while_another_document_verifies() {
 #[test]
 fn a_newer_text_cancels_the_stale_verification() {
     let mut client = Client::start();
-    let ten = ten_machines("cancel");
+    let (_dir, ten) = ten_machines("cancel");
     client.notify(
         "textDocument/didOpen",
         json!({ "textDocument": { "uri": ten, "languageId": "torpl", "version": 1, "text": PAPER } }),

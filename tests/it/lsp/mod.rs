@@ -264,9 +264,11 @@ pub fn apply_edits(text: &str, edits: &[Value]) -> String {
     out
 }
 
-/// A directory of its own under the system's temporary directory.
-pub fn scratch_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("torpl-lsp-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("a scratch directory");
-    dir
+/// A directory of its own under the system's temporary directory, removed
+/// when the returned guard is dropped (the test's end, or its panic).
+pub fn scratch_dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("torpl-lsp-{name}-"))
+        .tempdir()
+        .expect("a scratch directory")
 }

@@ -317,7 +317,7 @@ fn a_chain_of_ten_thousand_macros_with_its_cell() {
     }
     text.push_str("MACRO m10000()\n  HALT\nEND MACRO\nm0()\n");
     let dir = scratch_dir("macro-chain");
-    let u = format!("file://{}", dir.join("chain.torpl").display());
+    let u = format!("file://{}", dir.path().join("chain.torpl").display());
     let mut client = Client::start();
     let diags = client.open(&u, &text);
     // Verified: the program ends before it delivers.
