@@ -971,6 +971,101 @@ mass = 5
         );
     }
 
+    /// The verdicts of [`Workscene::collides`], whose closed-form distances
+    /// settle most tests before parry's, equal parry's alone, test for test:
+    /// every link and the held part against the box, the links against each
+    /// other, and the part against the links but the one that holds it. The
+    /// part's decisions against a box body (its centre's distance against
+    /// its half diagonal and its least half extent) and against a link (the
+    /// segment-box distance in the part's frame) are each met many times
+    /// both ways.
+    #[test]
+    fn collision_verdicts_are_parrys_for_the_links_and_the_held_part() {
+        let cell = crate::cell::parse(crate::diag::FileId(0), BESIDE_A_BOX).expect("a valid cell");
+        let (arm, scene) = (Arm::new(&cell.robot), Workscene::new(&cell));
+        // A part larger than the cell's, so that it often meets the box alone.
+        let half = [0.12, 0.1, 0.15];
+        let probe = Probe {
+            near_devices: vec![],
+            approach: 0.0,
+            part: Some(half),
+            margin: 0.01,
+            clearance: 0.02,
+        };
+        let grown = probe.margin + probe.clearance;
+        let r = arm.link_radius + grown;
+        let r_self = arm.link_radius + probe.margin;
+        let meets = |pa: &Pose, a: &dyn ParryShape, pb: &Pose, b: &dyn ParryShape| {
+            intersection_test(pa, a, pb, b)
+                .expect("capsules and cuboids are supported")
+                .intersecting
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(1992);
+        let (mut part_body, mut part_link, mut free) = (0, 0, 0);
+        for _ in 0..20_000 {
+            let q = [
+                rng.random_range(-0.2..1.8),
+                rng.random_range(-0.5..1.4),
+                rng.random_range(-3.0..3.0),
+            ];
+            let mut p = [Vector3::zeros(); MAX_JOINTS + 1];
+            arm.skeleton(&q, &mut p);
+            let link = |k: usize, r: f64| Capsule::new(to_glam(&p[k]), to_glam(&p[k + 1]), r);
+            let at = Pose::from_parts(to_glam(&p[3]), Rotation::from_rotation_z(q[0]));
+            let part = |g: f64| Cuboid::new(Vector::new(half[0] + g, half[1] + g, half[2] + g));
+            let mut theirs = None;
+            for (i, body) in scene.bodies.iter().enumerate() {
+                let by_link = (1..3).any(|k| {
+                    meets(
+                        &Pose::IDENTITY,
+                        &link(k, r),
+                        &body.pose,
+                        body.shape.as_ref(),
+                    )
+                });
+                if theirs.is_none()
+                    && (by_link || meets(&at, &part(grown), &body.pose, body.shape.as_ref()))
+                {
+                    theirs = Some(Hit::Body(i));
+                }
+            }
+            // Two links only, so no pair that shares no joint; the part
+            // against the first link, with the margin alone.
+            if theirs.is_none()
+                && meets(&at, &part(probe.margin), &Pose::IDENTITY, &link(1, r_self))
+            {
+                theirs = Some(Hit::PartLink(1));
+            }
+            let ours = scene.collides(&arm, &probe, &q);
+            assert_eq!(
+                ours.is_some(),
+                theirs.is_some(),
+                "{q:?}: {ours:?} against parry's {theirs:?}"
+            );
+            // Which test met: the part's when no link meets the box.
+            match theirs {
+                None => free += 1,
+                Some(Hit::PartLink(_)) => part_link += 1,
+                Some(Hit::Body(i)) => {
+                    let body = &scene.bodies[i];
+                    let by_link = (1..3).any(|k| {
+                        meets(
+                            &Pose::IDENTITY,
+                            &link(k, r),
+                            &body.pose,
+                            body.shape.as_ref(),
+                        )
+                    });
+                    part_body += usize::from(!by_link);
+                }
+                Some(Hit::Links(..)) => unreachable!("two links share their joint"),
+            }
+        }
+        assert!(free > 2_000, "{free} free");
+        assert!(part_body > 200, "{part_body} met by the part alone");
+        assert!(part_link > 200, "{part_link} of the part against a link");
+    }
+
     #[test]
     fn segment_distance_of_crossing_parallel_and_apart_segments() {
         let v = |x, y, z| Vector::new(x, y, z);
