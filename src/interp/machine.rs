@@ -112,6 +112,11 @@ pub struct RobotState {
     pub hand: Option<u32>,
     /// The devices' states, kept with the functions the devices use.
     pub view: LineView,
+    /// For a line of at most 64 devices, `view` by sensed state (FREE,
+    /// READY, WORKING): bit j set when device j shows it, which a SELECT's
+    /// conditions read for every candidate at once
+    /// ([`Interpreter::select_mask`]). [`RobotState::sync`] keeps it.
+    sensed: [u64; 3],
     pub pending: Option<Pending>,
     /// The WAIT being waited at and the time left to its TIMEOUT.
     wait: Option<(Pc, f64)>,
@@ -328,6 +333,56 @@ impl<M: MoveTimeSource> Interpreter<M> {
                 return Ok(Some(j));
             }
         }
+    }
+
+    /// The candidates `a..a + count` (at most 64) whose condition `c` holds,
+    /// bit t for candidate `a + t`, the SELECT's variable being `var`;
+    /// `None` for a condition with a leaf it does not take (an `Is` whose
+    /// device index is another expression). For a SELECT none of whose
+    /// candidates can fail ([`Interpreter::select_cannot_fail`]): every
+    /// device read lies in the line and a condition has no other effect, so
+    /// these are the candidates whose condition the scan finds true. Each
+    /// leaf on `M[var + offset]` is a shift of the robot's masks of the
+    /// devices by state (`RobotState::sensed`), instead of a test per
+    /// candidate.
+    fn select_mask(&self, s: &RobotState, var: Slot, a: i64, count: u32, c: CondId) -> Option<u64> {
+        let all = u64::MAX >> (64 - count);
+        let whole = |holds: bool| if holds { all } else { 0 };
+        Some(match self.code.conds[c as usize] {
+            Cond::And(x, y) => {
+                self.select_mask(s, var, a, count, x)? & self.select_mask(s, var, a, count, y)?
+            }
+            Cond::Or(x, y) => {
+                self.select_mask(s, var, a, count, x)? | self.select_mask(s, var, a, count, y)?
+            }
+            Cond::Not(x) => !self.select_mask(s, var, a, count, x)? & all,
+            Cond::IsSlot {
+                slot,
+                offset,
+                equal,
+                state,
+                ..
+            } => {
+                if slot == var {
+                    // select_cannot_fail: a + offset .. b + offset lie in the line.
+                    let first = (a + offset) as usize;
+                    let m = s.sensed_mask(first, count, state);
+                    if equal { m } else { !m & all }
+                } else {
+                    // select_cannot_fail: this device lies in the line.
+                    let d = (s.slots[(s.base + slot) as usize] + offset) as usize;
+                    whole((s.view.state(d).sensed() == state) == equal)
+                }
+            }
+            Cond::Is {
+                device: Pos::Fixed(d),
+                equal,
+                state,
+            } => whole((s.view.state(d as usize).sensed() == state) == equal),
+            Cond::Is { .. } => return None,
+            Cond::Holding => whole(s.hand.is_some()),
+            Cond::Empty => whole(s.hand.is_none()),
+        })
     }
 
     /// A position's index without side effects, for looking ahead.
@@ -689,7 +744,13 @@ impl<M: MoveTimeSource> Interpreter<M> {
                     let slot = (s.base + var) as usize;
                     let k = i64::from(s.last_device);
                     let best = if count > 0 && self.select_cannot_fail(s, var, a, b, reads) {
-                        let found = self.nearest_first(s, slot, (a, b), k, cond)?;
+                        let masked = (count <= 64)
+                            .then(|| self.select_mask(s, var, a, count as u32, cond))
+                            .flatten();
+                        let found = match masked {
+                            Some(mask) => nearest_in_mask(mask, a, k),
+                            None => self.nearest_first(s, slot, (a, b), k, cond)?,
+                        };
                         if found.is_none() {
                             // As the full scan leaves it.
                             s.slots[slot] = b;
@@ -874,7 +935,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
         let j = op.device;
         s.note_read(j);
         match s.view.apply(j, op.event) {
-            Ok(_) => {}
+            Ok(_) => s.sync(j),
             Err(f) => {
                 let (code, what) = match (f.event, f.kind) {
                     (DeviceEvent::Place, DeviceKind::Feeder) => {
@@ -924,7 +985,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
     /// The robot's state at time 0, for a line `view`.
     pub(crate) fn initial(&self) -> RobotState {
         let start = self.start;
-        RobotState {
+        let mut s = RobotState {
             phase: Phase::Run,
             sigma: 0.0,
             total: 0.0,
@@ -942,6 +1003,7 @@ impl<M: MoveTimeSource> Interpreter<M> {
             },
             hand: None,
             view: LineView::new(self.kinds.iter().copied()),
+            sensed: [0; 3],
             pending: None,
             wait: None,
             clock: 0.0,
@@ -954,7 +1016,35 @@ impl<M: MoveTimeSource> Interpreter<M> {
                 .filter(|v| v.robot_varies())
                 .map(|v| Box::new(v.stream(crate::line::sample::ROBOT_STREAM))),
             watched: None,
+        };
+        for j in 0..s.view.len() {
+            s.sync(j);
         }
+        s
+    }
+}
+
+/// The member of `mask` (bit t for candidate `a + t`) nearest to `k`,
+/// ties to the lower: the candidate the scan picks.
+fn nearest_in_mask(mask: u64, a: i64, k: i64) -> Option<i64> {
+    // k's place among the candidates; saturated, it is still above or
+    // below them all.
+    let rel = k.saturating_sub(a);
+    let below = match rel {
+        r if r < 0 => 0,
+        r if r >= 63 => mask,
+        r => mask & ((1u64 << (r + 1)) - 1),
+    };
+    let above = match rel {
+        r if r < 0 => mask,
+        r if r >= 63 => 0,
+        r => mask & !((1u64 << (r + 1)) - 1),
+    };
+    let low = (below != 0).then(|| a + i64::from(63 - below.leading_zeros()));
+    let high = (above != 0).then(|| a + i64::from(above.trailing_zeros()));
+    match (low, high) {
+        (Some(l), Some(h)) => Some(if k.abs_diff(l) <= k.abs_diff(h) { l } else { h }),
+        (l, h) => l.or(h),
     }
 }
 
@@ -1019,6 +1109,41 @@ impl RobotState {
     /// the order they were first read; recording stops.
     pub fn watched_devices(&mut self) -> Vec<u32> {
         self.watched.take().unwrap_or_default()
+    }
+
+    /// Device j's state in `view` changed: `sensed` follows it (a line of
+    /// at most 64 devices).
+    #[inline]
+    fn sync(&mut self, j: usize) {
+        if self.view.len() > 64 {
+            return;
+        }
+        let bit = 1u64 << j;
+        self.sensed = self.sensed.map(|m| m & !bit);
+        let column = match self.view.state(j).sensed() {
+            DeviceState::Free => 0,
+            DeviceState::Working => 2,
+            _ => 1,
+        };
+        self.sensed[column] |= bit;
+    }
+
+    /// Bit t set for each device `first + t` of `first..first + count`
+    /// (at most 64, all in the line) whose sensed state is `state`.
+    #[inline]
+    fn sensed_mask(&self, first: usize, count: u32, state: DeviceState) -> u64 {
+        if self.view.len() > 64 {
+            return self.view.sensed_mask(first, count as usize, state);
+        }
+        let column = match state {
+            DeviceState::Free => 0,
+            DeviceState::Ready => 1,
+            DeviceState::Working => 2,
+            // No sensor shows it.
+            DeviceState::Loaded => return 0,
+        };
+        // first + count <= the devices <= 64, and count >= 1.
+        (self.sensed[column] >> first) & (u64::MAX >> (64 - count))
     }
 
     #[inline]
@@ -1151,6 +1276,7 @@ impl<M: MoveTimeSource> Atomic for Interpreter<M> {
         let RobotInput::Ready(j) = *x;
         if j < s.view.len() {
             s.view.complete(j);
+            s.sync(j);
         }
         s.progress += 1;
         s.clock += elapsed;
@@ -1209,5 +1335,44 @@ impl<M: MoveTimeSource> RobotModel for Interpreter<M> {
 
     fn stopped(&self, s: &Box<RobotState>) -> bool {
         matches!(s.phase, Phase::Halted | Phase::Stopped)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::nearest_in_mask;
+
+    /// The scan's choice: the least distance to k, ties to the lower.
+    fn scanned(mask: u64, a: i64, k: i64) -> Option<i64> {
+        let mut best: Option<(u64, i64)> = None;
+        for t in 0..64 {
+            if mask >> t & 1 == 1 {
+                let j = a + t;
+                if best.is_none_or(|(bd, _)| k.abs_diff(j) < bd) {
+                    best = Some((k.abs_diff(j), j));
+                }
+            }
+        }
+        best.map(|(_, j)| j)
+    }
+
+    #[test]
+    fn nearest_in_mask_is_the_scans_choice() {
+        let masks = [0, 1, 0b1010_0101, 1 << 63, u64::MAX, 0x8000_0000_0000_0001];
+        for mask in masks
+            .into_iter()
+            .chain((0..1024).map(|m| m * 0x9e37_79b9 % 4093))
+        {
+            for a in [-70, -3, 0, 2, 5] {
+                for k in [0, 1, 2, 3, 4, 7, 10, 40, 70, 200] {
+                    assert_eq!(
+                        nearest_in_mask(mask, a, k),
+                        scanned(mask, a, k),
+                        "{mask:#x} {a} {k}"
+                    );
+                }
+            }
+        }
+        assert_eq!(nearest_in_mask(1, i64::MIN + 1, 5), Some(i64::MIN + 1));
     }
 }

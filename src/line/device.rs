@@ -462,6 +462,21 @@ impl LineView {
         Ok(next)
     }
 
+    /// Bit t set for each device `first + t` of `first..first + count`
+    /// (at most 64 of them) whose sensed state ([`DeviceState::sensed`]) is
+    /// `state`.
+    ///
+    /// # Panics
+    /// If the devices are not all in the line, or `count > 64`.
+    pub fn sensed_mask(&self, first: usize, count: usize, state: DeviceState) -> u64 {
+        assert!(count <= 64, "a mask holds 64 devices");
+        let mut mask = 0;
+        for (t, &(_, s)) in self.devices[first..first + count].iter().enumerate() {
+            mask |= u64::from(s.sensed() == state) << t;
+        }
+        mask
+    }
+
     /// Device j finished tooling (eq. 17).
     #[inline]
     pub fn complete(&mut self, j: usize) -> DeviceState {
