@@ -98,6 +98,10 @@ impl<M: MoveTimeSource> MoveTimeSource for PerMoveCriteria<'_, M> {
         self.inner.move_time(self.query(q))
     }
 
+    fn known_duration(&self, q: MoveQuery) -> Option<f64> {
+        self.inner.known_duration(self.query(q))
+    }
+
     fn summary(&self, q: MoveQuery) -> Option<MoveTime> {
         self.inner.summary(self.query(q))
     }

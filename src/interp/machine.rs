@@ -487,10 +487,19 @@ impl<M: MoveTimeSource> Interpreter<M> {
         Err(())
     }
 
+    /// The robot must hold `want` (nothing for `None`) for `what`.
+    #[inline(always)]
     fn check_hand(&self, s: &mut RobotState, want: Option<u32>, what: &str, span: Span) -> Flow {
         if s.hand == want {
             return Ok(());
         }
+        self.wrong_hand(s, want, what, span)
+    }
+
+    /// E2001 or E2002: the robot holds something else than `want`.
+    #[cold]
+    #[inline(never)]
+    fn wrong_hand(&self, s: &mut RobotState, want: Option<u32>, what: &str, span: Span) -> Flow {
         match (want, s.hand) {
             (None, Some(held)) => {
                 let held = self.part_name(held).to_string();
@@ -601,8 +610,13 @@ impl<M: MoveTimeSource> Interpreter<M> {
                         holding: holding.is_some(),
                         criterion: criterion.unwrap_or(self.criterion),
                     };
-                    let duration = match self.moves.move_time(query) {
-                        Ok(t) => self.vary_move(s, &query).unwrap_or(t.duration),
+                    // An override's time at hand, else the source's answer.
+                    let time = match self.moves.known_duration(query) {
+                        Some(t) => Ok(t),
+                        None => self.moves.move_time(query).map(|t| t.duration),
+                    };
+                    let duration = match time {
+                        Ok(t) => self.vary_move(s, &query).unwrap_or(t),
                         Err(d) => {
                             // The planner points into the cell; show the MOVE too.
                             let at = Loc {

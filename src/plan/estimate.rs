@@ -127,6 +127,12 @@ impl MoveTimeSource for CellMoveTimes {
         self.points.len()
     }
 
+    /// An override's time: `move_time` gives it with nothing else to do.
+    #[inline]
+    fn known_duration(&self, q: MoveQuery) -> Option<f64> {
+        self.override_time(q.from, q.to, q.holding)
+    }
+
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
         if let Some(duration) = self.override_time(q.from, q.to, q.holding) {
             return Ok(self.overridden_move(q, duration));

@@ -105,6 +105,17 @@ pub trait MoveTimeSource {
 
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>>;
 
+    /// The duration of move `q` when the source has it at hand and asking
+    /// [`MoveTimeSource::move_time`] instead would give the same duration
+    /// and change nothing (a cell's override, with no planned configuration
+    /// to forget); `None` otherwise, and by default. The interpreter asks
+    /// this first: it needs the duration alone.
+    #[inline]
+    fn known_duration(&self, q: MoveQuery) -> Option<f64> {
+        let _ = q;
+        None
+    }
+
     /// What the report shows for a kind of move after the run (its path
     /// length and source), without making the move: by default the answer
     /// to the query again. A source whose answer depends on the moves before
@@ -127,6 +138,11 @@ impl<T: MoveTimeSource + ?Sized> MoveTimeSource for &T {
 
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
         (**self).move_time(q)
+    }
+
+    #[inline]
+    fn known_duration(&self, q: MoveQuery) -> Option<f64> {
+        (**self).known_duration(q)
     }
 
     fn summary(&self, q: MoveQuery) -> Option<MoveTime> {

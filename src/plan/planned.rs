@@ -1474,6 +1474,16 @@ impl MoveTimeSource for PlannedMoves {
         self.plans.planner.positions()
     }
 
+    /// An override's time, once no planned configuration is remembered
+    /// (`move_time` would forget it first).
+    #[inline]
+    fn known_duration(&self, q: MoveQuery) -> Option<f64> {
+        if self.current_set.load(Ordering::Relaxed) {
+            return None;
+        }
+        self.overrides.override_time(q.from, q.to, q.holding)
+    }
+
     fn move_time(&self, q: MoveQuery) -> Result<MoveTime, Box<Diagnostic>> {
         if let Some(duration) = self.overrides.override_time(q.from, q.to, q.holding) {
             // Where an overridden move ends is not planned: the next move from
