@@ -1038,6 +1038,18 @@ impl<M: MoveTimeSource> Interpreter<M> {
     }
 }
 
+/// The row of [`RobotState`]'s masks by sensed state that holds `state`;
+/// `None` for LOADED, which no sensor shows.
+#[inline]
+fn sensed_column(state: DeviceState) -> Option<usize> {
+    match state {
+        DeviceState::Free => Some(0),
+        DeviceState::Ready => Some(1),
+        DeviceState::Working => Some(2),
+        DeviceState::Loaded => None,
+    }
+}
+
 /// The member of `mask` (bit t for candidate `a + t`) nearest to `k`,
 /// ties to the lower: the candidate the scan picks.
 fn nearest_in_mask(mask: u64, a: i64, k: i64) -> Option<i64> {
@@ -1134,12 +1146,9 @@ impl RobotState {
         }
         let bit = 1u64 << j;
         self.sensed = self.sensed.map(|m| m & !bit);
-        let column = match self.view.state(j).sensed() {
-            DeviceState::Free => 0,
-            DeviceState::Working => 2,
-            _ => 1,
-        };
-        self.sensed[column] |= bit;
+        if let Some(column) = sensed_column(self.view.state(j).sensed()) {
+            self.sensed[column] |= bit;
+        }
     }
 
     /// Bit t set for each device `first + t` of `first..first + count`
@@ -1149,12 +1158,8 @@ impl RobotState {
         if self.view.len() > 64 {
             return self.view.sensed_mask(first, count as usize, state);
         }
-        let column = match state {
-            DeviceState::Free => 0,
-            DeviceState::Ready => 1,
-            DeviceState::Working => 2,
-            // No sensor shows it.
-            DeviceState::Loaded => return 0,
+        let Some(column) = sensed_column(state) else {
+            return 0;
         };
         // first + count <= the devices <= 64, and count >= 1.
         (self.sensed[column] >> first) & (u64::MAX >> (64 - count))
