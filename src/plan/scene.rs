@@ -892,11 +892,10 @@ length = 0.6
 mass = 5
 "#;
 
-    #[test]
-    fn a_free_configurations_radius_is_below_its_distances_and_keeps_its_neighbours_free() {
+    /// [`BESIDE_A_BOX`]'s arm and scene, and a probe holding a part of half
+    /// extents `half` with a margin of 1 cm and a clearance of 2 cm.
+    fn beside_a_box(half: [f64; 3]) -> (Arm, Workscene, Probe) {
         let cell = crate::cell::parse(crate::diag::FileId(0), BESIDE_A_BOX).expect("a valid cell");
-        let (arm, scene) = (Arm::new(&cell.robot), Workscene::new(&cell));
-        let half = [0.04, 0.04, 0.06];
         let probe = Probe {
             near_devices: vec![],
             approach: 0.0,
@@ -904,10 +903,15 @@ mass = 5
             margin: 0.01,
             clearance: 0.02,
         };
+        (Arm::new(&cell.robot), Workscene::new(&cell), probe)
+    }
+
+    #[test]
+    fn a_free_configurations_radius_is_below_its_distances_and_keeps_its_neighbours_free() {
+        let half = [0.04, 0.04, 0.06];
+        let (arm, scene, probe) = beside_a_box(half);
         let grown = probe.margin + probe.clearance;
-        let extra =
-            ((half[0] + grown).powi(2) + (half[1] + grown).powi(2) + (half[2] + grown).powi(2))
-                .sqrt();
+        let extra = probe.part_half_diagonal();
         let obstacle = scene.bodies.last().expect("the box");
         let mut rng = ChaCha8Rng::seed_from_u64(78);
         let (mut free, mut positive) = (0, 0);
@@ -981,17 +985,9 @@ mass = 5
     /// both ways.
     #[test]
     fn collision_verdicts_are_parrys_for_the_links_and_the_held_part() {
-        let cell = crate::cell::parse(crate::diag::FileId(0), BESIDE_A_BOX).expect("a valid cell");
-        let (arm, scene) = (Arm::new(&cell.robot), Workscene::new(&cell));
         // A part larger than the cell's, so that it often meets the box alone.
         let half = [0.12, 0.1, 0.15];
-        let probe = Probe {
-            near_devices: vec![],
-            approach: 0.0,
-            part: Some(half),
-            margin: 0.01,
-            clearance: 0.02,
-        };
+        let (arm, scene, probe) = beside_a_box(half);
         let grown = probe.margin + probe.clearance;
         let r = arm.link_radius + grown;
         let r_self = arm.link_radius + probe.margin;
@@ -1013,7 +1009,9 @@ mass = 5
             let link = |k: usize, r: f64| Capsule::new(to_glam(&p[k]), to_glam(&p[k + 1]), r);
             let at = Pose::from_parts(to_glam(&p[3]), Rotation::from_rotation_z(q[0]));
             let part = |g: f64| Cuboid::new(Vector::new(half[0] + g, half[1] + g, half[2] + g));
+            // The first hit, and for a body whether the part alone met it.
             let mut theirs = None;
+            let mut by_part_alone = false;
             for (i, body) in scene.bodies.iter().enumerate() {
                 let by_link = (1..3).any(|k| {
                     meets(
@@ -1027,6 +1025,7 @@ mass = 5
                     && (by_link || meets(&at, &part(grown), &body.pose, body.shape.as_ref()))
                 {
                     theirs = Some(Hit::Body(i));
+                    by_part_alone = !by_link;
                 }
             }
             // Two links only, so no pair that shares no joint; the part
@@ -1046,18 +1045,7 @@ mass = 5
             match theirs {
                 None => free += 1,
                 Some(Hit::PartLink(_)) => part_link += 1,
-                Some(Hit::Body(i)) => {
-                    let body = &scene.bodies[i];
-                    let by_link = (1..3).any(|k| {
-                        meets(
-                            &Pose::IDENTITY,
-                            &link(k, r),
-                            &body.pose,
-                            body.shape.as_ref(),
-                        )
-                    });
-                    part_body += usize::from(!by_link);
-                }
+                Some(Hit::Body(_)) => part_body += usize::from(by_part_alone),
                 Some(Hit::Links(..)) => unreachable!("two links share their joint"),
             }
         }
